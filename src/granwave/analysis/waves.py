@@ -1,0 +1,101 @@
+"""The report's wave measurements, usable on any contact-force histories (simulated or measured).
+
+Wave-front arrival, wave speed by a least-squares line of position vs time,
+pulse duration, wavelength = speed x duration, attenuation of peak load along a
+path (Papers B, C, E).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float = 0.1) -> float:
+    """First time the force reaches ``fraction`` of its own peak, linearly interpolated; nan if never loaded."""
+    t = np.asarray(t, float)
+    f = np.asarray(force, float)
+    peak = f.max(initial=0.0)
+    if not peak > 0:
+        return float("nan")
+    level = fraction * peak
+    k = int(np.argmax(f >= level))
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (level - f[k - 1]) / (f[k] - f[k - 1]) * (t[k] - t[k - 1]))
+
+
+def pulse_duration(t: np.ndarray, force: np.ndarray, fraction: float = 0.05) -> float:
+    """Time the force stays above ``fraction`` of its peak (first rise to last fall), interpolated."""
+    t = np.asarray(t, float)
+    f = np.asarray(force, float)
+    peak = f.max(initial=0.0)
+    if not peak > 0:
+        return float("nan")
+    rise = arrival_time(t, f, fraction)
+    rev = arrival_time(-t[::-1], f[::-1], fraction)
+    return float(-rev - rise)
+
+
+@dataclass
+class SpeedFit:
+    """A least-squares line position = speed * time + intercept."""
+
+    speed: float
+    intercept: float
+    residual_rms: float
+    n: int
+
+
+def wave_speed(distance: np.ndarray, arrival: np.ndarray) -> SpeedFit:
+    """Wave speed from arrival times at known distances along the path (least-squares line)."""
+    d = np.asarray(distance, float)
+    t = np.asarray(arrival, float)
+    ok = np.isfinite(d) & np.isfinite(t)
+    if ok.sum() < 2:
+        raise ValueError("wave_speed: need arrival times at two or more distinct points")
+    A = np.stack([t[ok], np.ones(ok.sum())], axis=1)
+    coef, *_ = np.linalg.lstsq(A, d[ok], rcond=None)
+    res = d[ok] - A @ coef
+    return SpeedFit(float(coef[0]), float(coef[1]), float(np.sqrt(np.mean(res ** 2))), int(ok.sum()))
+
+
+def peak_attenuation(distance: np.ndarray, peaks: np.ndarray, over: float) -> float:
+    """Fractional drop of the peak load over a travel ``over`` (m) along a path, from an exponential fit.
+
+    Fits ln P = ln P0 - k x by least squares and returns 1 - exp(-k * over).
+    """
+    d = np.asarray(distance, float)
+    p = np.asarray(peaks, float)
+    ok = p > 0
+    if ok.sum() < 2:
+        raise ValueError("peak_attenuation: need positive peaks at two or more points")
+    k = -np.polyfit(d[ok], np.log(p[ok]), 1)[0]
+    return float(1.0 - np.exp(-k * over))
+
+
+def follow_chain(positions: np.ndarray, radii: np.ndarray, start: int, direction, tol: float = 0.05) -> list[int]:
+    """Indices of disks along a straight chain from ``start`` in ``direction``.
+
+    Each step takes the neighbour whose centre lies within ``tol`` (fraction of
+    the contact distance) of the point one contact distance along the direction.
+    """
+    u = np.asarray(direction, float)
+    u = u / np.hypot(*u)
+    chain = [int(start)]
+    while True:
+        i = chain[-1]
+        d = radii[i] + radii
+        target = positions[i] + d[:, None] * u[None, :]
+        miss = np.hypot(*(positions - target).T) / d
+        miss[chain] = np.inf
+        j = int(np.argmin(miss))
+        if miss[j] > tol:
+            return chain
+        chain.append(j)
+
+
+def chain_contacts(chain: list[int]) -> list[tuple[int, int]]:
+    """Consecutive pairs of a chain."""
+    return list(zip(chain[:-1], chain[1:]))

@@ -1,0 +1,122 @@
+"""The disk assembly: where the disks are, how big, of what."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from granwave import materials as mat
+from granwave.materials import Material
+
+
+@dataclass
+class Assembly:
+    """A 2D assembly of disks (SI units).
+
+    ``material`` holds an index into ``materials`` per disk; ``ids`` are the user's
+    disk ids, kept in every output.  ``thickness`` is per disk.
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    thickness: np.ndarray
+    material: np.ndarray
+    materials: list[Material]
+    ids: np.ndarray
+    tags: dict[str, list[int]] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.positions = np.ascontiguousarray(self.positions, float).reshape(-1, 2)
+        n = self.positions.shape[0]
+        self.radii = np.broadcast_to(np.asarray(self.radii, float), (n,)).copy()
+        self.thickness = np.broadcast_to(np.asarray(self.thickness, float), (n,)).copy()
+        self.material = np.broadcast_to(np.asarray(self.material, np.int64), (n,)).copy()
+        self.ids = np.asarray(self.ids, np.int64).reshape(-1)
+        if n == 0:
+            raise ValueError("the assembly has no disks")
+        if self.ids.shape != (n,):
+            raise ValueError(f"assembly: {self.ids.size} ids for {n} disks")
+        if np.unique(self.ids).size != n:
+            raise ValueError("assembly: disk ids must be unique")
+        if not np.all(np.isfinite(self.positions)):
+            raise ValueError("assembly: disk positions must be finite numbers (m)")
+        if np.any(~(self.radii > 0)):
+            bad = self.ids[~(self.radii > 0)][0]
+            raise ValueError(f"assembly: disk {bad} has radius <= 0; radii are in m and must be positive")
+        if np.any(~(self.thickness > 0)):
+            raise ValueError("assembly: thickness must be > 0 (m)")
+        if self.material.min() < 0 or self.material.max() >= len(self.materials):
+            raise ValueError("assembly: a disk's material index is outside the materials list")
+
+    @property
+    def n(self) -> int:
+        return self.positions.shape[0]
+
+    def index_of(self, disk_ids) -> np.ndarray:
+        """Positions in the arrays of the given disk ids (clear error if one is unknown)."""
+        lookup = {int(d): k for k, d in enumerate(self.ids)}
+        out = []
+        for d in np.atleast_1d(disk_ids):
+            if int(d) not in lookup:
+                raise ValueError(f"disk id {int(d)} is not in the assembly (ids run {self.ids.min()}..{self.ids.max()})")
+            out.append(lookup[int(d)])
+        return np.array(out, np.int64)
+
+    def masses(self) -> np.ndarray:
+        dens = np.array([m.density for m in self.materials])[self.material]
+        return dens * np.pi * self.radii ** 2 * self.thickness
+
+    def inertias(self) -> np.ndarray:
+        return 0.5 * self.masses() * self.radii ** 2
+
+    @classmethod
+    def from_arrays(cls, positions, radii, thickness=6.35e-3, materials=None, material=0, ids=None):
+        positions = np.asarray(positions, float).reshape(-1, 2)
+        materials = materials or [mat.HOMALITE_100]
+        ids = np.arange(positions.shape[0]) if ids is None else ids
+        return cls(positions, radii, thickness, material, list(materials), ids)
+
+    @classmethod
+    def from_csv(cls, path: str | Path, thickness: float = 6.35e-3, materials: dict[str, Material] | None = None,
+                 default_material: str = "homalite100") -> "Assembly":
+        """Read columns ``id,x_m,y_m,radius_m`` and optionally ``material`` (a name)."""
+        path = Path(path)
+        try:
+            rows = list(csv.DictReader(path.open(newline="")))
+        except OSError as exc:
+            raise ValueError(f"assembly CSV {str(path)!r} cannot be read: {exc.strerror}") from None
+        need = ("id", "x_m", "y_m", "radius_m")
+        if not rows or any(c not in rows[0] for c in need):
+            raise ValueError(f"assembly CSV {str(path)!r} needs the columns {','.join(need)} (optionally material)")
+        known = dict(mat.LIBRARY)
+        known.update(materials or {})
+        names: list[str] = []
+        index = []
+        pos, rad, ids = [], [], []
+        for line, row in enumerate(rows, start=2):
+            try:
+                ids.append(int(row["id"]))
+                pos.append((float(row["x_m"]), float(row["y_m"])))
+                rad.append(float(row["radius_m"]))
+            except (TypeError, ValueError):
+                raise ValueError(f"assembly CSV {str(path)!r}, line {line}: id must be an integer and "
+                                 "x_m, y_m, radius_m numbers in metres") from None
+            name = (row.get("material") or default_material).strip().lower()
+            if name not in known:
+                raise ValueError(f"assembly CSV line {line}: unknown material {name!r}; "
+                                 f"known: {', '.join(sorted(known))}")
+            if name not in names:
+                names.append(name)
+            index.append(names.index(name))
+        return cls(np.array(pos), np.array(rad), thickness, np.array(index), [known[n] for n in names], np.array(ids))
+
+    def to_csv(self, path: str | Path) -> None:
+        with Path(path).open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["id", "x_m", "y_m", "radius_m", "material"])
+            for k in range(self.n):
+                w.writerow([int(self.ids[k]), repr(float(self.positions[k, 0])), repr(float(self.positions[k, 1])),
+                            repr(float(self.radii[k])), self.materials[self.material[k]].name])

@@ -1,0 +1,110 @@
+"""Throughput benchmark of the engine, with the same problem in LAMMPS GRANULAR beside it.
+
+The problem: a hexagonal packing of Homalite disks (25.4 mm, the report's
+stiffness 6.4e6 N/m, normal dashpot 32 N s/m, tangential springs with history,
+Coulomb friction 0.5, rotation), compressed by 0.1 % of a diameter and shaken
+by random velocities (0.05 m/s) so contacts open, close and slide.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from granwave.assembly.core import Assembly
+from granwave.dem.contact import ContactLaw
+from granwave.dem.simulation import Simulation, set_threads
+from granwave.materials import HOMALITE_100
+
+DIAMETER = 25.4e-3
+KN = 6.4e6
+CN = 32.0
+MU = 0.5
+DT = 2e-6
+SPEED = 0.05
+
+
+def hex_problem(n_disks: int, seed: int = 1):
+    """Positions and initial velocities of a near-square hexagonal block of about ``n_disks`` disks."""
+    cols = max(2, int(np.sqrt(n_disks * np.sqrt(3) / 2)))
+    rows = int(np.ceil(n_disks / cols))
+    a = DIAMETER * 0.999
+    r, c = np.divmod(np.arange(rows * cols), cols)
+    pos = np.stack([(c + 0.5 * (r % 2)) * a, r * a * np.sqrt(3) / 2], axis=1)[:n_disks]
+    vel = np.random.default_rng(seed).uniform(-SPEED, SPEED, size=pos.shape)
+    return pos, vel
+
+
+def run_granwave(n_disks: int, steps: int, threads: int) -> dict:
+    set_threads(threads)
+    pos, vel = hex_problem(n_disks)
+    asm = Assembly.from_arrays(pos, DIAMETER / 2, materials=[HOMALITE_100])
+    law = ContactLaw(normal_stiffness=KN, tangential_stiffness_ratio=1.0, friction=MU, normal_damping=CN)
+    sim = Simulation(asm, law, dt=DT)
+    sim.set_velocity(asm.ids, vel)
+    sim.run(steps=20)                      # compile and warm up outside the timing
+    t0 = time.perf_counter()
+    sim.run(steps=steps)
+    wall = time.perf_counter() - t0
+    return {"code": "granwave", "threads": threads, "n_disks": n_disks, "steps": steps, "wall_s": wall,
+            "particle_steps_per_s": n_disks * steps / wall, "contacts": int((sim.contact_forces()[0] > 0).sum()),
+            "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def _preload_mpi():
+    lib = Path(sys.prefix) / "lib"
+    for name in ("libmpi.so.12", "libmpi.so", "libmpi.so.40"):
+        if (lib / name).exists():
+            ctypes.CDLL(str(lib / name), mode=ctypes.RTLD_GLOBAL)
+            return
+
+
+def run_lammps(n_disks: int, steps: int) -> dict:
+    """The same problem with ``pair_style gran/hooke/history`` on one MPI rank."""
+    _preload_mpi()
+    try:
+        from lammps import lammps
+    except ImportError as exc:  # pragma: no cover - optional peer
+        raise RuntimeError("the LAMMPS peer needs the bench extra: pip install 'granwave[bench]'") from exc
+    pos, vel = hex_problem(n_disks)
+    m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * 6.35e-3
+    gamma_n = CN / (m / 2)                  # LAMMPS damps with m_eff * gamma_n
+    lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+    lo = pos.min(axis=0) - 2 * DIAMETER
+    hi = pos.max(axis=0) + 2 * DIAMETER
+    for cmd in (
+        "units si", "dimension 2", "atom_style sphere", "boundary f f p", "comm_modify vel yes",
+        f"region box block {lo[0]} {hi[0]} {lo[1]} {hi[1]} -0.01 0.01", "create_box 1 box",
+    ):
+        lmp.command(cmd)
+    x3 = np.zeros((n_disks, 3))
+    x3[:, :2] = pos
+    v3 = np.zeros((n_disks, 3))
+    v3[:, :2] = vel
+    lmp.create_atoms(n_disks, list(range(1, n_disks + 1)), [1] * n_disks, x3.ravel().tolist(),
+                     v3.ravel().tolist())
+    for cmd in (
+        f"set group all diameter {DIAMETER}", f"set group all mass {m}",
+        f"pair_style gran/hooke/history {KN} {KN} {gamma_n} 0.0 {MU} 1", "pair_coeff * *",
+        f"neighbor {0.25 * DIAMETER / 2} bin", "neigh_modify delay 0 every 1 check yes",
+        "fix 1 all nve/sphere disc", "fix 2 all enforce2d", f"timestep {DT}", "run 20",
+    ):
+        lmp.command(cmd)
+    t0 = time.perf_counter()
+    lmp.command(f"run {steps}")
+    wall = time.perf_counter() - t0
+    lmp.close()
+    return {"code": "lammps", "version": "gran/hooke/history", "threads": 1, "n_disks": n_disks, "steps": steps,
+            "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall}
+
+
+def memory_per_million(n_disks: int = 1_000_000, steps: int = 5) -> dict:
+    """Peak resident memory of a run with ``n_disks`` disks (fresh process recommended)."""
+    res = run_granwave(n_disks, steps, threads=int(os.environ.get("GRANWAVE_THREADS", "1")))
+    return {"n_disks": n_disks, "peak_rss_MB": res["peak_rss_MB"]}

@@ -1,0 +1,505 @@
+"""Numba kernels of the distinct element engine (Paper B eqs. 1-8, Paper C eqs. 2.1-2.8).
+
+Pure functions over arrays. Disks are held in a spatially sorted internal order;
+contacts are a half neighbour list in CSR rows (partners j > i), evaluated in
+stripes so that threads never write the same disk and every disk sums its
+forces in an order fixed by the stripes: results do not depend on the number
+of threads.
+
+Sign conventions follow Paper B Fig. 1: ``n`` points from disk i (disk 1) to
+disk j (disk 2), ``t = (n_y, -n_x)``, so that the relative tangential velocity is
+eq. 2, ``v_t = (v_i - v_j).t - (w_i R_i + w_j R_j)``.  The force on disk j is
+``Fn n + Ft t`` and on disk i its negative; the torques are ``Ft R``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+LAW_LINEAR = 0
+LAW_HERTZ = 1
+
+# columns of the per-material-pair parameter table
+P_KN, P_KT, P_CN, P_CT, P_MU, P_COH, P_ESTAR, P_GSTAR = range(8)
+N_PAIR_PARAMS = 8
+PAD = 8  # per-thread accumulators a cache line apart (no false sharing)
+
+
+# ----------------------------------------------------------------- neighbour search
+@njit(cache=True, error_model="numpy")
+def bin_disks(pos, cell_size):
+    """Counting sort of disks into square cells; returns the grid and the cell lists."""
+    n = pos.shape[0]
+    xmin = pos[:, 0].min()
+    ymin = pos[:, 1].min()
+    ncx = int((pos[:, 0].max() - xmin) / cell_size) + 1
+    ncy = int((pos[:, 1].max() - ymin) / cell_size) + 1
+    cell_of = np.empty(n, np.int64)
+    count = np.zeros(ncx * ncy + 1, np.int64)
+    for i in range(n):
+        cx = int((pos[i, 0] - xmin) / cell_size)
+        cy = int((pos[i, 1] - ymin) / cell_size)
+        c = cy * ncx + cx
+        cell_of[i] = c
+        count[c + 1] += 1
+    for c in range(ncx * ncy):
+        count[c + 1] += count[c]
+    start = count.copy()
+    members = np.empty(n, np.int64)
+    fill = count[:-1].copy()
+    for i in range(n):
+        c = cell_of[i]
+        members[fill[c]] = i
+        fill[c] += 1
+    return xmin, ymin, ncx, ncy, cell_of, start, members
+
+
+@njit(cache=True, error_model="numpy")
+def _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start, members, out, write):
+    """Neighbours of disk i within ``skin`` (counted, or written to ``out``)."""
+    cx = int((pos[i, 0] - xmin) / cell_size)
+    cy = int((pos[i, 1] - ymin) / cell_size)
+    m = 0
+    for dy in range(-1, 2):
+        yy = cy + dy
+        if yy < 0 or yy >= ncy:
+            continue
+        for dx in range(-1, 2):
+            xx = cx + dx
+            if xx < 0 or xx >= ncx:
+                continue
+            c = yy * ncx + xx
+            for s in range(start[c], start[c + 1]):
+                j = members[s]
+                if j <= i:
+                    continue
+                ddx = pos[j, 0] - pos[i, 0]
+                ddy = pos[j, 1] - pos[i, 1]
+                reach = radius[i] + radius[j] + skin
+                if ddx * ddx + ddy * ddy < reach * reach:
+                    if write:
+                        out[m] = j
+                    m += 1
+    return m
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def build_pairs(pos, radius, skin, cell_size):
+    """Half neighbour list (partners j > i) of pairs closer than ``skin`` (gap), rows sorted by j."""
+    n = pos.shape[0]
+    xmin, ymin, ncx, ncy, cell_of, start, members = bin_disks(pos, cell_size)
+    counts = np.zeros(n + 1, np.int64)
+    dummy = np.empty(0, np.int32)
+    for i in prange(n):
+        counts[i + 1] = _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy,
+                                        start, members, dummy, False)
+    for i in range(n):
+        counts[i + 1] += counts[i]
+    cj = np.empty(counts[n], np.int32)
+    ci = np.empty(counts[n], np.int32)
+    for i in prange(n):
+        a = counts[i]
+        row = cj[a:counts[i + 1]]
+        _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start, members, row, True)
+        # insertion sort: rows are short and must be ordered for the history merge
+        for p in range(1, row.shape[0]):
+            v = row[p]
+            q = p - 1
+            while q >= 0 and row[q] > v:
+                row[q + 1] = row[q]
+                q -= 1
+            row[q + 1] = v
+        for p in range(a, counts[i + 1]):
+            ci[p] = i
+    return counts, ci, cj
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matched):
+    """Carry per-contact state (tangential spring, peaks) from the old list to the new one.
+
+    ``old_state``/``new_state`` are (M, k) arrays; ``matched[k_old]`` is set where the
+    old pair survives, so the caller can retire the others.
+    """
+    n = new_ptr.shape[0] - 1
+    for i in prange(n):
+        p = old_ptr[i]
+        pe = old_ptr[i + 1]
+        for q in range(new_ptr[i], new_ptr[i + 1]):
+            j = new_cj[q]
+            while p < pe and old_cj[p] < j:
+                p += 1
+            if p < pe and old_cj[p] == j:
+                for c in range(old_state.shape[1]):
+                    new_state[q, c] = old_state[p, c]
+                matched[p] = True
+                p += 1
+
+
+# ----------------------------------------------------------------- contact law
+@njit(cache=True, inline="always", error_model="numpy")
+def _normal_law(law, overlap, kn, estar, rstar):
+    """Elastic normal force, energy and the Hertz factor sqrt(R* overlap)."""
+    if law == LAW_LINEAR:
+        # Paper B eq. 5 integrated from first touch: F = Kn * overlap
+        return kn * overlap, 0.5 * kn * overlap * overlap, 1.0
+    s = np.sqrt(rstar * overlap)
+    f = 4.0 / 3.0 * estar * s * overlap
+    return f, 0.4 * f * overlap, s
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
+    """One contact: (Fn, Ft total, new tangential spring, damping loss, friction loss).
+
+    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8; no tension.
+    """
+    fel, _, tfac = _normal_law(law, ov, kn, estar, rstar)
+    if law == LAW_HERTZ:
+        kt = 8.0 * gstar * tfac  # Mindlin
+    fn = fel + cn * vn
+    if fn < 0.0:
+        fn = 0.0
+    ddamp = (fn - fel) * vn * dt
+    ftrial = ft_old + kt * vt * dt
+    fdamp = ct * vt
+    ftot = ftrial + fdamp
+    limit = mu * fn + coh
+    dfric = 0.0
+    if abs(ftot) > limit:
+        fs = limit if ftot > 0.0 else -limit
+        if kt > 0.0:
+            dfric = (ftrial * ftrial - fs * fs) / (2.0 * kt)
+        return fn, fs, fs, ddamp, dfric
+    return fn, ftot, ftrial, ddamp + fdamp * vt * dt, dfric
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def disk_forces(state, material, row_ptr, cj, stripe, pair_params, law, dt, ft_spring, peak, time_now, out):
+    """Contact force and torque on every disk from the half list (Paper B eqs. 1-8).
+
+    ``state`` packs per disk (x, y, vx, vy, omega, R) in one cache line; ``out``
+    receives (Fx, Fy, torque).  Rows (disk i, its partners j > i) are cut into
+    stripes of ``stripe`` disks, where ``stripe`` exceeds every j - i: a stripe
+    then writes only to itself and the next one, so even stripes run in
+    parallel, then odd ones, without races.  The order in which any disk's
+    forces are summed is fixed by the stripes, not by the threads, so results
+    do not depend on the thread count.  Returns the energy lost in this step to
+    local damping and to friction slip.
+    """
+    n = state.shape[0]
+    out[:] = 0.0
+    nstripe = (n + stripe - 1) // stripe
+    d_damp = np.zeros(nstripe)
+    d_fric = np.zeros(nstripe)
+    single = pair_params.shape[0] == 1
+    kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[0, 0]
+    for phase in range(2):
+        for h in prange((nstripe - phase + 1) // 2):
+            st = 2 * h + phase
+            acc_damp = 0.0
+            acc_fric = 0.0
+            for i in range(st * stripe, min(n, (st + 1) * stripe)):
+                xi = state[i, 0]
+                yi = state[i, 1]
+                vxi = state[i, 2]
+                vyi = state[i, 3]
+                ri = state[i, 5]
+                wri = state[i, 4] * ri
+                fxi = 0.0
+                fyi = 0.0
+                tqi = 0.0
+                for k in range(row_ptr[i], row_ptr[i + 1]):
+                    j = cj[k]
+                    dx = state[j, 0] - xi
+                    dy = state[j, 1] - yi
+                    rj = state[j, 5]
+                    rsum = ri + rj
+                    d2 = dx * dx + dy * dy
+                    if d2 >= rsum * rsum:
+                        # open contact: its tangential history restarts when it closes again
+                        ft_spring[k] = 0.0
+                        continue
+                    d = np.sqrt(d2)
+                    inv = 1.0 / d
+                    nx = dx * inv
+                    ny = dy * inv
+                    rvx = vxi - state[j, 2]
+                    rvy = vyi - state[j, 3]
+                    vn = rvx * nx + rvy * ny                                   # eq. 1
+                    vt = rvx * ny - rvy * nx - (wri + state[j, 4] * rj)        # eq. 2, t = (ny, -nx)
+                    if not single:
+                        kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+                    rstar = ri * rj / rsum if law == LAW_HERTZ else 0.0
+                    fn, ft, fs, dd, df = _contact(law, rsum - d, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar,
+                                                  gstar, dt, ft_spring[k])
+                    ft_spring[k] = fs
+                    acc_damp += dd
+                    acc_fric += df
+                    fx = fn * nx + ft * ny
+                    fy = fn * ny - ft * nx
+                    fxi -= fx
+                    fyi -= fy
+                    tqi += ft
+                    out[j, 0] += fx
+                    out[j, 1] += fy
+                    out[j, 2] += ft * rj
+                    if fn > peak[k, 0]:
+                        peak[k, 0] = fn
+                        peak[k, 1] = time_now
+                out[i, 0] += fxi
+                out[i, 1] += fyi
+                out[i, 2] += tqi * ri
+            d_damp[st] = acc_damp
+            d_fric[st] = acc_fric
+    return d_damp.sum(), d_fric.sum()
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_out, ft_out):
+    """Normal and total tangential force of chosen pairs at the last evaluation (for recorders).
+
+    Evaluates the law with a zero increment on the stored spring, which gives the
+    force of that evaluation exactly (the slip limit is re-applied the same way).
+    ``kidx`` is each pair's place in the contact list, -1 when it is not listed.
+    """
+    for q in prange(ci.shape[0]):
+        i = ci[q]
+        j = cj[q]
+        fn_out[q] = 0.0
+        ft_out[q] = 0.0
+        if kidx[q] < 0:
+            continue
+        dx = state[j, 0] - state[i, 0]
+        dy = state[j, 1] - state[i, 1]
+        ri = state[i, 5]
+        rj = state[j, 5]
+        rsum = ri + rj
+        d2 = dx * dx + dy * dy
+        if d2 >= rsum * rsum:
+            continue
+        d = np.sqrt(d2)
+        nx = dx / d
+        ny = dy / d
+        rvx = state[i, 2] - state[j, 2]
+        rvy = state[i, 3] - state[j, 3]
+        vn = rvx * nx + rvy * ny
+        vt = rvx * ny - rvy * nx - (state[i, 4] * ri + state[j, 4] * rj)
+        kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+        fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, kn, kt, cn, ct, mu, coh, estar, gstar,
+                                   0.0, ft_spring[kidx[q]])
+        fn_out[q] = fn
+        ft_out[q] = ft
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_disk, cand_wall,
+                pair_params, law, dt, ft_wall, wforce, wtorque, peak_wall, time_now, nchunk):
+    """Disk-wall contacts: rigid straight segments with the same contact law.
+
+    The wall plays disk j at rest with infinite radius.  Per candidate pair the
+    force on the disk is written to ``wforce`` and its torque to ``wtorque``.
+    """
+    m = cand_disk.shape[0]
+    d_damp = np.zeros(nchunk * PAD)
+    d_fric = np.zeros(nchunk * PAD)
+    size = (m + nchunk - 1) // nchunk
+    for c in prange(nchunk):
+        for k in range(c * size, min(m, (c + 1) * size)):
+            i = cand_disk[k]
+            w = cand_wall[k]
+            dx, dy = _to_wall(pos[i, 0], pos[i, 1], wall_a[w], wall_b[w])
+            d2 = dx * dx + dy * dy
+            wforce[k, 0] = 0.0
+            wforce[k, 1] = 0.0
+            wtorque[k] = 0.0
+            if d2 >= radius[i] * radius[i] or d2 == 0.0:
+                ft_wall[k] = 0.0
+                continue
+            d = np.sqrt(d2)
+            nx = dx / d
+            ny = dy / d
+            vn = vel[i, 0] * nx + vel[i, 1] * ny
+            vt = vel[i, 0] * ny - vel[i, 1] * nx - omega[i] * radius[i]
+            kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], wall_mat[w]]
+            fn, ft, fs, dd, df = _contact(law, radius[i] - d, vn, vt, radius[i], kn, kt, cn, ct, mu, coh, estar,
+                                          gstar, dt, ft_wall[k])
+            ft_wall[k] = fs
+            d_damp[c * PAD] += dd
+            d_fric[c * PAD] += df
+            wforce[k, 0] = -(fn * nx + ft * ny)
+            wforce[k, 1] = -(fn * ny - ft * nx)
+            wtorque[k] = ft * radius[i]
+            if fn > peak_wall[k, 0]:
+                peak_wall[k, 0] = fn
+                peak_wall[k, 1] = time_now
+    return d_damp.sum(), d_fric.sum()
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _to_wall(x, y, a, b):
+    """Vector from a disk centre to the nearest point of the wall segment a-b."""
+    ex = b[0] - a[0]
+    ey = b[1] - a[1]
+    s = ((x - a[0]) * ex + (y - a[1]) * ey) / (ex * ex + ey * ey)
+    s = min(1.0, max(0.0, s))
+    return a[0] + s * ex - x, a[1] + s * ey - y
+
+
+@njit(cache=True, error_model="numpy")
+def wall_candidates(pos, radius, wall_a, wall_b, skin):
+    """Disk-wall pairs whose gap is below ``skin``."""
+    n = pos.shape[0]
+    nw = wall_a.shape[0]
+    disks = []
+    walls = []
+    for w in range(nw):
+        for i in range(n):
+            dx, dy = _to_wall(pos[i, 0], pos[i, 1], wall_a[w], wall_b[w])
+            if np.sqrt(dx * dx + dy * dy) - radius[i] < skin:
+                disks.append(i)
+                walls.append(w)
+    return np.array(disks, np.int64), np.array(walls, np.int64)
+
+
+# ----------------------------------------------------------------- integrate
+@njit(cache=True, parallel=True, error_model="numpy")
+def advance(pos, vel, omega, theta, radius, inv_mass, inv_inertia, force, fwall, wall_force_disk,
+            wall_torque_disk, fext, cg, dt, kick, ref_pos, state, nchunk):
+    """Leapfrog step (Paper B eqs. 4 and 8): v += kick*dt*a, x += v*dt.
+
+    ``kick`` is 1 for a full step and 0.5 for the first (velocity-Verlet start).
+    The disk's force sums its contacts, walls, the external load ``fext`` and the
+    global damping ``-Cg v`` (torque ``-Cg R^2 w``, the dimensionally consistent
+    reading of eq. 8).  ``force`` holds (Fx, Fy, torque) of the contacts; the
+    new state is also packed into ``state``.  ``nchunk`` splits the disks among
+    threads.  Returns (max
+    squared displacement since ``ref_pos``, work of the external loads, energy
+    dissipated by global damping) over the step.
+    """
+    n = pos.shape[0]
+    dmax = np.zeros(nchunk * PAD)
+    work = np.zeros(nchunk * PAD)
+    dglob = np.zeros(nchunk * PAD)
+    size = (n + nchunk - 1) // nchunk
+    for c in prange(nchunk):
+        for i in range(c * size, min(n, (c + 1) * size)):
+            fx = force[i, 0] + fext[i, 0]
+            fy = force[i, 1] + fext[i, 1]
+            tq = force[i, 2]
+            if fwall:
+                fx += wall_force_disk[i, 0]
+                fy += wall_force_disk[i, 1]
+                tq += wall_torque_disk[i]
+            if cg > 0.0:
+                fx -= cg * vel[i, 0]
+                fy -= cg * vel[i, 1]
+                tq -= cg * radius[i] * radius[i] * omega[i]
+            vx = vel[i, 0] + kick * dt * fx * inv_mass[i]
+            vy = vel[i, 1] + kick * dt * fy * inv_mass[i]
+            w = omega[i] + kick * dt * tq * inv_inertia[i]
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            omega[i] = w
+            pos[i, 0] += vx * dt
+            pos[i, 1] += vy * dt
+            theta[i] += w * dt
+            state[i, 0] = pos[i, 0]
+            state[i, 1] = pos[i, 1]
+            state[i, 2] = vx
+            state[i, 3] = vy
+            state[i, 4] = w
+            work[c * PAD] += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
+            if cg > 0.0:
+                dglob[c * PAD] += cg * (vx * vx + vy * vy + radius[i] * radius[i] * w * w) * dt
+            ex = pos[i, 0] - ref_pos[i, 0]
+            ey = pos[i, 1] - ref_pos[i, 1]
+            e2 = ex * ex + ey * ey
+            if e2 > dmax[c * PAD]:
+                dmax[c * PAD] = e2
+    return dmax.max(), work.sum(), dglob.sum()
+
+
+@njit(cache=True, error_model="numpy")
+def scatter_wall(cand_disk, wforce, wtorque, out_force, out_torque):
+    """Sum the wall contact forces per disk (few pairs: serial)."""
+    out_force[:] = 0.0
+    out_torque[:] = 0.0
+    for k in range(cand_disk.shape[0]):
+        i = cand_disk[k]
+        out_force[i, 0] += wforce[k, 0]
+        out_force[i, 1] += wforce[k, 1]
+        out_torque[i] += wtorque[k]
+
+
+@njit(cache=True, error_model="numpy")
+def elastic_energy(law, pos, radius, material, row_ptr, cj, ft_spring, pair_params):
+    """Energy stored in the normal and tangential springs (each pair once)."""
+    e = 0.0
+    for i in range(pos.shape[0]):
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            j = cj[k]
+            rsum = radius[i] + radius[j]
+            ov = rsum - np.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+            if ov > 0.0:
+                e += _spring_energy(law, ov, radius[i] * radius[j] / rsum, pair_params[material[i], material[j]],
+                                    ft_spring[k])
+    return e
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _spring_energy(law, ov, rstar, prm, ft):
+    """Normal plus tangential spring energy of one contact."""
+    _, en, tfac = _normal_law(law, ov, prm[P_KN], prm[P_ESTAR], rstar)
+    kt = prm[P_KT] if law == LAW_LINEAR else 8.0 * prm[P_GSTAR] * tfac
+    if kt > 0.0:
+        en += ft * ft / (2.0 * kt)
+    return en
+
+
+@njit(cache=True, error_model="numpy")
+def wall_elastic_energy(law, pos, radius, material, wall_a, wall_b, wall_mat, cand_disk, cand_wall,
+                        ft_wall, pair_params):
+    e = 0.0
+    for k in range(cand_disk.shape[0]):
+        i = cand_disk[k]
+        w = cand_wall[k]
+        dx, dy = _to_wall(pos[i, 0], pos[i, 1], wall_a[w], wall_b[w])
+        ov = radius[i] - np.sqrt(dx * dx + dy * dy)
+        if ov > 0.0:
+            e += _spring_energy(law, ov, radius[i], pair_params[material[i], wall_mat[w]], ft_wall[k])
+    return e
+
+
+@njit(cache=True, error_model="numpy")
+def gershgorin_omega_max(pos, radius, inv_mass, inv_inertia, ci, cj, kn_eff, kt_eff):
+    """Upper bound of the highest angular frequency of the contact network.
+
+    Gershgorin's bound on M^-1/2 K M^-1/2 with the contact stiffness
+    K_c = kn a a^T + kt b b^T, a = (n, 0, -n, 0), b = (t, -R_i, -t, -R_j)
+    over the dofs (u_i, w_i, u_j, w_j).  Fixed disks (zero inverse mass) carry
+    no dof.
+    """
+    n = pos.shape[0]
+    rows = np.zeros(3 * n)
+    for k in range(ci.shape[0]):
+        i = ci[k]
+        j = cj[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        d = np.sqrt(dx * dx + dy * dy)
+        nx = dx / d
+        ny = dy / d
+        si = np.sqrt(inv_mass[i])
+        sj = np.sqrt(inv_mass[j])
+        ri = np.sqrt(inv_inertia[i]) * radius[i]
+        rj = np.sqrt(inv_inertia[j]) * radius[j]
+        a = np.array([nx * si, ny * si, 0.0, -nx * sj, -ny * sj, 0.0])
+        b = np.array([ny * si, -nx * si, -ri, -ny * sj, nx * sj, -rj])
+        sa = np.abs(a).sum()
+        sb = np.abs(b).sum()
+        dofs = (3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2)
+        for q in range(6):
+            rows[dofs[q]] += kn_eff[k] * abs(a[q]) * sa + kt_eff[k] * abs(b[q]) * sb
+    return np.sqrt(rows.max())

@@ -1,0 +1,594 @@
+"""The distinct element simulation: one object holding the state, with loads and recorders attached."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from granwave.assembly.core import Assembly
+from granwave.dem import kernels as K
+from granwave.dem.contact import ContactLaw
+from granwave.dem.loads import Loading
+from granwave.materials import get as get_material
+
+
+class UnstableTimeStep(ValueError):
+    """The requested time step exceeds the critical one."""
+
+
+def set_threads(n: int) -> None:
+    """Number of threads the kernels use (results do not depend on it)."""
+    if n < 1 or n > numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads = {n}: give 1..{numba.config.NUMBA_NUM_THREADS}")
+    numba.set_num_threads(n)
+
+
+@dataclass
+class ContactRecord:
+    """Histories of chosen contacts (user disk ids) and per-contact peaks of all contacts."""
+
+    pairs: np.ndarray                      # (C, 2) user ids, disk_a < disk_b
+    time: list = field(default_factory=list)
+    normal: list = field(default_factory=list)
+    tangential: list = field(default_factory=list)
+
+
+@dataclass
+class SimulationResult:
+    """Everything a run recorded, in the user's disk ids (SI units)."""
+
+    contact_pairs: np.ndarray
+    contact_time: np.ndarray
+    contact_normal: np.ndarray
+    contact_tangential: np.ndarray
+    peak_pairs: np.ndarray
+    peak_normal: np.ndarray
+    peak_time: np.ndarray
+    disk_ids: np.ndarray
+    disk_time: np.ndarray
+    disk_position: np.ndarray
+    disk_velocity: np.ndarray
+    disk_omega: np.ndarray
+    disk_rotation: np.ndarray
+    energy_time: np.ndarray
+    energy: dict[str, np.ndarray]
+    assembly: Assembly
+    parameters: dict
+
+    def history(self, disk_a: int, disk_b: int) -> np.ndarray:
+        """Normal force history of the contact between two disks (ids)."""
+        for k, (a, b) in enumerate(self.contact_pairs):
+            if {int(a), int(b)} == {disk_a, disk_b}:
+                return self.contact_normal[:, k]
+        raise KeyError(f"contact {disk_a}-{disk_b} was not recorded; pass it to record_contacts(pairs=...)")
+
+    def peak(self, disk_a: int, disk_b: int) -> tuple[float, float]:
+        """(peak normal force N, time of peak s) of a contact; (0, nan) if it never closed."""
+        for k, (a, b) in enumerate(self.peak_pairs):
+            if {int(a), int(b)} == {disk_a, disk_b}:
+                return float(self.peak_normal[k]), float(self.peak_time[k])
+        return 0.0, float("nan")
+
+
+class Simulation:
+    """Explicit DEM of a 2D disk assembly (Paper B; Paper C section 2).
+
+    >>> sim = Simulation(assembly, ContactLaw(normal_stiffness=6.4e6, normal_damping=32), loading, dt=2e-6)
+    >>> sim.record_contacts(stride=1); sim.run(duration=300e-6); result = sim.result()
+    """
+
+    def __init__(self, assembly: Assembly, contact: ContactLaw, loading: Loading | None = None,
+                 dt: float | None = None, skin: float | None = None, safety: float = 0.5):
+        self.assembly = assembly
+        self.contact = contact
+        self.loading = loading or Loading()
+        a = assembly
+        # spatial sort (cells of one diameter, row-major) for cache locality
+        cell = 2.0 * a.radii.max()
+        cxy = np.floor((a.positions - a.positions.min(axis=0)) / cell).astype(np.int64)
+        key = cxy[:, 1] * (cxy[:, 0].max() + 1) + cxy[:, 0]
+        self.order = np.argsort(key, kind="stable")           # internal -> user index
+        self.rank = np.empty_like(self.order)
+        self.rank[self.order] = np.arange(a.n)                  # user index -> internal
+        o = self.order
+        self.pos = np.ascontiguousarray(a.positions[o])
+        self.radius = np.ascontiguousarray(a.radii[o])
+        self.ids = a.ids[o]
+        materials = list(a.materials)
+        wall_mat = []
+        for w in self.loading.walls:
+            names = [m.name for m in materials]
+            if w.material not in names:
+                materials.append(get_material(w.material))
+                names.append(w.material)
+            wall_mat.append(names.index(w.material))
+        self.materials = materials
+        self.material = np.ascontiguousarray(a.material[o])
+        thick = np.array([a.thickness[a.material == m].min() if np.any(a.material == m) else a.thickness.min()
+                          for m in range(len(materials))])
+        self.pair_params = contact.pair_table(materials, thick)
+        self.law = contact.law_code
+        mass = a.masses()[o]
+        inertia = a.inertias()[o]
+        self.mass = mass
+        fixed = np.zeros(a.n, bool)
+        if self.loading.fixed:
+            fixed[self.rank[a.index_of(self.loading.fixed)]] = True
+        self.fixed = fixed
+        self.inv_mass = np.where(fixed, 0.0, 1.0 / mass)
+        self.inv_inertia = np.where(fixed, 0.0, 1.0 / inertia)
+        self.vel = np.zeros((a.n, 2))
+        self.omega = np.zeros(a.n)
+        self.theta = np.zeros(a.n)
+        self.time = 0.0
+        self.step_count = 0
+        # external loads: static part plus the pulses, rewritten each step
+        g = np.asarray(self.loading.gravity, float)
+        self.fext_static = np.where(fixed[:, None], 0.0, mass[:, None] * g[None, :])
+        for s in self.loading.static:
+            idx = self.rank[a.index_of(s.disks)]
+            self.fext_static[idx] += np.asarray(s.force, float)
+        self.pulse_idx = [self.rank[a.index_of(p.disks)] for p in self.loading.pulses]
+        self.fext = self.fext_static.copy()
+        # walls
+        nw = len(self.loading.walls)
+        self.wall_a = np.array([w.a for w in self.loading.walls], float).reshape(nw, 2)
+        self.wall_b = np.array([w.b for w in self.loading.walls], float).reshape(nw, 2)
+        self.wall_mat = np.array(wall_mat, np.int64)
+        self.skin = 0.25 * self.radius.min() if skin is None else float(skin)
+        if not self.skin > 0:
+            raise ValueError(f"skin = {skin!r} must be > 0 (m)")
+        self.cell_size = 2.0 * self.radius.max() + self.skin
+        self._empty_pairs()
+        self.retired: dict[tuple[int, int], np.ndarray] = {}
+        self._pack()
+        self._rebuild()
+        self.dissipated = {"local_damping": 0.0, "friction": 0.0, "global_damping": 0.0}
+        self.work_loads = 0.0
+        self.dt_critical = self.critical_time_step()
+        if dt is None:
+            dt = safety * self.dt_critical
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt = {dt!r} must be a positive time step in s")
+        if dt > self.dt_critical:
+            raise UnstableTimeStep(
+                f"dt = {dt:.4g} s is unstable: the critical time step of this assembly is "
+                f"{self.dt_critical:.4g} s (stiffest contact, lightest disk); use dt <= {self.dt_critical:.4g} s")
+        self.dt = float(dt)
+        self._first = True
+        self._contact_rec: ContactRecord | None = None
+        self._contact_stride = 0
+        self._disk_rec = None
+        self._energy_rec = None
+        self._evaluate(0.0)
+
+    # ------------------------------------------------------------- neighbour list
+    def _empty_pairs(self):
+        n = self.pos.shape[0]
+        self.row_ptr = np.zeros(n + 1, np.int64)
+        self.ci = np.zeros(0, np.int32)
+        self.cj = np.zeros(0, np.int32)
+        self.ft_spring = np.zeros(0)
+        self.peak = np.zeros((0, 2))
+
+    def _rebuild(self):
+        row_ptr, ci, cj = K.build_pairs(self.pos, self.radius, self.skin, self.cell_size)
+        m = ci.shape[0]
+        ft = np.zeros((m, 1))
+        peak = np.zeros((m, 2))
+        matched = np.zeros(self.ci.shape[0], np.bool_)
+        K.merge_history(self.row_ptr, self.cj, self.ft_spring.reshape(-1, 1), row_ptr, cj, ft, matched)
+        matched[:] = False
+        K.merge_history(self.row_ptr, self.cj, self.peak, row_ptr, cj, peak, matched)
+        if self.ci.size:
+            for k in np.nonzero(~matched & (self.peak[:, 0] > 0))[0]:
+                self._retire(self.ci[k], self.cj[k], self.peak[k])
+        self.row_ptr, self.ci, self.cj = row_ptr, ci, cj
+        self.ft_spring = ft.reshape(-1)
+        self.peak = peak
+        self.force = np.zeros((self.pos.shape[0], 3))
+        self.pair_keys = ci.astype(np.int64) * self.pos.shape[0] + cj
+        self.stripe = int((cj - ci).max()) + 1 if m else max(1, self.pos.shape[0])
+        self.ref_pos = self.pos.copy()
+        cand_d, cand_w = K.wall_candidates(self.pos, self.radius, self.wall_a, self.wall_b, self.skin)
+        old = getattr(self, "wall_state", None)
+        hist = np.zeros(cand_d.size)
+        wpeak = np.zeros((cand_d.size, 2))
+        if old is not None:
+            lookup = {(d, w): k for k, (d, w) in enumerate(zip(old[0], old[1]))}
+            for k, key in enumerate(zip(cand_d, cand_w)):
+                if key in lookup:
+                    hist[k] = self.ft_wall[lookup[key]]
+                    wpeak[k] = self.wall_peak[lookup[key]]
+        self.wall_state = (cand_d, cand_w)
+        self.ft_wall = hist
+        self.wall_peak = wpeak
+        self.wforce = np.zeros((cand_d.size, 2))
+        self.wtorque = np.zeros(cand_d.size)
+        self.wall_force_disk = np.zeros_like(self.pos)
+        self.wall_torque_disk = np.zeros(self.pos.shape[0])
+
+    def _retire(self, i, j, peak):
+        key = tuple(sorted((int(self.ids[i]), int(self.ids[j]))))
+        prev = self.retired.get(key)
+        if prev is None or peak[0] > prev[0]:
+            self.retired[key] = peak.copy()
+
+    # ------------------------------------------------------------- stability
+    def critical_time_step(self) -> float:
+        """Critical leapfrog step 2/omega_max * (sqrt(1+z^2) - z).
+
+        omega_max is Gershgorin's bound over the contacts within the skin, and at
+        least the stiffest contact on the lightest free disk; z is the largest
+        normal damping ratio.  Hertz stiffness is taken at the overlap the
+        largest load would make on one contact.
+        """
+        free = ~self.fixed
+        if not np.any(free):
+            return np.inf
+        p = self.pair_params
+        mi, mj = self.material[self.ci], self.material[self.cj]
+        kn_all = p[..., K.P_KN]
+        kt_all = p[..., K.P_KT]
+        if self.law == K.LAW_HERTZ:
+            fref = max([pl.max_force for pl in self.loading.pulses] + [np.abs(self.fext_static).sum(), 1e-12])
+            rmin = self.radius.min() / 2
+            estar = p[..., K.P_ESTAR]
+            dref = (3 * fref / (4 * estar * np.sqrt(rmin))) ** (2 / 3)
+            dref = np.maximum(dref, self.max_overlap())
+            kn_all = 2 * estar * np.sqrt(rmin * dref)
+            kt_all = 8 * p[..., K.P_GSTAR] * np.sqrt(rmin * dref)
+        m_min = self.mass[free].min()
+        omega = np.sqrt(max(2 * kn_all.max(), 6 * kt_all.max()) / m_min)
+        if self.ci.size:
+            omega = max(omega, K.gershgorin_omega_max(self.pos, self.radius, self.inv_mass, self.inv_inertia,
+                                                      self.ci, self.cj, kn_all[mi, mj], kt_all[mi, mj]))
+        if omega == 0:
+            return np.inf
+        zeta = (p[..., K.P_CN].max() * 2 / m_min) / (2 * omega)
+        return 2.0 / omega * (np.sqrt(1 + zeta ** 2) - zeta)
+
+    # ------------------------------------------------------------- stepping
+    def _apply_pulses(self, t):
+        if not self.loading.pulses:
+            return
+        self.fext[:] = self.fext_static
+        for pulse, idx in zip(self.loading.pulses, self.pulse_idx):
+            self.fext[idx] += pulse.amplitude(t) * np.asarray(pulse.direction)
+
+    def max_overlap(self) -> float:
+        if not self.ci.size:
+            return 0.0
+        d = self.pos[self.cj] - self.pos[self.ci]
+        ov = self.radius[self.ci] + self.radius[self.cj] - np.hypot(d[:, 0], d[:, 1])
+        return float(max(ov.max(), 0.0))
+
+    def _pack(self):
+        self.state = np.zeros((self.pos.shape[0], 8))
+        self.state[:, 0:2] = self.pos
+        self.state[:, 2:4] = self.vel
+        self.state[:, 4] = self.omega
+        self.state[:, 5] = self.radius
+
+    def set_velocity(self, disks, velocity, spin=None):
+        """Give disks (ids) an initial velocity (m/s, shape (2,) or (n, 2)) and spin (rad/s)."""
+        idx = self.rank[self.assembly.index_of(disks)]
+        self.vel[idx] = velocity
+        if spin is not None:
+            self.omega[idx] = spin
+        self._pack()
+        self._evaluate(0.0)
+
+    def contact_forces(self, pairs_internal=None):
+        """(Fn, Ft) of the listed pairs (internal index arrays ci, cj) at the last evaluation."""
+        ci, cj = (self.ci, self.cj) if pairs_internal is None else pairs_internal
+        keys = ci.astype(np.int64) * self.pos.shape[0] + cj
+        k = np.searchsorted(self.pair_keys, keys)
+        k = np.minimum(k, max(self.pair_keys.size - 1, 0))
+        kidx = np.where(self.pair_keys[k] == keys, k, -1) if self.pair_keys.size else np.full(keys.size, -1)
+        fn = np.zeros(ci.size)
+        ft = np.zeros(ci.size)
+        K.pair_forces(self.state, self.material, ci.astype(np.int64), cj.astype(np.int64), kidx, self.pair_params,
+                      self.law, self.ft_spring, fn, ft)
+        return fn, ft
+
+    def _evaluate(self, dt):
+        dd, df = K.disk_forces(self.state, self.material, self.row_ptr, self.cj, self.stripe, self.pair_params,
+                               self.law, dt, self.ft_spring, self.peak, self.time, self.force)
+        if self.wall_state[0].size:
+            wd, wf = K.wall_forces(self.pos, self.vel, self.omega, self.radius, self.material, self.wall_a,
+                                   self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1],
+                                   self.pair_params, self.law, dt, self.ft_wall, self.wforce, self.wtorque,
+                                   self.wall_peak, self.time, numba.get_num_threads())
+            K.scatter_wall(self.wall_state[0], self.wforce, self.wtorque, self.wall_force_disk,
+                           self.wall_torque_disk)
+            dd += wd
+            df += wf
+        self.dissipated["local_damping"] += dd
+        self.dissipated["friction"] += df
+
+    def step(self):
+        """Advance one time step."""
+        dt = self.dt
+        cg = self.contact.global_damping
+        dmax2, work, dglob = K.advance(self.pos, self.vel, self.omega, self.theta, self.radius, self.inv_mass,
+                                       self.inv_inertia, self.force, self.wall_state[0].size > 0,
+                                       self.wall_force_disk, self.wall_torque_disk, self.fext, cg, dt,
+                                       0.5 if self._first else 1.0, self.ref_pos, self.state,
+                                       numba.get_num_threads())
+        self._first = False
+        self.work_loads += work
+        self.dissipated["global_damping"] += dglob
+        self.step_count += 1
+        self.time = self.step_count * dt
+        if dmax2 > (0.5 * self.skin) ** 2:
+            self._rebuild()
+            if self.law == K.LAW_HERTZ:
+                self._check_running_dt()
+        self._apply_pulses(self.time)
+        self._evaluate(dt)
+        self._record()
+
+    def _check_running_dt(self):
+        crit = self.critical_time_step()
+        if self.dt > crit:
+            raise UnstableTimeStep(f"at t = {self.time:.4g} s the Hertz contacts have stiffened: dt = {self.dt:.4g} s "
+                                   f"now exceeds the critical step {crit:.4g} s; rerun with dt <= {crit:.4g} s")
+
+    def run(self, duration: float | None = None, steps: int | None = None, progress=None, every: int = 200):
+        """Run for ``duration`` seconds or ``steps`` steps; ``progress(done, total)`` is called every ``every`` steps."""
+        if (duration is None) == (steps is None):
+            raise ValueError("run: give exactly one of duration (s) or steps")
+        if steps is None:
+            if not (np.isfinite(duration) and duration > 0):
+                raise ValueError(f"run duration = {duration!r} must be a positive time in s")
+            steps = int(round(duration / self.dt))
+        for s in range(steps):
+            self.step()
+            if progress is not None and ((s + 1) % every == 0 or s + 1 == steps):
+                progress(s + 1, steps)
+        return self
+
+    def settle(self, damping_ratio: float = 1.0, tolerance: float = 1e-6, max_steps: int = 200000):
+        """Static equilibrium under the static loads and gravity before the pulse (e.g. a prestress).
+
+        Runs with critical global damping until the kinetic energy falls below
+        ``tolerance`` times the work done, then resets time, peaks and budgets so the
+        pulse starts from the prestressed state at t = 0.
+        """
+        m_mean = self.mass[~self.fixed].mean()
+        kn = self.pair_params[..., K.P_KN].max()
+        saved = self.contact.global_damping, self.loading.pulses
+        self.contact.global_damping = damping_ratio * 2 * np.sqrt(kn * m_mean)
+        self.loading.pulses = []
+        self.fext[:] = self.fext_static
+        converged = False
+        try:
+            for s in range(max_steps):
+                self.step()
+                if s % 50 == 49:
+                    ke = 0.5 * np.sum(self.mass[:, None] * self.vel ** 2)
+                    if ke <= tolerance * max(self.work_loads, 1e-300):
+                        converged = True
+                        break
+        finally:
+            self.contact.global_damping, self.loading.pulses = saved
+        if not converged:
+            raise RuntimeError(f"settle: no static equilibrium within {max_steps} steps; "
+                               "check the supports (a free body under load cannot settle) or raise max_steps")
+        self.vel[:] = 0.0
+        self.omega[:] = 0.0
+        self.time = 0.0
+        self.step_count = 0
+        self._first = True
+        self.peak[:] = 0.0
+        self.wall_peak[:] = 0.0
+        self.retired.clear()
+        self.prestress_energy = self.elastic_energy()
+        self.work_loads = 0.0
+        for k in self.dissipated:
+            self.dissipated[k] = 0.0
+        for rec in (self._contact_rec, self._disk_rec, self._energy_rec):
+            if rec is not None:
+                for v in rec.__dict__.values() if hasattr(rec, "__dict__") else rec.values():
+                    if isinstance(v, list):
+                        v.clear()
+        self._apply_pulses(0.0)
+        self._evaluate(0.0)
+        self._record()
+        return self
+
+    # ------------------------------------------------------------- recorders
+    def record_contacts(self, pairs=None, stride: int = 1):
+        """Record normal and tangential force histories every ``stride`` steps.
+
+        ``pairs``: a list of (disk_a, disk_b) ids, or None for every pair in contact
+        or within the skin at the start.
+        """
+        self._check_stride(stride)
+        if pairs is None:
+            internal = np.stack([self.ci, self.cj], axis=1).astype(np.int64)
+        else:
+            p = np.asarray(pairs, np.int64).reshape(-1, 2)
+            a = self.rank[self.assembly.index_of(p[:, 0])]
+            b = self.rank[self.assembly.index_of(p[:, 1])]
+            internal = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
+        self._rec_internal = (internal[:, 0].copy(), internal[:, 1].copy())
+        self._contact_rec = ContactRecord(pairs=np.sort(np.stack([self.ids[internal[:, 0]], self.ids[internal[:, 1]]], 1), axis=1))
+        self._contact_stride = stride
+        self._record(force=True, only="contacts")
+        return self
+
+    def record_disks(self, disks=None, stride: int = 1):
+        """Record position, velocity, spin and rotation of chosen disks (ids; None = all)."""
+        self._check_stride(stride)
+        idx = np.arange(self.pos.shape[0]) if disks is None else self.rank[self.assembly.index_of(disks)]
+        self._disk_rec = {"idx": idx, "stride": stride, "time": [], "pos": [], "vel": [], "omega": [], "theta": []}
+        self._record(force=True, only="disks")
+        return self
+
+    def record_energy(self, stride: int = 1):
+        """Record the energy budget: kinetic, elastic, work of loads, dissipation."""
+        self._check_stride(stride)
+        self._energy_rec = {"stride": stride, "time": [], "kinetic": [], "elastic": [], "work_of_loads": [],
+                            "local_damping": [], "friction": [], "global_damping": []}
+        self._record(force=True, only="energy")
+        return self
+
+    @staticmethod
+    def _check_stride(stride):
+        if int(stride) != stride or stride < 1:
+            raise ValueError(f"stride = {stride!r} must be a whole number of steps >= 1")
+
+    def full_step_velocities(self):
+        """Velocities at the force time: v_n = v_(n-1/2) + dt/2 a_n (for recorders and energy)."""
+        f = self.force[:, :2] + self.fext - self.contact.global_damping * self.vel
+        tq = self.force[:, 2] - self.contact.global_damping * self.radius ** 2 * self.omega
+        if self.wall_state[0].size:
+            f = f + self.wall_force_disk
+            tq = tq + self.wall_torque_disk
+        h = 0.0 if self._first else 0.5 * self.dt
+        return self.vel + h * f * self.inv_mass[:, None], self.omega + h * tq * self.inv_inertia
+
+    def elastic_energy(self) -> float:
+        e = K.elastic_energy(self.law, self.pos, self.radius, self.material, self.row_ptr, self.cj,
+                             self.ft_spring, self.pair_params)
+        if self.wall_state[0].size:
+            e += K.wall_elastic_energy(self.law, self.pos, self.radius, self.material, self.wall_a, self.wall_b,
+                                       self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall,
+                                       self.pair_params)
+        return e
+
+    def _record(self, force=False, only=None):
+        s = self.step_count
+        rec = self._contact_rec
+        if rec is not None and only in (None, "contacts") and (force or s % self._contact_stride == 0):
+            fn, ft = self.contact_forces(self._rec_internal)
+            rec.time.append(self.time)
+            rec.normal.append(fn)
+            rec.tangential.append(ft)
+        dr = self._disk_rec
+        er = self._energy_rec
+        need_disk = dr is not None and only in (None, "disks") and (force or s % dr["stride"] == 0)
+        need_energy = er is not None and only in (None, "energy") and (force or s % er["stride"] == 0)
+        if not (need_disk or need_energy):
+            return
+        v, w = self.full_step_velocities()
+        if need_disk:
+            i = dr["idx"]
+            dr["time"].append(self.time)
+            dr["pos"].append(self.pos[i].copy())
+            dr["vel"].append(v[i])
+            dr["omega"].append(w[i])
+            dr["theta"].append(self.theta[i].copy())
+        if need_energy:
+            inertia = np.where(self.fixed, 0.0, 0.5 * self.mass * self.radius ** 2)
+            ke = 0.5 * float(np.sum(np.where(self.fixed, 0.0, self.mass) * (v ** 2).sum(axis=1))
+                             + np.sum(inertia * w ** 2))
+            er["time"].append(self.time)
+            er["kinetic"].append(ke)
+            er["elastic"].append(self.elastic_energy())
+            er["work_of_loads"].append(self.work_loads)
+            for key in ("local_damping", "friction", "global_damping"):
+                er[key].append(self.dissipated[key])
+
+    # ------------------------------------------------------------- results and checkpoints
+    def peaks(self):
+        """Per-contact peak normal force and its time, for every pair that ever closed."""
+        table: dict[tuple[int, int], np.ndarray] = {k: v.copy() for k, v in self.retired.items()}
+        live = np.nonzero(self.peak[:, 0] > 0)[0]
+        for k in live:
+            key = tuple(sorted((int(self.ids[self.ci[k]]), int(self.ids[self.cj[k]]))))
+            if key not in table or self.peak[k, 0] > table[key][0]:
+                table[key] = self.peak[k].copy()
+        keys = sorted(table)
+        pairs = np.array(keys, np.int64).reshape(-1, 2)
+        vals = np.array([table[k] for k in keys]).reshape(-1, 2)
+        return pairs, vals
+
+    def result(self) -> SimulationResult:
+        rec = self._contact_rec
+        dr = self._disk_rec
+        er = self._energy_rec
+        pairs, vals = self.peaks()
+        nd = 0 if dr is None else dr["idx"].size
+        return SimulationResult(
+            contact_pairs=np.zeros((0, 2), np.int64) if rec is None else rec.pairs,
+            contact_time=np.array([] if rec is None else rec.time),
+            contact_normal=np.zeros((0, 0)) if rec is None else np.array(rec.normal).reshape(len(rec.time), -1),
+            contact_tangential=np.zeros((0, 0)) if rec is None else np.array(rec.tangential).reshape(len(rec.time), -1),
+            peak_pairs=pairs, peak_normal=vals[:, 0], peak_time=vals[:, 1],
+            disk_ids=np.zeros(0, np.int64) if dr is None else self.ids[dr["idx"]],
+            disk_time=np.array([] if dr is None else dr["time"]),
+            disk_position=np.zeros((0, nd, 2)) if dr is None else np.array(dr["pos"]).reshape(-1, nd, 2),
+            disk_velocity=np.zeros((0, nd, 2)) if dr is None else np.array(dr["vel"]).reshape(-1, nd, 2),
+            disk_omega=np.zeros((0, nd)) if dr is None else np.array(dr["omega"]).reshape(-1, nd),
+            disk_rotation=np.zeros((0, nd)) if dr is None else np.array(dr["theta"]).reshape(-1, nd),
+            energy_time=np.array([] if er is None else er["time"]),
+            energy={} if er is None else {k: np.array(v) for k, v in er.items() if k not in ("stride", "time")},
+            assembly=self.assembly,
+            parameters=self.parameters(),
+        )
+
+    def parameters(self) -> dict:
+        c = self.contact
+        return {
+            "dt_s": self.dt, "dt_critical_s": self.dt_critical, "steps": self.step_count, "time_s": self.time,
+            "contact_law": c.kind, "alpha": c.alpha,
+            "normal_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KN]),
+            "tangential_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KT]),
+            "friction": c.friction, "cohesion_N": c.cohesion, "normal_damping_N_s_per_m": c.normal_damping,
+            "tangential_damping_N_s_per_m": c.tangential_damping, "global_damping_N_s_per_m": c.global_damping,
+            "n_disks": int(self.pos.shape[0]), "materials": [m.name for m in self.materials],
+            "threads": numba.get_num_threads(),
+        }
+
+    _STATE = ("pos", "vel", "omega", "theta", "ft_spring", "peak", "ft_wall", "wall_peak", "fext")
+
+    def save_checkpoint(self, path) -> None:
+        """Write the whole state and the recorders so a run can resume after a crash."""
+        import pickle
+        import os
+        data = {k: getattr(self, k) for k in self._STATE}
+        data.update(time=self.time, step_count=self.step_count, first=self._first, retired=self.retired,
+                    dissipated=self.dissipated, work_loads=self.work_loads, row_ptr=self.row_ptr, ci=self.ci,
+                    cj=self.cj, wall_state=self.wall_state, contact_rec=self._contact_rec,
+                    disk_rec=self._disk_rec, energy_rec=self._energy_rec,
+                    contact_stride=self._contact_stride, rec_internal=getattr(self, "_rec_internal", None))
+        tmp = f"{path}.tmp"
+        with open(tmp, "wb") as fh:
+            pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+
+    def load_checkpoint(self, path) -> None:
+        """Restore a state written by :meth:`save_checkpoint` for the same scenario."""
+        import pickle
+        with open(path, "rb") as fh:
+            data = pickle.load(fh)
+        if data["pos"].shape != self.pos.shape:
+            raise ValueError(f"checkpoint {path}: it holds {data['pos'].shape[0]} disks, the scenario "
+                             f"{self.pos.shape[0]}; resume with the scenario that wrote it")
+        self.row_ptr, self.ci, self.cj = data["row_ptr"], data["ci"], data["cj"]
+        self.wall_state = data["wall_state"]
+        m = self.ci.size
+        self.pair_keys = self.ci.astype(np.int64) * self.pos.shape[0] + self.cj
+        self.stripe = int((self.cj - self.ci).max()) + 1 if m else max(1, self.pos.shape[0])
+        nwc = self.wall_state[0].size
+        self.wforce, self.wtorque = np.zeros((nwc, 2)), np.zeros(nwc)
+        for k in self._STATE:
+            setattr(self, k, data[k])
+        self.ref_pos = self.pos.copy()
+        self.time, self.step_count, self._first = data["time"], data["step_count"], data["first"]
+        self.retired, self.dissipated, self.work_loads = data["retired"], data["dissipated"], data["work_loads"]
+        self._contact_rec, self._disk_rec, self._energy_rec = data["contact_rec"], data["disk_rec"], data["energy_rec"]
+        self._contact_stride = data["contact_stride"]
+        if data["rec_internal"] is not None:
+            self._rec_internal = data["rec_internal"]
+        self._pack()
+        # forces at the restored state without a tangential increment (they were stored before the save)
+        saved_ft = self.ft_spring.copy()
+        saved_peak = self.peak.copy()
+        self._evaluate(0.0)
+        self.ft_spring[:], self.peak[:] = saved_ft, saved_peak

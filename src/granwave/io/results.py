@@ -1,0 +1,151 @@
+"""Writing a run's results: netCDF (xarray), summary.json, VTK for ParaView, a force plot."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+import granwave
+from granwave.dem.simulation import SimulationResult
+
+
+def to_dataset(res: SimulationResult) -> xr.Dataset:
+    """The result as an xarray Dataset with units and metadata (CF-style attributes)."""
+    a = res.assembly
+    ds = xr.Dataset(
+        coords={
+            "disk": ("disk", a.ids, {"long_name": "disk id from the assembly"}),
+            "contact": ("contact", np.arange(res.contact_pairs.shape[0]), {"long_name": "recorded contact"}),
+            "time": ("time", res.contact_time, {"units": "s", "long_name": "time of contact record"}),
+            "peak_contact": ("peak_contact", np.arange(res.peak_pairs.shape[0])),
+        },
+        attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
+               "conventions": "SI units; contact normal force >= 0 (compression)",
+               "parameters": json.dumps(res.parameters)},
+    )
+    ds["x"] = ("disk", a.positions[:, 0], {"units": "m", "long_name": "initial x of disk centre"})
+    ds["y"] = ("disk", a.positions[:, 1], {"units": "m", "long_name": "initial y of disk centre"})
+    ds["radius"] = ("disk", a.radii, {"units": "m"})
+    ds["thickness"] = ("disk", a.thickness, {"units": "m"})
+    ds["material"] = ("disk", np.array([a.materials[m].name for m in a.material]))
+    ds["disk_a"] = ("contact", res.contact_pairs[:, 0])
+    ds["disk_b"] = ("contact", res.contact_pairs[:, 1])
+    ds["normal_force"] = (("time", "contact"), res.contact_normal,
+                          {"units": "N", "long_name": "contact normal force"})
+    ds["tangential_force"] = (("time", "contact"), res.contact_tangential,
+                              {"units": "N", "long_name": "contact tangential force (along t = (n_y, -n_x))"})
+    ds["peak_disk_a"] = ("peak_contact", res.peak_pairs[:, 0])
+    ds["peak_disk_b"] = ("peak_contact", res.peak_pairs[:, 1])
+    ds["peak_normal_force"] = ("peak_contact", res.peak_normal, {"units": "N"})
+    ds["time_of_peak"] = ("peak_contact", res.peak_time, {"units": "s"})
+    if res.disk_time.size:
+        ds = ds.assign_coords(disk_time=("disk_time", res.disk_time, {"units": "s"}),
+                              recorded_disk=("recorded_disk", res.disk_ids))
+        ds["position"] = (("disk_time", "recorded_disk", "xy"), res.disk_position, {"units": "m"})
+        ds["velocity"] = (("disk_time", "recorded_disk", "xy"), res.disk_velocity, {"units": "m/s"})
+        ds["spin"] = (("disk_time", "recorded_disk"), res.disk_omega, {"units": "rad/s"})
+        ds["rotation"] = (("disk_time", "recorded_disk"), res.disk_rotation, {"units": "rad"})
+    if res.energy_time.size:
+        ds = ds.assign_coords(energy_time=("energy_time", res.energy_time, {"units": "s"}))
+        for k, v in res.energy.items():
+            ds[f"energy_{k}"] = ("energy_time", v, {"units": "J"})
+    return ds
+
+
+def _atomic_write(path: Path, writer):
+    tmp = path.with_name(path.name + ".tmp")
+    writer(tmp)
+    os.replace(tmp, path)
+
+
+def summary(res: SimulationResult) -> dict:
+    """Per-contact peaks and the run's parameters, for summary.json."""
+    contacts = [
+        {"disk_a": int(a), "disk_b": int(b), "peak_normal_force_N": float(f), "time_of_peak_s": float(t)}
+        for (a, b), f, t in zip(res.peak_pairs, res.peak_normal, res.peak_time)
+    ]
+    return {"granwave_version": granwave.__version__, "parameters": res.parameters, "contacts": contacts}
+
+
+def write_outputs(res: SimulationResult, out: str | Path, extra: dict | None = None, plot_pairs=None) -> dict:
+    """Write results.nc, summary.json, vtk/ and contact_forces.png into ``out``; returns their paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    ds = to_dataset(res)
+    paths["results"] = out / "results.nc"
+    _atomic_write(paths["results"], lambda p: ds.to_netcdf(p, engine="h5netcdf"))
+    summ = summary(res)
+    if extra:
+        summ.update(extra)
+    paths["summary"] = out / "summary.json"
+    _atomic_write(paths["summary"], lambda p: p.write_text(json.dumps(summ, indent=1)))
+    paths["vtk"] = write_vtk(res, out / "vtk")
+    paths["plot"] = out / "contact_forces.png"
+    plot_histories(res, paths["plot"], pairs=plot_pairs)
+    return paths
+
+
+def write_vtk(res: SimulationResult, folder: Path) -> Path:
+    """Disks as points (radius, velocity, spin) per recorded frame, and the contact network with peak forces."""
+    from pyevtk.hl import linesToVTK, pointsToVTK
+    from pyevtk.vtk import VtkGroup
+
+    folder.mkdir(parents=True, exist_ok=True)
+    a = res.assembly
+    group = VtkGroup(str(folder / "disks"))
+    radius_of = dict(zip(a.ids.tolist(), a.radii))
+    if res.disk_time.size:
+        rad = np.array([radius_of[int(i)] for i in res.disk_ids])
+        for f, t in enumerate(res.disk_time):
+            p = res.disk_position[f]
+            name = str(folder / f"disks_{f:05d}")
+            pointsToVTK(name, np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), np.zeros(p.shape[0]),
+                        data={"radius": rad, "vx": np.ascontiguousarray(res.disk_velocity[f, :, 0]),
+                              "vy": np.ascontiguousarray(res.disk_velocity[f, :, 1]),
+                              "spin": np.ascontiguousarray(res.disk_omega[f]), "id": res.disk_ids.astype(float)})
+            group.addFile(filepath=name + ".vtu", sim_time=float(t))
+    else:
+        name = str(folder / "disks_00000")
+        pointsToVTK(name, a.positions[:, 0].copy(), a.positions[:, 1].copy(), np.zeros(a.n),
+                    data={"radius": a.radii.copy(), "id": a.ids.astype(float)})
+        group.addFile(filepath=name + ".vtu", sim_time=0.0)
+    group.save()
+    if res.peak_pairs.shape[0]:
+        ia = a.index_of(res.peak_pairs[:, 0])
+        ib = a.index_of(res.peak_pairs[:, 1])
+        seg = np.empty((2 * ia.size, 2))
+        seg[0::2] = a.positions[ia]
+        seg[1::2] = a.positions[ib]
+        linesToVTK(str(folder / "contacts"), seg[:, 0].copy(), seg[:, 1].copy(), np.zeros(seg.shape[0]),
+                   cellData={"peak_normal_force": res.peak_normal.copy(), "time_of_peak": res.peak_time.copy()})
+    return folder
+
+
+def plot_histories(res: SimulationResult, path: Path, pairs=None, n_max: int = 8):
+    """Contact normal force vs time for the chosen pairs (default: the highest peaks)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if res.contact_time.size and res.contact_pairs.shape[0]:
+        if pairs is None:
+            order = np.argsort(-res.contact_normal.max(axis=0))[:n_max]
+        else:
+            want = {tuple(sorted(map(int, p))) for p in pairs}
+            order = [k for k, p in enumerate(res.contact_pairs) if tuple(sorted(map(int, p))) in want]
+        for k in order:
+            a, b = res.contact_pairs[k]
+            ax.plot(res.contact_time * 1e6, res.contact_normal[:, k], label=f"{a}-{b}")
+        ax.legend(fontsize=7, ncol=2, title="contact (disk ids)")
+    ax.set_xlabel("time (us)")
+    ax.set_ylabel("contact normal force (N)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

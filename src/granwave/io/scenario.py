@@ -1,0 +1,288 @@
+"""TOML scenario files, validated with pydantic; quantities with units read through pint.
+
+See docs/scenario.md for the format.  Every mistake is reported as one
+``ScenarioError`` naming the field and what to write instead.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from granwave import assembly as asm
+from granwave import materials as mat
+from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall
+from granwave.units import to_si
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be run, with the field and the fix."""
+
+
+def _q(dim):
+    return BeforeValidator(lambda v: to_si(v, dim) if v is not None else None)
+
+
+Length = Annotated[float, _q("m")]
+Time = Annotated[float, _q("s")]
+Force = Annotated[float, _q("N")]
+Stiffness = Annotated[float, _q("N/m")]
+Damping = Annotated[float, _q("N*s/m")]
+Pressure = Annotated[float, _q("Pa")]
+Density = Annotated[float, _q("kg/m**3")]
+Accel = Annotated[float, _q("m/s**2")]
+Speed = Annotated[float, _q("m/s")]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class MaterialSpec(Strict):
+    youngs_modulus: Pressure
+    poisson_ratio: float
+    density: Density
+    fringe_value: Annotated[float, _q("N/m")] | None = None
+
+
+class AssemblySpec(Strict):
+    kind: Literal["chain", "square", "hcp", "csv"] = "hcp"
+    rows: int = Field(8, ge=1)
+    cols: int = Field(9, ge=1)
+    n: int = Field(10, ge=2, description="disks in a chain")
+    diameter: Length = 25.4e-3
+    thickness: Length = 6.35e-3
+    material: str = "homalite100"
+    file: str | None = None
+
+    @model_validator(mode="after")
+    def _csv_needs_file(self):
+        if self.kind == "csv" and not self.file:
+            raise ValueError("assembly.kind = 'csv' needs assembly.file = 'disks.csv' (columns id,x_m,y_m,radius_m)")
+        return self
+
+
+class ContactSpec(Strict):
+    kind: Literal["linear", "hertz"] = "linear"
+    alpha: float = Field(0.27, ge=0)
+    normal_stiffness: Stiffness | None = None
+    tangential_stiffness_ratio: float = Field(1.0, ge=0)
+    friction: float | None = Field(0.5, ge=0)
+    cohesion: Force = 0.0
+    normal_damping: Damping = 0.0
+    tangential_damping: Damping = 0.0
+    global_damping: Damping = 0.0
+
+
+DiskRef = Union[int, str]
+
+
+class LoadSpec(Strict):
+    disks: list[DiskRef] = ["charge"]
+    peak: Force = 1000.0
+    duration: Time = 60e-6
+    rise: Time | None = None
+    start: Time = 0.0
+    shape: Literal["triangular", "half-sine", "table"] = "triangular"
+    direction: tuple[float, float] = (0.0, -1.0)
+    table: str | None = None
+
+
+class StaticLoadSpec(Strict):
+    disks: list[DiskRef]
+    force: tuple[Force, Force]
+
+
+class WallSpec(Strict):
+    a: tuple[Length, Length]
+    b: tuple[Length, Length]
+    material: str = "steel"
+
+
+class SupportSpec(Strict):
+    fixed: list[DiskRef] = []
+    gravity: tuple[Accel, Accel] = (0.0, 0.0)
+    frame: bool = Field(False, description="rigid walls on the sides and the bottom of the assembly")
+
+
+class RunSpec(Strict):
+    duration: Time = 300e-6
+    dt: Time | None = None
+    threads: int | None = Field(None, ge=1)
+    settle: bool = Field(False, description="reach static equilibrium under static loads first (prestress)")
+    checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: none)")
+
+
+class RecordSpec(Strict):
+    contacts: Literal["all"] | list[tuple[int, int]] = "all"
+    contact_stride: int = Field(1, ge=1)
+    disks: Literal["all", "none"] | list[int] = "all"
+    disk_stride: int = Field(10, ge=1)
+    energy_stride: int = Field(10, ge=1)
+
+
+class Scenario(Strict):
+    assembly: AssemblySpec = AssemblySpec()
+    materials: dict[str, MaterialSpec] = {}
+    contact: ContactSpec = ContactSpec()
+    load: list[LoadSpec] = []
+    static_load: list[StaticLoadSpec] = []
+    wall: list[WallSpec] = []
+    supports: SupportSpec = SupportSpec()
+    run: RunSpec = RunSpec()
+    record: RecordSpec = RecordSpec()
+
+
+def _format(err: ValidationError) -> str:
+    e = err.errors()[0]
+    where = ".".join(str(p) for p in e["loc"]) or "scenario"
+    msg = e["msg"].removeprefix("Value error, ")
+    extra = ""
+    if e["type"] == "extra_forbidden":
+        msg = "is not a known field"
+        extra = " (check the spelling; docs/scenario.md lists the fields)"
+    return f"scenario field {where}: {msg}{extra}"
+
+
+def load(path: str | Path) -> tuple[Scenario, Path]:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ScenarioError(f"scenario {str(path)!r} cannot be read: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario {str(path)!r} is not valid TOML: {exc}") from None
+    return parse(data), path.parent
+
+
+def parse(data: dict) -> Scenario:
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format(exc)) from None
+
+
+def _materials(sc: Scenario) -> dict[str, mat.Material]:
+    known = dict(mat.LIBRARY)
+    for name, m in sc.materials.items():
+        try:
+            known[name.lower()] = mat.Material(name.lower(), m.youngs_modulus, m.poisson_ratio, m.density,
+                                               m.fringe_value, source="scenario file")
+        except ValueError as exc:
+            raise ScenarioError(f"scenario field materials.{name}: {exc}") from None
+    return known
+
+
+def build_assembly(sc: Scenario, base: Path = Path(".")) -> asm.Assembly:
+    a = sc.assembly
+    known = _materials(sc)
+    if a.material.lower() not in known:
+        raise ScenarioError(f"scenario field assembly.material: unknown material {a.material!r}; "
+                            f"known: {', '.join(sorted(known))}")
+    m = known[a.material.lower()]
+    try:
+        if a.kind == "chain":
+            return asm.chain(a.n, a.diameter, a.thickness, m)
+        if a.kind == "square":
+            return asm.square(a.rows, a.cols, a.diameter, a.thickness, m)
+        if a.kind == "hcp":
+            return asm.hcp(a.rows, a.cols, a.diameter, a.thickness, m)
+        return asm.Assembly.from_csv(base / a.file, a.thickness, known, a.material.lower())
+    except ValueError as exc:
+        raise ScenarioError(f"scenario field assembly: {exc}") from None
+
+
+def _disk_ids(refs, assembly: asm.Assembly, field: str) -> list[int]:
+    out = []
+    for r in refs:
+        if isinstance(r, str):
+            if r not in assembly.tags:
+                raise ScenarioError(f"scenario field {field}: unknown tag {r!r}; give disk ids or one of "
+                                    f"{sorted(assembly.tags) or 'no tags for this assembly'}")
+            out.extend(assembly.tags[r])
+        else:
+            out.append(int(r))
+    try:
+        assembly.index_of(out)
+    except ValueError as exc:
+        raise ScenarioError(f"scenario field {field}: {exc}") from None
+    return out
+
+
+def frame_walls(assembly: asm.Assembly, material: str = "steel") -> list[Wall]:
+    """Rigid side and bottom walls touching the assembly's outer disks."""
+    p, r = assembly.positions, assembly.radii
+    x0, x1 = (p[:, 0] - r).min(), (p[:, 0] + r).max()
+    y0, y1 = (p[:, 1] - r).min(), (p[:, 1] + r).max()
+    h = y1 - y0
+    return [Wall((x0, y0), (x1, y0), material), Wall((x0, y0), (x0, y1 + h), material),
+            Wall((x1, y0), (x1, y1 + h), material)]
+
+
+def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
+    assembly = build_assembly(sc, base)
+    c = sc.contact
+    try:
+        law = ContactLaw(kind=c.kind, alpha=c.alpha, normal_stiffness=c.normal_stiffness,
+                         tangential_stiffness_ratio=c.tangential_stiffness_ratio, friction=c.friction,
+                         cohesion=c.cohesion, normal_damping=c.normal_damping,
+                         tangential_damping=c.tangential_damping, global_damping=c.global_damping)
+    except ValueError as exc:
+        raise ScenarioError(f"scenario field {exc}") from None
+    pulses = []
+    for k, ld in enumerate(sc.load):
+        disks = _disk_ids(ld.disks, assembly, f"load.{k}.disks")
+        try:
+            kw = dict(direction=ld.direction, start=ld.start, rise=ld.rise)
+            if ld.shape == "table":
+                if not ld.table:
+                    raise ValueError("shape = 'table' needs table = 'pulse.csv' (columns time_s,force_N)")
+                pulses.append(Pulse.from_csv(base / ld.table, disks, **kw))
+            else:
+                pulses.append(Pulse(disks, ld.peak, ld.duration, shape=ld.shape, **kw))
+        except ValueError as exc:
+            raise ScenarioError(f"scenario field load.{k}: {exc}") from None
+    static = [StaticLoad(_disk_ids(s.disks, assembly, f"static_load.{k}.disks"), s.force)
+              for k, s in enumerate(sc.static_load)]
+    try:
+        walls = [Wall(w.a, w.b, w.material) for w in sc.wall]
+    except ValueError as exc:
+        raise ScenarioError(f"scenario field wall: {exc}") from None
+    if sc.supports.frame:
+        walls += frame_walls(assembly)
+    for w in walls:
+        if w.material not in _materials(sc):
+            raise ScenarioError(f"scenario field wall.material: unknown material {w.material!r}")
+    loading = Loading(pulses=pulses, static=static, walls=walls, gravity=sc.supports.gravity,
+                      fixed=_disk_ids(sc.supports.fixed, assembly, "supports.fixed"))
+    if sc.run.threads:
+        from granwave.dem import set_threads
+        try:
+            set_threads(sc.run.threads)
+        except ValueError as exc:
+            raise ScenarioError(f"scenario field run.threads: {exc}") from None
+    try:
+        sim = Simulation(assembly, law, loading, dt=sc.run.dt)
+    except ValueError as exc:
+        field = "run.dt" if "dt" in str(exc) else "scenario"
+        raise ScenarioError(f"scenario field {field}: {exc}") from None
+    return sim
+
+
+def attach_recorders(sim: Simulation, sc: Scenario) -> None:
+    r = sc.record
+    try:
+        sim.record_contacts(None if r.contacts == "all" else r.contacts, stride=r.contact_stride)
+        if r.disks != "none":
+            sim.record_disks(None if r.disks == "all" else r.disks, stride=r.disk_stride)
+        sim.record_energy(stride=r.energy_stride)
+    except ValueError as exc:
+        raise ScenarioError(f"scenario field record: {exc}") from None
+
+
+def n_steps(sim: Simulation, sc: Scenario) -> int:
+    return int(np.ceil(sc.run.duration / sim.dt - 1e-9))

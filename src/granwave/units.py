@@ -1,0 +1,47 @@
+"""Units at the edges: quantities users write ("25.4 mm", "60 us", "4.8 GPa") to SI floats."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import pint
+
+
+@lru_cache(maxsize=1)
+def registry() -> pint.UnitRegistry:
+    ureg = pint.UnitRegistry()
+    ureg.define("us = microsecond")
+    return ureg
+
+
+def to_si(value, dimension: str, field: str | None = None) -> float:
+    """Convert a number (already SI) or a string with units to an SI float of the given dimension.
+
+    ``dimension`` is a pint unit whose dimensionality the value must have, e.g.
+    "m", "s", "N", "Pa", "N/m", "N*s/m", "kg/m**3", "m/s**2" or "" for a pure number.
+    """
+    ureg = registry()
+    pre = f"{field}: " if field else ""
+    if isinstance(value, bool):
+        raise ValueError(f"{pre}expected a quantity in {dimension or 'no unit'}, got {value!r}")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if not isinstance(value, str):
+        raise ValueError(f"{pre}expected a number or a string such as '25.4 mm', got {value!r}")
+    try:
+        q = ureg.Quantity(value)
+    except Exception:
+        raise ValueError(f"{pre}cannot read {value!r} as a quantity; write e.g. '25.4 mm' or '60 us'") from None
+    target = ureg.Quantity(1, dimension) if dimension else ureg.Quantity(1)
+    if not isinstance(q, pint.Quantity):
+        return float(q)
+    if q.dimensionality != target.dimensionality:
+        raise ValueError(f"{pre}{value!r} has units of {q.units:~}, but this field takes {dimension or 'no unit'}")
+    return float(q.to_base_units().magnitude) if dimension else float(q.to("").magnitude)
+
+
+def from_si(value: float, unit: str) -> float:
+    """An SI value expressed in ``unit``."""
+    ureg = registry()
+    base = ureg.Quantity(1, unit).to_base_units()
+    return float(value / base.magnitude)
