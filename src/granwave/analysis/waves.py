@@ -12,13 +12,27 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float = 0.1) -> float:
-    """First time the force reaches ``fraction`` of its own peak, linearly interpolated; nan if never loaded."""
+def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float | None = None) -> float:
+    """Arrival of the pulse at a contact; nan if it never loads.
+
+    ``fraction = None`` (default): the time of the peak, refined by a parabola
+    through the three samples around it -- the peak of a dispersing pulse
+    travels at the chain's long-wave speed.  A fraction in (0, 1]: the first
+    time the force reaches that fraction of its own peak (the leading front,
+    which runs ahead as the pulse spreads), linearly interpolated.
+    """
     t = np.asarray(t, float)
     f = np.asarray(force, float)
     peak = f.max(initial=0.0)
     if not peak > 0:
         return float("nan")
+    if fraction is None:
+        k = int(np.argmax(f))
+        if 0 < k < f.size - 1:
+            den = f[k - 1] - 2 * f[k] + f[k + 1]
+            if den < 0:
+                return float(t[k] + 0.5 * (f[k - 1] - f[k + 1]) / den * (t[k + 1] - t[k]))
+        return float(t[k])
     level = fraction * peak
     k = int(np.argmax(f >= level))
     if k == 0:
@@ -34,7 +48,7 @@ def pulse_duration(t: np.ndarray, force: np.ndarray, fraction: float = 0.05) -> 
     if not peak > 0:
         return float("nan")
     rise = arrival_time(t, f, fraction)
-    rev = arrival_time(-t[::-1], f[::-1], fraction)
+    rev = arrival_time(-t[::-1], f[::-1], fraction)  # the last fall, seen backwards in time
     return float(-rev - rise)
 
 

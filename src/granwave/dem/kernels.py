@@ -218,8 +218,14 @@ def disk_forces(state, material, row_ptr, cj, stripe, pair_params, law, dt, ft_s
                     rsum = ri + rj
                     d2 = dx * dx + dy * dy
                     if d2 >= rsum * rsum:
-                        # open contact: its tangential history restarts when it closes again
-                        ft_spring[k] = 0.0
+                        # open contact: its tangential history restarts when it closes again; the
+                        # energy the released linear tangential spring held is lost (counted as friction)
+                        if ft_spring[k] != 0.0:
+                            if not single:
+                                kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+                            if law == LAW_LINEAR and kt > 0.0:
+                                acc_fric += ft_spring[k] * ft_spring[k] / (2.0 * kt)
+                            ft_spring[k] = 0.0
                         continue
                     d = np.sqrt(d2)
                     inv = 1.0 / d
@@ -315,7 +321,11 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             wforce[k, 1] = 0.0
             wtorque[k] = 0.0
             if d2 >= radius[i] * radius[i] or d2 == 0.0:
-                ft_wall[k] = 0.0
+                if ft_wall[k] != 0.0:
+                    kt = pair_params[material[i], wall_mat[w], P_KT]
+                    if law == LAW_LINEAR and kt > 0.0:
+                        d_fric[c * PAD] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
+                    ft_wall[k] = 0.0
                 continue
             d = np.sqrt(d2)
             nx = dx / d

@@ -313,6 +313,7 @@ class Simulation:
         """Advance one time step."""
         dt = self.dt
         cg = self.contact.global_damping
+        fext_prev = [self.fext[idx] for idx in self.pulse_idx]   # fancy indexing copies
         dmax2, work, dglob = K.advance(self.pos, self.vel, self.omega, self.theta, self.radius, self.inv_mass,
                                        self.inv_inertia, self.force, self.wall_state[0].size > 0,
                                        self.wall_force_disk, self.wall_torque_disk, self.fext, cg, dt,
@@ -328,6 +329,9 @@ class Simulation:
             if self.law == K.LAW_HERTZ:
                 self._check_running_dt()
         self._apply_pulses(self.time)
+        # trapezoidal work of the pulses: the kernel took F_n . v_(n+1/2) dt, add half the change
+        for idx, prev in zip(self.pulse_idx, fext_prev):
+            self.work_loads += 0.5 * dt * float(np.sum((self.fext[idx] - prev) * self.vel[idx]))
         self._evaluate(dt)
         self._record()
 

@@ -1,0 +1,102 @@
+"""The command line: `granwave run` writes its outputs, and bad scenarios get one clear message."""
+
+import json
+
+import xarray as xr
+from typer.testing import CliRunner
+
+from granwave.cli.main import app
+
+runner = CliRunner()
+
+SMALL = """
+[assembly]
+kind = "hcp"
+rows = 4
+cols = 5
+[contact]
+normal_stiffness = "6.4e6 N/m"
+normal_damping = "32 N*s/m"
+[[load]]
+disks = ["charge"]
+peak = "500 N"
+duration = "60 us"
+[supports]
+frame = true
+[run]
+duration = "100 us"
+dt = "2 us"
+checkpoint_every = 20
+"""
+
+
+def test_run_writes_results_summary_vtk_and_plot(tmp_path):
+    sc = tmp_path / "s.toml"
+    sc.write_text(SMALL)
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["run", str(sc), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    summ = json.loads((out / "summary.json").read_text())
+    c = summ["contacts"][0]
+    assert set(c) == {"disk_a", "disk_b", "peak_normal_force_N", "time_of_peak_s"}
+    assert summ["parameters"]["dt_s"] == 2e-6
+    best = max(x["peak_normal_force_N"] for x in summ["contacts"])
+    assert 0 < best < 500.0 * 1.5
+    ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
+    assert ds.normal_force.attrs["units"] == "N"
+    assert ds.normal_force.shape[0] == 51
+    assert float(ds.normal_force.max()) == best
+    assert (out / "vtk" / "disks.pvd").exists() and (out / "contact_forces.png").stat().st_size > 1000
+    # resume from the last checkpoint gives the same summary
+    r2 = runner.invoke(app, ["run", str(sc), "--out", str(out), "--resume"])
+    assert r2.exit_code == 0, r2.output
+    assert json.loads((out / "summary.json").read_text())["contacts"] == summ["contacts"]
+
+
+def bad(tmp_path, text):
+    sc = tmp_path / "bad.toml"
+    sc.write_text(text)
+    r = runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2
+    assert "Traceback" not in r.output
+    return " ".join(r.output.split())
+
+
+def test_typo_is_named(tmp_path):
+    out = bad(tmp_path, SMALL.replace("normal_damping", "normal_dampng"))
+    assert "contact.normal_dampng" in out and "not a known field" in out
+
+
+def test_wrong_units_are_named(tmp_path):
+    out = bad(tmp_path, SMALL.replace('"32 N*s/m"', '"32 N"'))
+    assert "contact.normal_damping" in out and "N*s/m" in out
+
+
+def test_unstable_dt_is_refused_with_critical_value(tmp_path):
+    out = bad(tmp_path, SMALL.replace('dt = "2 us"', 'dt = "100 us"'))
+    assert "run.dt" in out and "critical time step" in out
+
+
+def test_unknown_tag(tmp_path):
+    out = bad(tmp_path, SMALL.replace('disks = ["charge"]', 'disks = ["charj"]'))
+    assert "load.0.disks" in out and "charj" in out
+
+
+def test_readme_tour_runs():
+    """The README's Python tour is real code: run it as written."""
+    from pathlib import Path
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    code = text.split("```python", 1)[1].split("```", 1)[0]
+    env = {}
+    exec(code, env)
+    peak, when = env["res"].peak(5, 16)
+    assert peak > 100.0 and 0 < when < 400e-6
+    assert 0 < env["waves"].arrival_time(env["res"].contact_time, env["f"]) < 400e-6
+
+
+def test_demo_runs_and_reports(tmp_path):
+    r = runner.invoke(app, ["demo", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    summ = json.loads((tmp_path / "summary.json").read_text())
+    speed = summ["demo"]["wave_speed_m_per_s"]
+    assert 800 < speed < 1300
