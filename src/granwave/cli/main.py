@@ -136,5 +136,68 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
         json_out.write_text(json.dumps(summary, indent=1))
 
 
+@app.command()
+def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help="folder for reproduce.json/.md"),
+              only: Optional[list[str]] = typer.Option(None, "--only", help="ids or id prefixes to compute"),
+              figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures")):
+    """Compute every figure the report states and set it beside the measured value."""
+    from granwave.analysis import reproduce as rp
+
+    prog, update = _progress("reproduce")
+    try:
+        with prog:
+            rows = rp.run(only, progress=update)
+    except ValueError as exc:
+        _fail(str(exc))
+    figs = []
+    if figures:
+        from granwave.continuum.paper_a import plot_figures
+        figs = plot_figures(out / "figures")
+    paths = rp.write(rows, out, figs)
+    table = Table(title="report vs granwave")
+    for col in ("id", "measured", "computed", "status"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(r.id, rp._fmt(r.measured), rp._fmt(r.computed), r.status)
+    console.print(table)
+    n = sum(r.status == "computed" for r in rows)
+    console.print(f"{n} of {len(rows)} figures computed; wrote {paths['json']} and {paths['report']}")
+
+
+@app.command()
+def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | periodic-exponential"),
+        v_a: float = typer.Option(0.8, help="average volume fraction (eq. 14)"),
+        l: str = typer.Option("0.1 in", help="characteristic length (eq. 14)"),
+        v_b: float = typer.Option(0.75, help="surface volume fraction (eq. 15)"),
+        b: str = typer.Option("0.72 1/in", help="consolidation rate B (eq. 15)"),
+        a0: str = typer.Option("1e4 in/s^2", help="initial acceleration amplitude"),
+        depth: str = typer.Option("2 in", help="depth of the profile"),
+        points: int = typer.Option(2000, help="depth points"),
+        out: Path = typer.Option(Path("granwave-dbt"), "--out")):
+    """Wave speed and amplitude vs depth in a distributed body (Paper A), with the report's constitutive sets."""
+    import numpy as np
+    from granwave.continuum import dbt as D
+    from granwave.continuum import paper_a
+    from granwave.units import to_si
+
+    try:
+        if kind not in paper_a.CONSTITUTIVE:
+            raise ValueError(f"--kind {kind!r}: use one of {', '.join(paper_a.CONSTITUTIVE)}")
+        L, B, A0, X = to_si(l, "m", "--l"), to_si(b, "1/m", "--b"), to_si(a0, "m/s**2", "--a0"), \
+            to_si(depth, "m", "--depth")
+        d = paper_a.distribution(kind, v_a=v_a, l=L, v_b=v_b, b=B)
+        c = paper_a.constitutive(kind)
+        x = np.linspace(X / points, X, points)
+        avg, local = D.average_speed(c, d, x), D.fast_speed(c, d, x)
+        xa, amp = D.amplitude_rk4(c, d, A0, X, points)
+    except ValueError as exc:
+        _fail(str(exc))
+    out.mkdir(parents=True, exist_ok=True)
+    np.savetxt(out / "profile.csv", np.column_stack([x, local, avg, amp[1:]]), delimiter=",",
+               header="depth_m,local_speed_m_per_s,average_speed_m_per_s,amplitude_m_per_s2", comments="")
+    console.print(f"{d.name}: average speed at {depth} = {avg[-1]:.1f} m/s, amplitude a/a0 = "
+                  f"{amp[-1] / A0:.3f}; wrote {out / 'profile.csv'}")
+
+
 def main():  # pragma: no cover
     app()
