@@ -34,9 +34,14 @@ def reference_values() -> list[dict]:
 
 
 # (id prefix, function computing that pillar's figures)
+GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "inclusion.",
+            "homalite.dynamic_stiffness")
+
+
 def _handlers():
+    from granwave.analysis import granular
     from granwave.continuum import paper_a
-    return [("dbt.", paper_a.reproduce)]
+    return [(("dbt.",), paper_a.reproduce), (GRANULAR, granular.reproduce)]
 
 
 PENDING = {
@@ -63,13 +68,20 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
         values = [v for v in values if any(v["id"] == o or v["id"].startswith(o) for o in only)]
     computed: dict[str, dict] = {}
     handlers = [(pre, fn) for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
+    extras = {}
     for k, (_, fn) in enumerate(handlers):
-        computed.update(fn())
+        got = fn(progress=progress) if fn.__code__.co_varnames[:1] == ("progress",) else fn()
+        extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
+        computed.update(got)
         if progress:
             progress(k + 1, len(handlers))
+    run.extras = extras     # what the figures need (calibration, branch grid), kept beside the rows
     rows = []
     for v in values:
         c = computed.get(v["id"])
+        if c is not None and c.get("computed") is None:
+            rows.append(Row(v["id"], v["what"], v["measured"], None, v["unit"], None, "not_reproduced", c["reason"]))
+            continue
         if c is None:
             reason = next((r for p, r in PENDING.items() if v["id"].startswith(p)),
                           "no computation for this figure yet")

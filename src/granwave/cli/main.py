@@ -151,8 +151,12 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
         _fail(str(exc))
     figs = []
     if figures:
+        from granwave.analysis.granular import figures as granular_figures
         from granwave.continuum.paper_a import plot_figures
-        figs = plot_figures(out / "figures")
+        if "_figures" in rp.run.extras:
+            figs += granular_figures(rp.run.extras, out / "figures")
+        if any(r.id.startswith("dbt.") for r in rows):
+            figs += plot_figures(out / "figures")
     paths = rp.write(rows, out, figs)
     table = Table(title="report vs granwave")
     for col in ("id", "measured", "computed", "status"):

@@ -241,14 +241,29 @@ class Simulation:
             kn_all = 2 * estar * np.sqrt(rmin * dref)
             kt_all = 8 * p[..., K.P_GSTAR] * np.sqrt(rmin * dref)
         m_min = self.mass[free].min()
-        omega = np.sqrt(max(2 * kn_all.max(), 6 * kt_all.max()) / m_min)
+        used = self._pair_mask()
+        omega = np.sqrt(max(2 * kn_all[used].max(), 6 * kt_all[used].max()) / m_min)
         if self.ci.size:
             omega = max(omega, K.gershgorin_omega_max(self.pos, self.radius, self.inv_mass, self.inv_inertia,
                                                       self.ci, self.cj, kn_all[mi, mj], kt_all[mi, mj]))
         if omega == 0:
             return np.inf
-        zeta = (p[..., K.P_CN].max() * 2 / m_min) / (2 * omega)
-        return 2.0 / omega * (np.sqrt(1 + zeta ** 2) - zeta)
+        zeta = (p[..., K.P_CN][used].max() * 2 / m_min) / (2 * omega)
+        dt = 2.0 / omega * (np.sqrt(1 + zeta ** 2) - zeta)
+        cg = self.contact.global_damping
+        if cg > 0:
+            # explicit global damping on the spin, dw = -2 Cg dt / m w, is stable for Cg dt < m
+            dt = min(dt, m_min / cg)
+        return dt
+
+    def _pair_mask(self) -> np.ndarray:
+        """Material pairs that can meet: disk materials among themselves and with the walls' materials."""
+        n = len(self.materials)
+        disk = np.zeros(n, bool)
+        disk[np.unique(self.material)] = True
+        wall = np.zeros(n, bool)
+        wall[np.unique(self.wall_mat)] = True
+        return (disk[:, None] & disk[None, :]) | (disk[:, None] & wall[None, :]) | (wall[:, None] & disk[None, :])
 
     # ------------------------------------------------------------- stepping
     def _apply_pulses(self, t):
@@ -363,9 +378,11 @@ class Simulation:
         pulse starts from the prestressed state at t = 0.
         """
         m_mean = self.mass[~self.fixed].mean()
-        kn = self.pair_params[..., K.P_KN].max()
+        kn = self.pair_params[..., K.P_KN][self._pair_mask()].max()
         saved = self.contact.global_damping, self.loading.pulses
-        self.contact.global_damping = damping_ratio * 2 * np.sqrt(kn * m_mean)
+        # critical damping of one contact, kept within the explicit limit Cg dt < m / 2
+        self.contact.global_damping = min(damping_ratio * 2 * np.sqrt(kn * m_mean),
+                                          0.5 * self.mass[~self.fixed].min() / self.dt)
         self.loading.pulses = []
         self.fext[:] = self.fext_static
         converged = False

@@ -15,6 +15,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from granwave import assembly as asm
 from granwave import materials as mat
+from granwave.assembly.supports import frame_walls
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall
 from granwave.units import to_si
 
@@ -211,16 +212,6 @@ def _disk_ids(refs, assembly: asm.Assembly, field: str) -> list[int]:
     except ValueError as exc:
         raise ScenarioError(f"scenario field {field}: {exc}") from None
     return out
-
-
-def frame_walls(assembly: asm.Assembly, material: str = "steel") -> list[Wall]:
-    """Rigid side and bottom walls touching the assembly's outer disks."""
-    p, r = assembly.positions, assembly.radii
-    x0, x1 = (p[:, 0] - r).min(), (p[:, 0] + r).max()
-    y0, y1 = (p[:, 1] - r).min(), (p[:, 1] + r).max()
-    h = y1 - y0
-    return [Wall((x0, y0), (x1, y0), material), Wall((x0, y0), (x0, y1 + h), material),
-            Wall((x1, y0), (x1, y1 + h), material)]
 
 
 def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:

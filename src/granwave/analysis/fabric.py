@@ -1,0 +1,59 @@
+"""Fabric of an assembly (Papers B, D, F): contacts, branch vectors, branch angles, the fabric tensor."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from granwave.assembly.core import Assembly
+
+
+def touching_pairs(a: Assembly, tol: float = 1e-6) -> np.ndarray:
+    """Index pairs (i < j) of disks whose gap is below ``tol`` times the sum of radii."""
+    tree = cKDTree(a.positions)
+    pairs = np.array(sorted(tree.query_pairs(2 * a.radii.max() * (1 + tol))), dtype=np.int64).reshape(-1, 2)
+    if not pairs.size:
+        return pairs
+    d = np.hypot(*(a.positions[pairs[:, 1]] - a.positions[pairs[:, 0]]).T)
+    return pairs[d <= (a.radii[pairs[:, 0]] + a.radii[pairs[:, 1]]) * (1 + tol)]
+
+
+def coordination(a: Assembly, tol: float = 1e-6) -> np.ndarray:
+    """Number of contacts of each disk."""
+    p = touching_pairs(a, tol)
+    return np.bincount(p.ravel(), minlength=a.n)
+
+
+def branch_vectors(a: Assembly, pairs: np.ndarray | None = None) -> np.ndarray:
+    """Unit branch vectors between the mass centres of contacting disks (Paper F, Fig. 1)."""
+    p = touching_pairs(a) if pairs is None else np.asarray(pairs)
+    v = a.positions[p[:, 1]] - a.positions[p[:, 0]]
+    return v / np.hypot(v[:, 0], v[:, 1])[:, None]
+
+
+def fabric_tensor(vectors: np.ndarray) -> np.ndarray:
+    """F_ij = (1/M) sum_n l_i^(n) l_j^(n) (Paper F, eq. 1); each contact counted once, so the sign of l is moot."""
+    v = np.asarray(vectors, float).reshape(-1, 2)
+    if not v.size:
+        raise ValueError("fabric_tensor: no branch vectors (the assembly has no contacts)")
+    return v.T @ v / v.shape[0]
+
+
+def branch_angle(p_in, p_mid, p_out) -> float:
+    """Branch angle (degrees) at disk ``p_mid`` between the incoming and outgoing branch vectors; 0 = straight on."""
+    u = np.asarray(p_mid, float) - np.asarray(p_in, float)
+    w = np.asarray(p_out, float) - np.asarray(p_mid, float)
+    c = np.dot(u, w) / (np.hypot(*u) * np.hypot(*w))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def contact_angles(a: Assembly, disk: int, entry: int) -> dict[int, float]:
+    """Branch angle from the contact with ``entry`` to each other contact of ``disk`` (ids), degrees."""
+    k, e = a.index_of([disk, entry])
+    out = {}
+    for i, j in touching_pairs(a):
+        other = j if i == k else (i if j == k else None)
+        if other is None or other == e:
+            continue
+        out[int(a.ids[other])] = branch_angle(a.positions[e], a.positions[k], a.positions[other])
+    return out

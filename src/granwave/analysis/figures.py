@@ -1,0 +1,75 @@
+"""The report's figures from any result: peak loads drawn on the assembly, branch-angle curves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from granwave.dem.simulation import SimulationResult
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, label_above: float = 0.1,
+                      title: str = "") -> Path:
+    """Normalized peak contact loads drawn on the assembly (Paper B Figs. 4-5, Paper C Figs. 7-11, Paper E Fig. 12).
+
+    Each contact is a bar between the disk centres, its width and colour the peak
+    load over the input; bars above ``label_above`` carry their value.
+    """
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle
+
+    plt = _plt()
+    a = res.assembly
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for (x, y), r, m in zip(a.positions, a.radii, a.material):
+        ax.add_patch(Circle((x, y), r, fill=False, lw=0.6, color="0.3" if a.materials[m].name != "steel" else "k"))
+    if res.peak_pairs.shape[0]:
+        ia, ib = a.index_of(res.peak_pairs[:, 0]), a.index_of(res.peak_pairs[:, 1])
+        segs = np.stack([a.positions[ia], a.positions[ib]], axis=1)
+        val = res.peak_normal / input_peak
+        lc = LineCollection(segs, linewidths=0.5 + 6 * val / max(val.max(), 1e-12), cmap="inferno_r")
+        lc.set_array(val)
+        ax.add_collection(lc)
+        fig.colorbar(lc, ax=ax, shrink=0.7, label="peak contact load / input")
+        for s, v in zip(segs, val):
+            if v >= label_above:
+                mid = s.mean(axis=0)
+                ax.text(mid[0], mid[1], f"{v:.2f}", fontsize=5, ha="center", va="center", color="tab:blue")
+    pad = a.radii.max()
+    ax.set_xlim(a.positions[:, 0].min() - pad, a.positions[:, 0].max() + pad)
+    ax.set_ylim(a.positions[:, 1].min() - pad, a.positions[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def branch_curves(grid: dict, path: Path) -> Path:
+    """Transfer ratio P2/P1 and contact duration vs branch angle theta2 for each theta1 (Paper F Figs. 11-12)."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.6))
+    for t1 in sorted({k[0] for k in grid}):
+        t2 = sorted(k[1] for k in grid if k[0] == t1)
+        ax[0].plot(t2, [grid[(t1, t)]["P2/P1"] for t in t2], "o-", label=f"theta1 = {t1}")
+        ax[1].plot(t2, [grid[(t1, t)]["duration_2"] * 1e6 for t in t2], "o-", label=f"theta1 = {t1}")
+    ax[0].set_ylabel("load transfer ratio P2/P1")
+    ax[1].set_ylabel("contact-load duration on branch 2 (us)")
+    for x in ax:
+        x.set_xlabel("branch angle theta2 (degrees)")
+        x.grid(alpha=0.3)
+    ax[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
