@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 import xarray as xr
 from typer.testing import CliRunner
 
@@ -62,24 +64,15 @@ def bad(tmp_path, text):
     return " ".join(r.output.split())
 
 
-def test_typo_is_named(tmp_path):
-    out = bad(tmp_path, SMALL.replace("normal_damping", "normal_dampng"))
-    assert "contact.normal_dampng" in out and "not a known field" in out
-
-
-def test_wrong_units_are_named(tmp_path):
-    out = bad(tmp_path, SMALL.replace('"32 N*s/m"', '"32 N"'))
-    assert "contact.normal_damping" in out and "N*s/m" in out
-
-
-def test_unstable_dt_is_refused_with_critical_value(tmp_path):
-    out = bad(tmp_path, SMALL.replace('dt = "2 us"', 'dt = "100 us"'))
-    assert "run.dt" in out and "critical time step" in out
-
-
-def test_unknown_tag(tmp_path):
-    out = bad(tmp_path, SMALL.replace('disks = ["charge"]', 'disks = ["charj"]'))
-    assert "load.0.disks" in out and "charj" in out
+@pytest.mark.parametrize("old, new, words", [
+    ("normal_damping", "normal_dampng", ["contact.normal_dampng", "not a known field"]),
+    ('"32 N*s/m"', '"32 N"', ["contact.normal_damping", "N*s/m"]),
+    ('dt = "2 us"', 'dt = "100 us"', ["run.dt", "critical time step"]),
+    ('disks = ["charge"]', 'disks = ["charj"]', ["load.0.disks", "charj"]),
+])
+def test_bad_scenarios_name_the_field(tmp_path, old, new, words):
+    out = bad(tmp_path, SMALL.replace(old, new))
+    assert all(w in out for w in words), out
 
 
 def test_readme_tour_runs():
