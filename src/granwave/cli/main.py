@@ -203,5 +203,98 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
                   f"{amp[-1] / A0:.3f}; wrote {out / 'profile.csv'}")
 
 
+@app.command()
+def render(result: Path = typer.Argument(..., help="a run's folder or its results.nc"),
+           out: Path = typer.Option(Path("granwave-frames"), "--out"),
+           frames: int = typer.Option(20, help="frames (the report's camera took 20)"),
+           px_per_m: float = typer.Option(4000.0, help="pixels per metre"),
+           field: str = typer.Option("dark", help="dark or light field circular polariscope"),
+           white: bool = typer.Option(False, help="white light instead of monochromatic")):
+    """Synthetic high-speed camera: the run's isochromatics as PNG frames and an animation."""
+    from granwave.io.results import load
+    from granwave.photoelastic import camera
+
+    try:
+        res = load(result)
+        if field not in ("dark", "light"):
+            raise ValueError(f"--field {field!r}: use dark or light")
+        fr = camera.frames(res, camera.cranz_schardin_times(res, frames), px_per_m)
+    except ValueError as exc:
+        _fail(str(exc))
+    paths = camera.save_sequence(fr, out, field, white)
+    console.print(f"{len(fr)} frames of {fr[0].fringe_order.shape[1]} x {fr[0].fringe_order.shape[0]} px; "
+                  f"wrote {out}/frame_01.png .. and {paths[-1].name}")
+
+
+@app.command("fit-contact")
+def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,z_m,N around one contact"),
+                    radius: str = typer.Option("12.7 mm", help="radius of both disks"),
+                    thickness: str = typer.Option("6.35 mm"),
+                    material: str = typer.Option("homalite100"),
+                    geometry: bool = typer.Option(False, help="also fit the contact's position and orientation")):
+    """Shukla-Nigam over-determined fit of fringe data to the contact's normal and tangential loads."""
+    import numpy as np
+    from granwave.materials import get
+    from granwave.photoelastic import contact, fit
+    from granwave.units import to_si
+
+    try:
+        m = get(material)
+        if m.fringe_value is None:
+            raise ValueError(f"--material {material!r} has no fringe value")
+        try:
+            d = np.genfromtxt(data, delimiter=",", names=True)
+            x, z, n = d["x_m"], d["z_m"], d["N"]
+        except (OSError, ValueError, KeyError) as exc:
+            raise ValueError(f"{data}: cannot read a CSV with columns x_m,z_m,N ({exc})") from None
+        r, h = to_si(radius, "m", "--radius"), to_si(thickness, "m", "--thickness")
+        dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
+        f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
+    except ValueError as exc:
+        _fail(str(exc))
+    console.print(f"b = {f.b * 1e3:.4g} mm, beta = {f.beta:.4g}; normal load {f.normal_load:.4g} +- "
+                  f"{f.normal_load_std:.2g} N, tangential {f.tangential_load:.4g} +- {f.tangential_load_std:.2g} N "
+                  f"({f.n_points} points, rms residual {f.residual_rms:.3g} fringes)")
+
+
+@app.command("fit-image")
+def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of one disk"),
+                  centre: str = typer.Option(..., help="disk centre in pixels, 'col,row'"),
+                  radius_px: float = typer.Option(..., help="disk radius in pixels"),
+                  contacts: str = typer.Option(..., help="contact points in pixels, 'c1,r1;c2,r2;...'"),
+                  diameter: str = typer.Option("25.4 mm", help="real disk diameter (sets the scale)"),
+                  thickness: str = typer.Option("6.35 mm"),
+                  material: str = typer.Option("homalite100"),
+                  field: str = typer.Option("dark")):
+    """Contact forces of a disk from its fringe image, with force and moment balance enforced."""
+    import numpy as np
+    from matplotlib import image as mpimg
+    from granwave.materials import get
+    from granwave.photoelastic import inversion
+    from granwave.units import to_si
+
+    try:
+        try:
+            img = mpimg.imread(image)
+        except (OSError, ValueError, SyntaxError) as exc:
+            raise ValueError(f"{image}: cannot read the image ({exc})") from None
+        img = img.astype(float) / (255.0 if img.dtype == np.uint8 else 1.0)
+        c = tuple(float(v) for v in centre.split(","))
+        pts = [tuple(float(v) for v in p.split(",")) for p in contacts.split(";") if p.strip()]
+        ang = inversion.contact_angles_from_points(c, radius_px, pts)
+        m = get(material)
+        ppm = 2 * radius_px / to_si(diameter, "m", "--diameter")
+        f = inversion.fit_disk(inversion.DiskImage(img, c, radius_px, ang), ppm, to_si(thickness, "m", "--thickness"),
+                               m.fringe_value, m.youngs_modulus, m.poisson_ratio, field)
+    except ValueError as exc:
+        _fail(str(exc))
+    table = Table(title=f"contact forces (rms residual {f.residual_rms:.3g}, {f.pixels} px, {f.seconds:.2f} s)")
+    for col in ("contact", "angle (deg)", "normal (N)", "tangential (N)"):
+        table.add_column(col)
+    for k in range(len(f.normal)):
+        table.add_row(str(k + 1), f"{np.degrees(f.angles[k]):.1f}", f"{f.normal[k]:.4g}", f"{f.tangential[k]:.4g}")
+    console.print(table)
+
+
 def main():  # pragma: no cover
     app()

@@ -56,6 +56,7 @@ class SimulationResult:
     energy: dict[str, np.ndarray]
     assembly: Assembly
     parameters: dict
+    loading: Loading | None = None
 
     def history(self, disk_a: int, disk_b: int) -> np.ndarray:
         """Normal force history of the contact between two disks (ids)."""
@@ -551,6 +552,7 @@ class Simulation:
             energy={} if er is None else {k: np.array(v) for k, v in er.items() if k not in ("stride", "time")},
             assembly=self.assembly,
             parameters=self.parameters(),
+            loading=self.loading,
         )
 
     def parameters(self) -> dict:

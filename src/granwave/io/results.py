@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,12 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
         },
         attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
                "conventions": "SI units; contact normal force >= 0 (compression)",
-               "parameters": json.dumps(res.parameters)},
+               "parameters": json.dumps(res.parameters),
+               "materials": json.dumps([asdict(m) for m in a.materials]),
+               "pulses": json.dumps([] if res.loading is None else [
+                   {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(pl).items()
+                    if k != "table"} | {"table": None if pl.table is None else [list(map(float, c)) for c in pl.table]}
+                   for pl in res.loading.pulses])},
     )
     ds["x"] = ("disk", a.positions[:, 0], {"units": "m", "long_name": "initial x of disk centre"})
     ds["y"] = ("disk", a.positions[:, 1], {"units": "m", "long_name": "initial y of disk centre"})
@@ -54,6 +60,45 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
         for k, v in res.energy.items():
             ds[f"energy_{k}"] = ("energy_time", v, {"units": "J"})
     return ds
+
+
+def load(path: str | Path) -> SimulationResult:
+    """A result back from its results.nc (for rendering, analysis, figures)."""
+    from granwave.assembly.core import Assembly
+    from granwave.dem.loads import Loading, Pulse
+    from granwave.materials import Material
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "results.nc"
+    try:
+        ds = xr.load_dataset(path, engine="h5netcdf")
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not a granwave results file ({exc})") from None
+    mats = [Material(**m) for m in json.loads(ds.attrs["materials"])]
+    names = [m.name for m in mats]
+    a = Assembly(np.stack([ds.x.values, ds.y.values], 1), ds.radius.values, ds.thickness.values,
+                 np.array([names.index(str(n)) for n in ds.material.values]), mats, ds.disk.values)
+    pulses = []
+    for pl in json.loads(ds.attrs["pulses"]):
+        table = pl.pop("table")
+        pulses.append(Pulse(**pl, table=None if table is None else tuple(np.array(c) for c in table)))
+    has_disk = "position" in ds
+    has_energy = "energy_time" in ds.coords
+    return SimulationResult(
+        contact_pairs=np.stack([ds.disk_a.values, ds.disk_b.values], 1), contact_time=ds.time.values,
+        contact_normal=ds.normal_force.values, contact_tangential=ds.tangential_force.values,
+        peak_pairs=np.stack([ds.peak_disk_a.values, ds.peak_disk_b.values], 1),
+        peak_normal=ds.peak_normal_force.values, peak_time=ds.time_of_peak.values,
+        disk_ids=ds.recorded_disk.values if has_disk else np.zeros(0, np.int64),
+        disk_time=ds.disk_time.values if has_disk else np.zeros(0),
+        disk_position=ds.position.values if has_disk else np.zeros((0, 0, 2)),
+        disk_velocity=ds.velocity.values if has_disk else np.zeros((0, 0, 2)),
+        disk_omega=ds.spin.values if has_disk else np.zeros((0, 0)),
+        disk_rotation=ds.rotation.values if has_disk else np.zeros((0, 0)),
+        energy_time=ds.energy_time.values if has_energy else np.zeros(0),
+        energy={k.removeprefix("energy_"): ds[k].values for k in ds.data_vars if k.startswith("energy_")},
+        assembly=a, parameters=json.loads(ds.attrs["parameters"]), loading=Loading(pulses=pulses))
 
 
 def _atomic_write(path: Path, writer):

@@ -1,0 +1,147 @@
+"""A synthetic high-speed camera: a DEM result seen through a circular polariscope.
+
+Each frame shows the isochromatics the report's 20-frame Cranz-Schardin camera
+would have recorded: for every disk, the whole-disk field of its instantaneous
+contact forces (and the charge on the loaded disk).  Like the report's analysis,
+this is the quasi-static field of the forces of that instant: the disks'
+inertia is left out.  Wall contacts are not recorded by the engine and are not drawn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from granwave.dem.simulation import SimulationResult
+from granwave.photoelastic import disk as pdisk
+from granwave.photoelastic import kernels, optics
+
+
+@dataclass
+class Frame:
+    time: float
+    fringe_order: np.ndarray          # (rows, cols), nan outside the disks
+    extent: tuple[float, float, float, float]
+
+
+def disk_forces_at(res: SimulationResult, t: float):
+    """Per disk (in assembly order): boundary points and force vectors at time t (CSR arrays)."""
+    a = res.assembly
+    n = a.n
+    if res.disk_time.size and res.disk_ids.size == n:
+        f = int(np.argmin(np.abs(res.disk_time - t)))
+        order = a.index_of(res.disk_ids)
+        centres = np.empty((n, 2))
+        centres[order] = res.disk_position[f]
+    else:
+        centres = a.positions.copy()
+    k = int(np.argmin(np.abs(res.contact_time - t)))
+    per_disk = [[] for _ in range(n)]
+    ia = a.index_of(res.contact_pairs[:, 0]) if res.contact_pairs.size else np.zeros(0, int)
+    ib = a.index_of(res.contact_pairs[:, 1]) if res.contact_pairs.size else np.zeros(0, int)
+    for c in range(res.contact_pairs.shape[0]):
+        fn = res.contact_normal[k, c]
+        if fn <= 0:
+            continue
+        i, j = ia[c], ib[c]
+        d = centres[j] - centres[i]
+        nvec = d / np.hypot(*d)
+        tvec = np.array([nvec[1], -nvec[0]])
+        force_on_j = fn * nvec + res.contact_tangential[k, c] * tvec
+        per_disk[i].append((centres[i] + a.radii[i] * nvec, -force_on_j))
+        per_disk[j].append((centres[j] - a.radii[j] * nvec, force_on_j))
+    if res.loading is not None:
+        for pulse in res.loading.pulses:
+            amp = pulse.amplitude(res.contact_time[k])
+            u = np.asarray(pulse.direction)
+            for i in a.index_of(pulse.disks):
+                per_disk[i].append((centres[i] - a.radii[i] * u, amp * u))
+    ptr = np.zeros(n + 1, np.int64)
+    ptr[1:] = np.cumsum([len(p) for p in per_disk])
+    fpos = np.array([p for lst in per_disk for p, _ in lst], float).reshape(-1, 2)
+    fvec = np.array([f for lst in per_disk for _, f in lst], float).reshape(-1, 2)
+    return centres, ptr, fpos, fvec
+
+
+def render_forces(centres, radii, ptr, fpos, fvec, thickness: float, fringe_value: float, youngs: float,
+                  poisson: float, px_per_m: float, margin: float = 0.0) -> Frame:
+    """Fringe-order image of disks under the given boundary forces (both cores)."""
+    lo = (centres - radii[:, None]).min(axis=0) - margin
+    hi = (centres + radii[:, None]).max(axis=0) + margin
+    cols = int(np.ceil((hi[0] - lo[0]) * px_per_m))
+    rows = int(np.ceil((hi[1] - lo[1]) * px_per_m))
+    if rows * cols > 50_000_000:
+        raise ValueError(f"render: {rows} x {cols} pixels is too large; lower px_per_m")
+    img = np.full((rows, cols), np.nan)
+    breg = np.zeros(fpos.shape[0])
+    for d in range(centres.shape[0]):
+        s = slice(ptr[d], ptr[d + 1])
+        if ptr[d + 1] > ptr[d]:
+            breg[s] = pdisk.hertz_widths(fvec[s], fpos[s], centres[d], radii[d], thickness, youngs, poisson)
+    kernels.fringe_field(img, lo[0], hi[1], px_per_m, centres, radii, thickness, fringe_value, ptr, fpos, fvec, breg)
+    return Frame(0.0, img, (lo[0], lo[0] + cols / px_per_m, hi[1] - rows / px_per_m, hi[1]))
+
+
+def frames(res: SimulationResult, times, px_per_m: float = 4000.0) -> list[Frame]:
+    """Fringe-order frames of a DEM result at the given times (the material of the first disk)."""
+    a = res.assembly
+    m = a.materials[a.material[0]]
+    if m.fringe_value is None:
+        raise ValueError(f"camera: material {m.name!r} has no fringe value; it is not birefringent")
+    out = []
+    for t in times:
+        centres, ptr, fpos, fvec = disk_forces_at(res, t)
+        fr = render_forces(centres, a.radii, ptr, fpos, fvec, float(a.thickness[0]), m.fringe_value,
+                           m.youngs_modulus, m.poisson_ratio, px_per_m)
+        fr.time = float(t)
+        out.append(fr)
+    return out
+
+
+def cranz_schardin_times(res: SimulationResult, n: int = 20, start: float | None = None, stop: float | None = None):
+    """``n`` equally spaced frame times over the run (the report's camera took 20)."""
+    t = res.contact_time
+    return np.linspace(t[1] if start is None else start, t[-1] if stop is None else stop, n)
+
+
+def to_rgb(frame: Frame, field: str = "dark", white: bool = False) -> np.ndarray:
+    """Image (rows, cols, 3) in [0, 1]; the background is mid grey."""
+    n = np.nan_to_num(frame.fringe_order, nan=0.0)
+    if white:
+        rgb = optics.white_light(n, field)
+    else:
+        rgb = np.repeat(optics.intensity(n, field)[..., None], 3, axis=2)
+    rgb[np.isnan(frame.fringe_order)] = 0.5
+    return rgb
+
+
+def save_sequence(fr: list[Frame], folder: Path, field: str = "dark", white: bool = False) -> list[Path]:
+    """PNG per frame and an animated GIF of the sequence."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k, f in enumerate(fr):
+        p = folder / f"frame_{k + 1:02d}.png"
+        plt.imsave(p, to_rgb(f, field, white))
+        paths.append(p)
+    fig, ax = plt.subplots(figsize=(6, 6 * fr[0].fringe_order.shape[0] / fr[0].fringe_order.shape[1]))
+    ax.set_axis_off()
+    im = ax.imshow(to_rgb(fr[0], field, white))
+    title = ax.set_title("")
+
+    def update(k):
+        im.set_data(to_rgb(fr[k], field, white))
+        title.set_text(f"frame {k + 1}, t = {fr[k].time * 1e6:.1f} us")
+        return im, title
+    anim = FuncAnimation(fig, update, frames=len(fr))
+    gif = folder / "sequence.gif"
+    anim.save(gif, writer=PillowWriter(fps=4))
+    plt.close(fig)
+    return paths + [gif]

@@ -1,0 +1,166 @@
+"""Photoelasticity: the Hertz contact field, the fits, whole disks, the camera, image inversion."""
+
+import numpy as np
+import pytest
+
+from granwave import materials as mat
+from granwave.photoelastic import camera, contact, disk, fit, inversion, optics
+
+H = mat.HOMALITE_100
+R, T = 0.0127, 6.35e-3
+DELTA = contact.delta(R, R, H.youngs_modulus, H.poisson_ratio, H.youngs_modulus, H.poisson_ratio)
+
+
+@pytest.mark.parametrize("beta", [0.0, 0.25, -0.4])
+def test_smith_liu_equals_flamant_integral_over_hertz_tractions(beta):
+    b = 0.4e-3
+    rng = np.random.default_rng(2)
+    x = rng.uniform(-3 * b, 3 * b, 40)
+    z = rng.uniform(0.2 * b, 3 * b, 40)
+    ours = np.array(contact.stress(x, z, b, beta, DELTA))
+    ref = np.array(contact.flamant_integral(x, z, b, beta, DELTA, n=20000))
+    assert np.allclose(ours, ref, rtol=1e-5, atol=1e-6 * np.abs(ref).max())
+
+
+def test_minus_sign_under_the_root_gives_the_hertz_surface_pressure():
+    b = 0.4e-3
+    x = np.linspace(-0.9 * b, 0.9 * b, 7)
+    szz = contact.stress(x, np.full_like(x, 1e-7 * b), b, 0.0, DELTA)[1]
+    assert np.allclose(szz, -b / DELTA * np.sqrt(1 - (x / b) ** 2), rtol=1e-5)
+    # the printed plus sign would leave the surface unloaded
+    m, n = np.sqrt((b + x) ** 2), np.sqrt((b - x) ** 2)
+    plus = np.pi * (m + n) / (m * n * np.sqrt(2 * m * n + 2 * x ** 2 + 2 * b ** 2))
+    assert np.allclose(1e-12 * b * plus, 0.0, atol=1e-6)
+
+
+def test_loads_from_half_length_and_back():
+    fn, ft = contact.loads(0.3e-3, 0.2, DELTA, T)
+    assert contact.half_length(fn, DELTA, T) == pytest.approx(0.3e-3)
+    assert ft == pytest.approx(0.2 * fn)
+    # Hertz: b^2 = 4 P R* / (pi E*) for two equal disks, P per unit thickness
+    estar = H.youngs_modulus / (2 * (1 - H.poisson_ratio ** 2))
+    assert 0.3e-3 ** 2 == pytest.approx(4 * fn / T * (R / 2) / (np.pi * estar))
+
+
+@pytest.mark.parametrize("beta, geometry", [(0.0, False), (0.15, False), (0.1, True)])
+def test_overdetermined_fit_round_trip(beta, geometry):
+    rng = np.random.default_rng(5)
+    fn_true = 600.0
+    b = contact.half_length(fn_true, DELTA, T)
+    ang = rng.uniform(0.15, np.pi - 0.15, 60)
+    rad = rng.uniform(2 * b, 6 * b, 60)
+    x, z = rad * np.cos(ang), rad * np.sin(ang)
+    n = fit.model(x, z, b, beta, DELTA, T, H.fringe_value)
+    noisy = n + rng.normal(0, 0.05 * n.mean(), n.size)
+    if geometry:
+        noisy = fit.model(x, z, b, beta, DELTA, T, H.fringe_value, x0=0.05 * b, z0=-0.03 * b, angle=0.02)
+        noisy = noisy + rng.normal(0, 0.05 * n.mean(), n.size)
+    f = fit.fit_contact(x, z, noisy, DELTA, T, H.fringe_value, geometry=geometry)
+    if geometry:
+        # orientation and friction trade off in the far field: compare the contact force as a vector
+        def vec(fn, ft, a):
+            return fn * np.array([-np.sin(a), np.cos(a)]) + ft * np.array([np.cos(a), np.sin(a)])
+        got = vec(f.normal_load, f.tangential_load, f.angle)
+        want = vec(fn_true, beta * fn_true, 0.02)
+        assert np.hypot(*(got - want)) < 0.05 * fn_true
+        return
+    assert f.normal_load == pytest.approx(fn_true, rel=0.05)
+    assert abs(f.normal_load - fn_true) < 4 * f.normal_load_std + 1e-9
+    assert f.tangential_load == pytest.approx(beta * fn_true, abs=0.03 * fn_true)
+
+
+def test_fit_refuses_too_few_points():
+    with pytest.raises(ValueError, match="too few"):
+        fit.fit_contact([1e-4, 2e-4], [1e-4, 1e-4], [1.0, 0.5], DELTA, T, H.fringe_value)
+
+
+def test_whole_disk_matches_brazil_closed_form():
+    p = 500.0
+    pos, f = disk.forces_at_angles(R, [np.pi / 2, -np.pi / 2], p)
+    rng = np.random.default_rng(0)
+    r = R * np.sqrt(rng.uniform(0, 0.9, 50))
+    th = rng.uniform(0, 2 * np.pi, 50)
+    pts = np.stack([r * np.cos(th), r * np.sin(th)], 1)
+    ours = np.array(disk.stress(pts, (0, 0), R, T, pos, f))
+    ref = np.array(disk.brazil(pts[:, 0], pts[:, 1], p, R, T))
+    assert np.allclose(ours, ref, rtol=1e-9, atol=1e-6 * np.abs(ref).max())
+    # centre: sigma_x = 2P/(pi D h), sigma_y = -6P/(pi D h)
+    c = disk.brazil(0.0, 0.0, p, R, T)
+    assert c[0] == pytest.approx(2 * p / (np.pi * 2 * R * T)) and c[1] == pytest.approx(-6 * p / (np.pi * 2 * R * T))
+
+
+def balanced_four():
+    ang = np.array([0.3, 2.0, 3.6, 5.0])
+    u = np.stack([np.cos(ang), np.sin(ang)], 1)
+    t = np.stack([-np.sin(ang), np.cos(ang)], 1)
+    fn = np.array([300.0, 250.0, 280.0, 0.0])
+    ft = np.array([40.0, -30.0, 0.0, 0.0])
+    m = np.column_stack([-u[3], t[2], t[3]])
+    m = np.vstack([m, [0.0, 1.0, 1.0]])
+    fixed = (-fn[:3, None] * u[:3] + ft[:3, None] * t[:3]).sum(0)
+    sol = np.linalg.solve(m, np.concatenate([-fixed, [-(ft[0] + ft[1])]]))
+    fn[3], ft[2], ft[3] = sol
+    return ang, fn, ft
+
+
+def test_rim_is_traction_free_away_from_the_loads():
+    ang, fn, ft = balanced_four()
+    pos, f = disk.forces_at_angles(R, ang, fn, ft)
+    th = np.linspace(0, 2 * np.pi, 1441)[:-1]
+    away = np.min(np.abs(np.angle(np.exp(1j * (th[:, None] - ang[None, :])))), axis=1) > 0.15
+    rim = R * np.stack([np.cos(th), np.sin(th)], 1)[away]
+    sxx, syy, sxy = disk.stress(rim, (0, 0), R, T, pos, f)
+    n = rim / R
+    tr = np.hypot(sxx * n[:, 0] + sxy * n[:, 1], sxy * n[:, 0] + syy * n[:, 1])
+    inside = np.array(disk.stress(0.5 * rim, (0, 0), R, T, pos, f))
+    assert tr.max() < 1e-8 * np.abs(inside).max()
+
+
+def test_unbalanced_forces_are_refused():
+    pos, f = disk.forces_at_angles(R, [0.0, 1.0], 100.0)
+    with pytest.raises(ValueError, match="equilibrium"):
+        disk.stress([[0.0, 0.0]], (0, 0), R, T, pos, f)
+
+
+def test_stress_optic_law_and_polariscope():
+    assert optics.fringe_order(21.9e3 / T, H.fringe_value, T) == pytest.approx(1.0)
+    assert optics.intensity(0.5, "dark") == pytest.approx(1.0) and optics.intensity(0.5, "light") == pytest.approx(0.0)
+    assert np.allclose(optics.white_light(np.zeros((2, 2))), 0.0)
+
+
+def test_image_inversion_round_trip_with_noise():
+    ang, fn, ft = balanced_four()
+    kw = dict(px_per_m=60 / R, thickness=T, fringe_value=H.fringe_value, youngs=H.youngs_modulus,
+              poisson=H.poisson_ratio)
+    d = inversion.synthetic_image(60, ang, fn, ft, noise=0.05, seed=3, **kw)
+    f = inversion.fit_disk(d, **kw)
+    err = max(np.abs(f.normal - fn).max(), np.abs(f.tangential - ft).max()) / fn.max()
+    assert err < 0.01
+    assert f.residual_rms == pytest.approx(0.05, rel=0.1)      # down to the noise
+    # several disks on threads give the same answers
+    many = inversion.fit_disks([d, d], threads=2, **kw)
+    assert all(np.allclose(m.normal, f.normal) for m in many)
+
+
+def test_contacts_off_the_rim_are_refused():
+    with pytest.raises(ValueError, match="not on the rim"):
+        inversion.contact_angles_from_points((50, 50), 40, [(90, 50), (50, 60)])
+
+
+def test_camera_frames_of_a_dem_run(tmp_path):
+    from granwave import assembly as asm
+    from granwave.analysis import experiments as E
+    a = asm.hcp(4, 5)
+    res = E.run(a, E.DemParameters(), duration=150e-6)
+    times = camera.cranz_schardin_times(res, 20)
+    fr = camera.frames(res, times, px_per_m=2000)
+    assert len(fr) == 20
+    # the charge disk is loaded early and the bottom row later
+    top = a.positions[a.tags["charge"][0]]
+    rows, cols = fr[0].fringe_order.shape
+    col = int((top[0] - fr[0].extent[0]) * 2000)
+    row = int((fr[0].extent[3] - top[1]) * 2000)
+    early = [np.nanmax(f.fringe_order[max(row - 20, 0):row + 20, col - 20:col + 20]) for f in fr[:8]]
+    assert max(early) > 0.5
+    paths = camera.save_sequence(fr[:3], tmp_path, white=True)
+    assert paths[-1].name == "sequence.gif" and all(p.stat().st_size > 0 for p in paths)
