@@ -164,3 +164,44 @@ def test_camera_frames_of_a_dem_run(tmp_path):
     assert max(early) > 0.5
     paths = camera.save_sequence(fr[:3], tmp_path, white=True)
     assert paths[-1].name == "sequence.gif" and all(p.stat().st_size > 0 for p in paths)
+
+
+def test_cli_render_fit_contact_and_fit_image(tmp_path):
+    from matplotlib import pyplot as plt
+    from typer.testing import CliRunner
+    from granwave.cli.main import app
+    runner = CliRunner()
+    # a run, then its frames
+    sc = tmp_path / "s.toml"
+    sc.write_text('[assembly]\nkind = "hcp"\nrows = 3\ncols = 4\n[[load]]\npeak = "500 N"\n'
+                  '[run]\nduration = "100 us"\ndt = "2 us"\n[record]\ndisk_stride = 5\n')
+    assert runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "run")]).exit_code == 0
+    r = runner.invoke(app, ["render", str(tmp_path / "run"), "--out", str(tmp_path / "frames"), "--frames", "4",
+                            "--px-per-m", "1500"])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "frames" / "frame_04.png").exists() and (tmp_path / "frames" / "sequence.gif").exists()
+    # fringe data around a contact
+    fn = 400.0
+    b = contact.half_length(fn, DELTA, T)
+    ang = np.linspace(0.2, np.pi - 0.2, 30)
+    x, z = 3 * b * np.cos(ang), 3 * b * np.sin(ang)
+    n = fit.model(x, z, b, 0.0, DELTA, T, H.fringe_value)
+    csv = tmp_path / "fringes.csv"
+    np.savetxt(csv, np.column_stack([x, z, n]), delimiter=",", header="x_m,z_m,N", comments="")
+    r = runner.invoke(app, ["fit-contact", str(csv)])
+    assert r.exit_code == 0 and "normal load 400" in " ".join(r.output.split()), r.output
+    # an image of one disk
+    ang4, fn4, ft4 = balanced_four()
+    d = inversion.synthetic_image(50, ang4, fn4, ft4, px_per_m=50 / R, thickness=T, fringe_value=H.fringe_value,
+                                  youngs=H.youngs_modulus, poisson=H.poisson_ratio)
+    png = tmp_path / "disk.png"
+    plt.imsave(png, d.image, cmap="gray", vmin=0, vmax=1)
+    c = d.centre_px
+    pts = ";".join(f"{c[0] + 50 * np.cos(a):.2f},{c[1] - 50 * np.sin(a):.2f}" for a in ang4)
+    r = runner.invoke(app, ["fit-image", str(png), "--centre", f"{c[0]},{c[1]}", "--radius-px", "50",
+                            "--contacts", pts])
+    assert r.exit_code == 0, r.output
+    assert f"{fn4[0]:.4g}"[:2] in r.output
+    bad = runner.invoke(app, ["fit-image", str(tmp_path / "nothing.png"), "--centre", "1,1", "--radius-px", "5",
+                              "--contacts", "1,6;1,-4"])
+    assert bad.exit_code == 2 and "cannot read the image" in " ".join(bad.output.split())
