@@ -412,11 +412,13 @@ class Simulation:
         self.work_loads = 0.0
         for k in self.dissipated:
             self.dissipated[k] = 0.0
-        for rec in (self._contact_rec, self._disk_rec, self._energy_rec):
-            if rec is not None:
-                for v in rec.__dict__.values() if hasattr(rec, "__dict__") else rec.values():
-                    if isinstance(v, list):
-                        v.clear()
+        if self._contact_rec is not None:
+            for series in (self._contact_rec.time, self._contact_rec.normal, self._contact_rec.tangential):
+                series.clear()
+        for rec in (self._disk_rec, self._energy_rec):
+            for v in (rec or {}).values():
+                if isinstance(v, list):
+                    v.clear()
         self._apply_pulses(0.0)
         self._evaluate(0.0)
         self._record()
