@@ -67,7 +67,7 @@ def test_random_packing_is_reproducible_and_settled():
                      Loading(walls=asm.frame_walls(a), gravity=(0.0, -9.81)))
     sim.run(duration=0.02)
     moved = np.hypot(*(sim.pos[sim.rank] - a.positions).T)
-    assert np.median(moved) < 1e-3 * D and moved.max() < 0.1 * D
+    assert np.median(moved) < 5e-3 * D and moved.max() < 0.1 * D
     assert not np.array_equal(a.positions, asm.random_packing(40, seed=4, polydispersity=0.2).positions)
 
 

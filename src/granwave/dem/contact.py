@@ -24,7 +24,7 @@ import numpy as np
 from granwave.dem import kernels as K
 from granwave.materials import Material
 
-NO_FRICTION_LIMIT = 1e300
+NO_FRICTION_LIMIT = 1e250   # finite: the kernels are compiled with fastmath
 
 
 def dynamic_stiffness(e1: float, e2: float, thickness: float, alpha: float = 0.27) -> float:

@@ -94,7 +94,13 @@ class Simulation:
         self.rank = np.empty_like(self.order)
         self.rank[self.order] = np.arange(a.n)                  # user index -> internal
         o = self.order
-        self.pos = np.ascontiguousarray(a.positions[o])
+        # one cache line per disk: x, y, vx, vy, spin, R, 1/m, 1/I; pos, vel and omega are views of it
+        self.state = np.zeros((a.n, 8))
+        self.pos = self.state[:, 0:2]
+        self.vel = self.state[:, 2:4]
+        self.omega = self.state[:, 4]
+        self.pos[:] = a.positions[o]
+        self.state[:, 5] = a.radii[o]
         self.radius = np.ascontiguousarray(a.radii[o])
         self.ids = a.ids[o]
         materials = list(a.materials)
@@ -120,8 +126,8 @@ class Simulation:
         self.fixed = fixed
         self.inv_mass = np.where(fixed, 0.0, 1.0 / mass)
         self.inv_inertia = np.where(fixed, 0.0, 1.0 / inertia)
-        self.vel = np.zeros((a.n, 2))
-        self.omega = np.zeros(a.n)
+        self.state[:, 6] = self.inv_mass
+        self.state[:, 7] = self.inv_inertia
         self.theta = np.zeros(a.n)
         self.time = 0.0
         self.step_count = 0
@@ -133,6 +139,7 @@ class Simulation:
             self.fext_static[idx] += np.asarray(s.force, float)
         self.pulse_idx = [self.rank[a.index_of(p.disks)] for p in self.loading.pulses]
         self.fext = self.fext_static.copy()
+        self.has_ext = bool(self.loading.pulses) or bool(np.any(self.fext_static))
         # walls
         nw = len(self.loading.walls)
         self.wall_a = np.array([w.a for w in self.loading.walls], float).reshape(nw, 2)
@@ -144,7 +151,6 @@ class Simulation:
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
         self.retired: dict[tuple[int, int], np.ndarray] = {}
-        self._pack()
         self._rebuild()
         self.dissipated = {"local_damping": 0.0, "friction": 0.0, "global_damping": 0.0}
         self.work_loads = 0.0
@@ -192,7 +198,7 @@ class Simulation:
         self.force = np.zeros((self.pos.shape[0], 3))
         self.pair_keys = ci.astype(np.int64) * self.pos.shape[0] + cj
         self.stripe = int((cj - ci).max()) + 1 if m else max(1, self.pos.shape[0])
-        self.ref_pos = self.pos.copy()
+        self.travel = 0.0          # bound on any disk's displacement since this rebuild
         cand_d, cand_w = K.wall_candidates(self.pos, self.radius, self.wall_a, self.wall_b, self.skin)
         old = getattr(self, "wall_state", None)
         hist = np.zeros(cand_d.size)
@@ -281,20 +287,12 @@ class Simulation:
         ov = self.radius[self.ci] + self.radius[self.cj] - np.hypot(d[:, 0], d[:, 1])
         return float(max(ov.max(), 0.0))
 
-    def _pack(self):
-        self.state = np.zeros((self.pos.shape[0], 8))
-        self.state[:, 0:2] = self.pos
-        self.state[:, 2:4] = self.vel
-        self.state[:, 4] = self.omega
-        self.state[:, 5] = self.radius
-
     def set_velocity(self, disks, velocity, spin=None):
         """Give disks (ids) an initial velocity (m/s, shape (2,) or (n, 2)) and spin (rad/s)."""
         idx = self.rank[self.assembly.index_of(disks)]
         self.vel[idx] = velocity
         if spin is not None:
             self.omega[idx] = spin
-        self._pack()
         self._evaluate(0.0)
 
     def contact_forces(self, pairs_internal=None):
@@ -330,17 +328,16 @@ class Simulation:
         dt = self.dt
         cg = self.contact.global_damping
         fext_prev = [self.fext[idx] for idx in self.pulse_idx]   # fancy indexing copies
-        dmax2, work, dglob = K.advance(self.pos, self.vel, self.omega, self.theta, self.radius, self.inv_mass,
-                                       self.inv_inertia, self.force, self.wall_state[0].size > 0,
-                                       self.wall_force_disk, self.wall_torque_disk, self.fext, cg, dt,
-                                       0.5 if self._first else 1.0, self.ref_pos, self.state,
-                                       numba.get_num_threads())
+        vmax2, work, dglob = K.advance(self.state, self.theta, self.force, self.wall_state[0].size > 0,
+                                       self.wall_force_disk, self.wall_torque_disk, self.has_ext, self.fext, cg, dt,
+                                       0.5 if self._first else 1.0, numba.get_num_threads())
         self._first = False
         self.work_loads += work
         self.dissipated["global_damping"] += dglob
         self.step_count += 1
         self.time = self.step_count * dt
-        if dmax2 > (0.5 * self.skin) ** 2:
+        self.travel += np.sqrt(vmax2) * dt
+        if self.travel > 0.5 * self.skin:
             self._rebuild()
             if self.law == K.LAW_HERTZ:
                 self._check_running_dt()
@@ -570,7 +567,7 @@ class Simulation:
             "threads": numba.get_num_threads(),
         }
 
-    _STATE = ("pos", "vel", "omega", "theta", "ft_spring", "peak", "ft_wall", "wall_peak", "fext")
+    _STATE = ("state", "theta", "ft_spring", "peak", "ft_wall", "wall_peak", "fext")
 
     def save_checkpoint(self, path) -> None:
         """Write the whole state and the recorders so a run can resume after a crash."""
@@ -592,8 +589,8 @@ class Simulation:
         import pickle
         with open(path, "rb") as fh:
             data = pickle.load(fh)
-        if data["pos"].shape != self.pos.shape:
-            raise ValueError(f"checkpoint {path}: it holds {data['pos'].shape[0]} disks, the scenario "
+        if data["state"].shape != self.state.shape:
+            raise ValueError(f"checkpoint {path}: it holds {data['state'].shape[0]} disks, the scenario "
                              f"{self.pos.shape[0]}; resume with the scenario that wrote it")
         self.row_ptr, self.ci, self.cj = data["row_ptr"], data["ci"], data["cj"]
         self.wall_state = data["wall_state"]
@@ -602,16 +599,16 @@ class Simulation:
         self.stripe = int((self.cj - self.ci).max()) + 1 if m else max(1, self.pos.shape[0])
         nwc = self.wall_state[0].size
         self.wforce, self.wtorque = np.zeros((nwc, 2)), np.zeros(nwc)
-        for k in self._STATE:
+        self.state[:] = data["state"]      # in place: pos, vel and omega are views of it
+        for k in self._STATE[1:]:
             setattr(self, k, data[k])
-        self.ref_pos = self.pos.copy()
+        self.travel = 0.0
         self.time, self.step_count, self._first = data["time"], data["step_count"], data["first"]
         self.retired, self.dissipated, self.work_loads = data["retired"], data["dissipated"], data["work_loads"]
         self._contact_rec, self._disk_rec, self._energy_rec = data["contact_rec"], data["disk_rec"], data["energy_rec"]
         self._contact_stride = data["contact_stride"]
         if data["rec_internal"] is not None:
             self._rec_internal = data["rec_internal"]
-        self._pack()
         # forces at the restored state without a tangential increment (they were stored before the save)
         saved_ft = self.ft_spring.copy()
         saved_peak = self.peak.copy()
