@@ -2,8 +2,9 @@
 
 The problem: a hexagonal packing of Homalite disks (25.4 mm, the report's
 stiffness 6.4e6 N/m, normal dashpot 32 N s/m, tangential springs with history,
-Coulomb friction 0.5, rotation), compressed by 0.1 % of a diameter and shaken
-by random velocities (0.05 m/s) so contacts open, close and slide.
+Coulomb friction 0.5, rotation), its outer ring of disks held still as a box,
+compressed by 1e-5 of a diameter and shaken by random velocities (0.05 m/s) so
+contacts stay dense while they open, close and slide.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 from granwave.assembly.core import Assembly
 from granwave.dem.contact import ContactLaw
+from granwave.dem.loads import Loading
 from granwave.dem.simulation import Simulation, set_threads
 from granwave.materials import HOMALITE_100
 
@@ -31,22 +33,25 @@ SPEED = 0.05
 
 
 def hex_problem(n_disks: int, seed: int = 1):
-    """Positions and initial velocities of a near-square hexagonal block of about ``n_disks`` disks."""
+    """Positions, initial velocities and the held outer ring of a near-square hexagonal block."""
     cols = max(2, int(np.sqrt(n_disks * np.sqrt(3) / 2)))
     rows = int(np.ceil(n_disks / cols))
-    a = DIAMETER * 0.999
+    a = DIAMETER * (1 - 1e-5)
     r, c = np.divmod(np.arange(rows * cols), cols)
     pos = np.stack([(c + 0.5 * (r % 2)) * a, r * a * np.sqrt(3) / 2], axis=1)[:n_disks]
     vel = np.random.default_rng(seed).uniform(-SPEED, SPEED, size=pos.shape)
-    return pos, vel
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    edge = np.any((pos < lo + 0.9 * DIAMETER) | (pos > hi - 0.9 * DIAMETER), axis=1)
+    vel[edge] = 0.0
+    return pos, vel, np.nonzero(edge)[0]
 
 
 def run_granwave(n_disks: int, steps: int, threads: int) -> dict:
     set_threads(threads)
-    pos, vel = hex_problem(n_disks)
+    pos, vel, edge = hex_problem(n_disks)
     asm = Assembly.from_arrays(pos, DIAMETER / 2, materials=[HOMALITE_100])
     law = ContactLaw(normal_stiffness=KN, tangential_stiffness_ratio=1.0, friction=MU, normal_damping=CN)
-    sim = Simulation(asm, law, dt=DT)
+    sim = Simulation(asm, law, Loading(fixed=edge.tolist()), dt=DT)
     sim.set_velocity(asm.ids, vel)
     sim.run(steps=20)                      # compile and warm up outside the timing
     t0 = time.perf_counter()
@@ -72,7 +77,7 @@ def run_lammps(n_disks: int, steps: int) -> dict:
         from lammps import lammps
     except ImportError as exc:  # pragma: no cover - optional peer
         raise RuntimeError("the LAMMPS peer needs the bench extra: pip install 'granwave[bench]'") from exc
-    pos, vel = hex_problem(n_disks)
+    pos, vel, edge = hex_problem(n_disks)
     m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * 6.35e-3
     gamma_n = CN / (m / 2)                  # LAMMPS damps with m_eff * gamma_n
     lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
@@ -93,7 +98,8 @@ def run_lammps(n_disks: int, steps: int) -> dict:
         f"set group all diameter {DIAMETER}", f"set group all mass {m}",
         f"pair_style gran/hooke/history {KN} {KN} {gamma_n} 0.0 {MU} 1", "pair_coeff * *",
         f"neighbor {0.25 * DIAMETER / 2} bin", "neigh_modify delay 0 every 1 check yes",
-        "fix 1 all nve/sphere disc", "fix 2 all enforce2d", f"timestep {DT}", "run 20",
+        "group ring id " + " ".join(str(i + 1) for i in edge), "group inner subtract all ring",
+        "fix 1 inner nve/sphere disc", "fix 2 all enforce2d", f"timestep {DT}", "run 20",
     ):
         lmp.command(cmd)
     t0 = time.perf_counter()
