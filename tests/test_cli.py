@@ -93,3 +93,13 @@ def test_demo_runs_and_reports(tmp_path):
     summ = json.loads((tmp_path / "summary.json").read_text())
     speed = summ["demo"]["wave_speed_m_per_s"]
     assert 800 < speed < 1300
+
+
+@pytest.mark.parametrize("kind", ["hhcp", "geometry1b", "branch", "random"])
+def test_scenario_assembly_kinds(tmp_path, kind):
+    from granwave.io import scenario as scn
+    sc = scn.parse({"assembly": {"kind": kind, "n": 20 if kind == "random" else 3, "theta1": 45, "theta2": 30,
+                                 "inclusions": [1], "voids": [2]}})
+    a = scn.build_assembly(sc)
+    assert 2 not in set(a.ids.tolist())
+    assert a.materials[a.material[a.index_of([1])[0]]].name == "steel"

@@ -155,3 +155,18 @@ def test_dbt_cli_profile(tmp_path):
     assert np.all(np.diff(data[:, 1]) > 0)       # exponential: local speed rises with depth
     bad = CliRunner().invoke(app, ["dbt", "--l", "3 s", "--out", str(tmp_path)])
     assert bad.exit_code == 2 and "--l" in bad.output
+
+
+def test_monte_carlo_on_a_dask_cluster_matches_local(tmp_path):
+    from dask.distributed import Client
+    kw = dict(a0=1e4 * INCH, x_end=1 * INCH, n_depth=100, n_samples=400, seed=2, chunk=100)
+    local = monte_carlo(PERIODIC, 0.8, 0.02, 0.1 * INCH, 0.01 * INCH, **kw)
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        dist = monte_carlo(PERIODIC, 0.8, 0.02, 0.1 * INCH, 0.01 * INCH, client=client, **kw)
+    assert np.allclose(local.speed_mean, dist.speed_mean) and np.allclose(local.amplitude_std, dist.amplitude_std)
+    from typer.testing import CliRunner
+    from granwave.cli.main import app
+    r = CliRunner().invoke(app, ["dbt", "--samples", "200", "--points", "100", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    mc = np.loadtxt(tmp_path / "monte_carlo.csv", delimiter=",", skiprows=1)
+    assert np.all(mc[:, 2] > 0)

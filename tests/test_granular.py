@@ -140,3 +140,20 @@ def test_reproduce_has_every_granular_id(tmp_path):
     assert rows["bcc.single_column_only"]["computed"] is True
     assert rows["chain.wave_speed_steady"]["computed"] == pytest.approx(1000.0, rel=1e-3)   # calibrated
     assert rows["homalite.dynamic_stiffness"]["computed"] == pytest.approx(6.4e6, rel=0.015)
+
+
+def test_load_paths_in_hcp_and_square():
+    p = experiments.DemParameters()
+    a = asm.hcp(8, 9)
+    res = experiments.run(a, p, walls=asm.frame_walls(a))
+    paths = waves.load_paths(res, a.tags["charge"][0], p.peak, threshold=0.05)
+    # two primary chains at +-30 degrees from the vertical, straight down the packing
+    assert len(paths["primary"]) == 2
+    for ch in paths["primary"]:
+        d = np.diff(a.positions[a.index_of(ch)], axis=0)
+        assert np.allclose(np.abs(np.degrees(np.arctan2(d[:, 0], -d[:, 1]))), 30, atol=1e-6) and len(ch) >= 4
+    assert paths["secondary"]
+    sq = asm.square(6, 5)
+    res = experiments.run(sq, p, walls=asm.frame_walls(sq))
+    paths = waves.load_paths(res, sq.tags["charge"][0], p.peak, threshold=0.05)
+    assert len(paths["primary"]) == 1 and not paths["secondary"]       # a BCC column carries it all

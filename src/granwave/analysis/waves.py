@@ -113,3 +113,50 @@ def follow_chain(positions: np.ndarray, radii: np.ndarray, start: int, direction
 def chain_contacts(chain: list[int]) -> list[tuple[int, int]]:
     """Consecutive pairs of a chain."""
     return list(zip(chain[:-1], chain[1:]))
+
+
+def load_paths(res, charge: int, input_peak: float, threshold: float = 0.1, straight: float = 15.0) -> dict:
+    """Load-transfer paths (Paper E): primary chains from the charge disk, secondary chains off them.
+
+    A contact belongs to a path when its peak load is at least ``threshold`` of
+    ``input_peak``.  A chain goes on while the next loaded contact turns by less
+    than ``straight`` degrees.  Primary chains start at the charge disk's loaded
+    contacts; secondary chains start at the other loaded contacts of the disks of
+    the primary chains.  Chains are lists of disk ids.
+    """
+    a = res.assembly
+    loaded: dict[int, set[int]] = {}
+    for (x, y), f in zip(res.peak_pairs, res.peak_normal):
+        if f >= threshold * input_peak:
+            loaded.setdefault(int(x), set()).add(int(y))
+            loaded.setdefault(int(y), set()).add(int(x))
+    pos = {int(i): a.positions[k] for k, i in enumerate(a.ids)}
+
+    def follow(start, nxt):
+        chain = [start, nxt]
+        while True:
+            u = pos[chain[-1]] - pos[chain[-2]]
+            best, turn = None, straight
+            for c in loaded.get(chain[-1], ()):
+                if c in chain:
+                    continue
+                w = pos[c] - pos[chain[-1]]
+                ang = np.degrees(np.arccos(np.clip(u @ w / (np.hypot(*u) * np.hypot(*w)), -1, 1)))
+                if ang < turn:
+                    best, turn = c, ang
+            if best is None:
+                return chain
+            chain.append(best)
+
+    primary = [follow(charge, n) for n in sorted(loaded.get(charge, ()))]
+    used = {frozenset(p) for ch in primary for p in zip(ch[:-1], ch[1:])}
+    secondary = []
+    for ch in primary:
+        for d in ch[1:]:
+            for n in sorted(loaded.get(d, ())):
+                if frozenset((d, n)) in used:
+                    continue
+                s = follow(d, n)
+                secondary.append(s)
+                used |= {frozenset(p) for p in zip(s[:-1], s[1:])}
+    return {"primary": primary, "secondary": secondary}

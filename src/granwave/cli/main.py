@@ -177,6 +177,10 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         a0: str = typer.Option("1e4 in/s^2", help="initial acceleration amplitude"),
         depth: str = typer.Option("2 in", help="depth of the profile"),
         points: int = typer.Option(2000, help="depth points"),
+        samples: int = typer.Option(0, help="Monte Carlo samples with l and v_a random (periodic only; 0: none)"),
+        std_va: float = typer.Option(0.02, help="standard deviation of v_a (truncated normal)"),
+        std_l: str = typer.Option("0.01 in", help="standard deviation of l (truncated normal)"),
+        seed: int = typer.Option(0, help="seed of the Monte Carlo sample"),
         out: Path = typer.Option(Path("granwave-dbt"), "--out")):
     """Wave speed and amplitude vs depth in a distributed body (Paper A), with the report's constitutive sets."""
     import numpy as np
@@ -201,6 +205,20 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
                header="depth_m,local_speed_m_per_s,average_speed_m_per_s,amplitude_m_per_s2", comments="")
     console.print(f"{d.name}: average speed at {depth} = {avg[-1]:.1f} m/s, amplitude a/a0 = "
                   f"{amp[-1] / A0:.3f}; wrote {out / 'profile.csv'}")
+    if samples:
+        from granwave.continuum.probabilistic import monte_carlo
+        try:
+            if kind != "periodic":
+                raise ValueError("--samples: the probabilistic study (ref. 34) randomises the periodic model's "
+                                 "l and v_a; use --kind periodic")
+            mc = monte_carlo(c, v_a, std_va, L, to_si(std_l, "m", "--std-l"), A0, X, points, samples, seed)
+        except ValueError as exc:
+            _fail(str(exc))
+        np.savetxt(out / "monte_carlo.csv", np.column_stack([mc.depth, mc.speed_mean, mc.speed_std,
+                                                            mc.amplitude_mean, mc.amplitude_std]),
+                   delimiter=",", comments="", header="depth_m,speed_mean,speed_std,amplitude_mean,amplitude_std")
+        console.print(f"Monte Carlo, {samples} samples (seed {seed}): speed at {depth} = {mc.speed_mean[-1]:.1f} "
+                      f"+- {mc.speed_std[-1]:.1f} m/s; wrote {out / 'monte_carlo.csv'}")
 
 
 @app.command()

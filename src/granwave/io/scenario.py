@@ -51,14 +51,21 @@ class MaterialSpec(Strict):
 
 
 class AssemblySpec(Strict):
-    kind: Literal["chain", "square", "hcp", "csv"] = "hcp"
+    kind: Literal["chain", "square", "hcp", "hhcp", "geometry1b", "branch", "random", "csv"] = "hcp"
     rows: int = Field(8, ge=1)
     cols: int = Field(9, ge=1)
-    n: int = Field(10, ge=2, description="disks in a chain")
+    n: int = Field(10, ge=2, description="disks in a chain or a random packing; cells of geometry 1b")
+    theta1: float = Field(30.0, ge=0, le=90, description="branch angle of branch 1 (degrees)")
+    theta2: float = Field(30.0, ge=0, le=90, description="branch angle of branch 2 (degrees)")
+    polydispersity: float = Field(0.0, ge=0, lt=1)
+    seed: int = 0
     diameter: Length = 25.4e-3
     thickness: Length = 6.35e-3
     material: str = "homalite100"
     file: str | None = None
+    voids: list[int] = []
+    inclusions: list[int] = []
+    inclusion_material: str = "steel"
 
     @model_validator(mode="after")
     def _csv_needs_file(self):
@@ -186,13 +193,26 @@ def build_assembly(sc: Scenario, base: Path = Path(".")) -> asm.Assembly:
                             f"known: {', '.join(sorted(known))}")
     m = known[a.material.lower()]
     try:
-        if a.kind == "chain":
-            return asm.chain(a.n, a.diameter, a.thickness, m)
-        if a.kind == "square":
-            return asm.square(a.rows, a.cols, a.diameter, a.thickness, m)
-        if a.kind == "hcp":
-            return asm.hcp(a.rows, a.cols, a.diameter, a.thickness, m)
-        return asm.Assembly.from_csv(base / a.file, a.thickness, known, a.material.lower())
+        builders = {
+            "chain": lambda: asm.chain(a.n, a.diameter, a.thickness, m),
+            "square": lambda: asm.square(a.rows, a.cols, a.diameter, a.thickness, m),
+            "hcp": lambda: asm.hcp(a.rows, a.cols, a.diameter, a.thickness, m),
+            "hhcp": lambda: asm.hhcp(a.rows, a.cols, a.diameter, a.thickness, m),
+            "geometry1b": lambda: asm.geometry_1b(a.n, a.diameter, a.thickness, m),
+            "branch": lambda: asm.branch_chain(a.theta1, a.theta2, diameter=a.diameter, thickness=a.thickness,
+                                               material=m),
+            "random": lambda: asm.random_packing(a.n, diameter=a.diameter, polydispersity=a.polydispersity,
+                                                 seed=a.seed, thickness=a.thickness, material=m),
+            "csv": lambda: asm.Assembly.from_csv(base / a.file, a.thickness, known, a.material.lower()),
+        }
+        out = builders[a.kind]()
+        if a.inclusions:
+            if a.inclusion_material.lower() not in known:
+                raise ValueError(f"inclusion_material: unknown material {a.inclusion_material!r}")
+            out = asm.with_inclusions(out, a.inclusions, known[a.inclusion_material.lower()])
+        if a.voids:
+            out = asm.with_voids(out, a.voids)
+        return out
     except ValueError as exc:
         raise ScenarioError(f"scenario field assembly: {exc}") from None
 
