@@ -34,14 +34,7 @@ PPM = RADIUS_PX / R
 def balanced_forces():
     """Four contacts, normal and tangential loads in force and moment balance (N)."""
     ang = np.array([0.3, 2.0, 3.6, 5.0])
-    u = np.stack([np.cos(ang), np.sin(ang)], 1)
-    t = np.stack([-np.sin(ang), np.cos(ang)], 1)
-    fn = np.array([300.0, 250.0, 280.0, 0.0])
-    ft = np.array([40.0, -30.0, 0.0, 0.0])
-    m = np.vstack([np.column_stack([-u[3], t[2], t[3]]), [0.0, 1.0, 1.0]])
-    fixed = (-fn[:3, None] * u[:3] + ft[:3, None] * t[:3]).sum(0)
-    fn[3], ft[2], ft[3] = np.linalg.solve(m, np.concatenate([-fixed, [-(ft[0] + ft[1])]]))
-    return ang, fn, ft
+    return (ang, *pdisk.balanced(ang, [300.0, 250.0, 280.0, 0.0], [40.0, -30.0, 0.0, 0.0]))
 
 
 def best_of(f, n=5):

@@ -91,15 +91,9 @@ def test_whole_disk_matches_brazil_closed_form():
 
 def balanced_four():
     ang = np.array([0.3, 2.0, 3.6, 5.0])
-    u = np.stack([np.cos(ang), np.sin(ang)], 1)
-    t = np.stack([-np.sin(ang), np.cos(ang)], 1)
-    fn = np.array([300.0, 250.0, 280.0, 0.0])
-    ft = np.array([40.0, -30.0, 0.0, 0.0])
-    m = np.column_stack([-u[3], t[2], t[3]])
-    m = np.vstack([m, [0.0, 1.0, 1.0]])
-    fixed = (-fn[:3, None] * u[:3] + ft[:3, None] * t[:3]).sum(0)
-    sol = np.linalg.solve(m, np.concatenate([-fixed, [-(ft[0] + ft[1])]]))
-    fn[3], ft[2], ft[3] = sol
+    fn, ft = disk.balanced(ang, [300.0, 250.0, 280.0, 0.0], [40.0, -30.0, 0.0, 0.0])
+    pos, f = disk.forces_at_angles(R, ang, fn, ft)
+    assert np.allclose(f.sum(axis=0), 0, atol=1e-9) and abs(ft.sum()) < 1e-9     # forces and moments balance
     return ang, fn, ft
 
 

@@ -61,9 +61,9 @@ def reproduce(progress=None) -> dict[str, dict]:
     out["geom1b.wave_speed_vertical"] = dict(computed=g["speed_vertical"], measure="half-peak first-arrival front, "
                                              "vertical",
                                              reason=reading)
-    out["geom1b.peak_contact_1"] = dict(computed=g["peak_1"], measure="the input is scaled so contact 1 carries "
-                                        "the measured 1300 N (the charge is not known); this is the scale, "
-                                        "not a prediction")
+    out["geom1b.peak_contact_1"] = dict(computed=None, reason="the charge is not known, so the input is scaled "
+                                        "to make contact 1 carry the measured 1300 N: it sets the scale of the "
+                                        "other geometry-1b figures and cannot be predicted")
     out["geom1b.peak_contact_6"] = dict(computed=g["peak_6"], measure="peak at point 6 with point 1 at 1300 N")
     out["geom1b.drop_1_to_6"] = dict(computed=g["drop_1_to_6"], measure="1 - P6/P1")
     tick()

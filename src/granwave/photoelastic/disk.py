@@ -22,6 +22,25 @@ def forces_at_angles(radius: float, angles, normal, tangential=None, centre=(0.0
     return pos, -fn[:, None] * u + ft[:, None] * t
 
 
+def balanced(angles, normal, tangential):
+    """Complete a set of contact loads to equilibrium: the last normal load and the last two
+    tangential loads are solved from force and moment balance (at least 3 contacts)."""
+    a = np.asarray(angles, float)
+    fn = np.array(normal, float)
+    ft = np.array(tangential, float)
+    if a.size < 3:
+        raise ValueError("balanced: give at least three contacts")
+    u = np.stack([np.cos(a), np.sin(a)], 1)
+    t = np.stack([-np.sin(a), np.cos(a)], 1)
+    fixed_n, fixed_t = fn.copy(), ft.copy()
+    fixed_n[-1] = 0.0
+    fixed_t[-2:] = 0.0
+    rest = (-fixed_n[:, None] * u + fixed_t[:, None] * t).sum(axis=0)
+    m = np.vstack([np.column_stack([-u[-1], t[-2], t[-1]]), [0.0, 1.0, 1.0]])
+    fn[-1], ft[-2], ft[-1] = np.linalg.solve(m, np.concatenate([-rest, [-fixed_t.sum()]]))
+    return fn, ft
+
+
 def check_equilibrium(pos, fvec, centre, tol: float = 1e-6):
     """Refuse forces that are not in equilibrium (net force or moment above ``tol`` of their size)."""
     f = np.asarray(fvec, float)
