@@ -103,3 +103,38 @@ def test_scenario_assembly_kinds(tmp_path, kind):
     a = scn.build_assembly(sc)
     assert 2 not in set(a.ids.tolist())
     assert a.materials[a.material[a.index_of([1])[0]]].name == "steel"
+
+
+def test_prestressed_scenario_settles_before_the_pulse(tmp_path):
+    sc = tmp_path / "pre.toml"
+    sc.write_text("""
+[assembly]
+kind = "square"
+rows = 4
+cols = 3
+[contact]
+normal_stiffness = "6.4e6 N/m"
+[[static_load]]
+disks = [0, 1, 2]
+force = ["0 N", "-250 N"]
+[supports]
+fixed = [9, 10, 11]
+[[load]]
+disks = [1]
+peak = "100 N"
+[run]
+duration = "60 us"
+dt = "2 us"
+settle = true
+[record]
+contacts = [[1, 4], [0, 1]]
+""")
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["run", str(sc), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    import xarray as xr
+    ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
+    # at t = 0 the column carries the prestress, the row contact nothing
+    assert float(ds.normal_force[0, 0]) == pytest.approx(250.0, rel=5e-3)
+    assert float(ds.normal_force[0, 1]) == pytest.approx(0.0, abs=1e-3)
+    assert float(ds.normal_force[:, 0].max()) > 250.0 + 50.0

@@ -48,7 +48,9 @@ def reproduce(progress=None) -> dict[str, dict]:
         computed=m["initial_speed"], measure="speed over the first four inches",
         reason="a linear contact law has one stiffness, so the first disks are not faster; a Hertzian law may be")
     out["chain.pulse_duration"] = dict(computed=m["pulse_duration"], measure="time above 5 % of the peak at the "
-                                       "middle contact")
+                                       "middle contact",
+                                       reason="the DEM input is the report's 60 us triangle; the explosive's own "
+                                              "pulse is not known, and dispersion spreads it down the chain")
     out["chain.wavelength"] = dict(computed=m["wavelength"], measure="chain speed x pulse duration")
     out["chain.peak_drop_5D"] = dict(computed=m["drop_5D"], measure="1 - P(6,7)/P(1,2) (a calibration target)")
     out["chain.transfer_coefficient"] = dict(computed=m["transfer_coefficient"],
@@ -60,7 +62,8 @@ def reproduce(progress=None) -> dict[str, dict]:
     reading = "geometry 1b read as a column of rhombic four-disk cells (see granwave.assembly.geometry_1b)"
     out["geom1b.wave_speed_vertical"] = dict(computed=g["speed_vertical"], measure="half-peak first-arrival front, "
                                              "vertical",
-                                             reason=reading)
+                                             reason=reading + "; in it the front runs straight down the W-X contacts "
+                                             "between cells, so the reading itself may be what differs")
     out["geom1b.peak_contact_1"] = dict(computed=None, reason="the charge is not known, so the input is scaled "
                                         "to make contact 1 carry the measured 1300 N: it sets the scale of the "
                                         "other geometry-1b figures and cannot be predicted")
@@ -84,7 +87,9 @@ def reproduce(progress=None) -> dict[str, dict]:
     out["hcp.wave_speed_vertical"] = dict(computed=h["speed_vertical"], measure="half-peak first-arrival front, "
                                           "vertical")
     out["hcp.wave_speed_leading_front"] = dict(computed=h["speed_leading_front"],
-                                               measure="half-peak arrival along the two primary chains")
+                                               measure="half-peak arrival along the two primary chains",
+                                               reason="the front of a dispersing pulse runs ahead of its peak; "
+                                                      "the peak itself travels at about 1010 m/s (granwave demo)")
     out["hcp.primary_chain_drop_5D"] = dict(computed=h["primary_drop_5D"], measure="1 - P6/P1 along the primary "
                                             "chains from the charge")
     out["hcp.transfer_C1"] = dict(computed=h["C1"], measure="DEM peak at the 60-degree contacts / entry peak, "
