@@ -170,3 +170,17 @@ def test_monte_carlo_on_a_dask_cluster_matches_local(tmp_path):
     assert r.exit_code == 0, r.output
     mc = np.loadtxt(tmp_path / "monte_carlo.csv", delimiter=",", skiprows=1)
     assert np.all(mc[:, 2] > 0)
+
+
+def test_dbt_cli_writes_the_users_units(tmp_path):
+    from typer.testing import CliRunner
+    from granwave.cli.main import app
+    run = CliRunner().invoke
+    assert run(app, ["dbt", "--out", str(tmp_path / "si")]).exit_code == 0
+    r = run(app, ["dbt", "--length-unit", "in", "--speed-unit", "in/s", "--accel-unit", "in/s^2",
+                  "--out", str(tmp_path / "us")])
+    assert r.exit_code == 0, r.output
+    si = np.loadtxt(tmp_path / "si" / "profile.csv", delimiter=",", skiprows=1)
+    us = np.loadtxt(tmp_path / "us" / "profile.csv", delimiter=",", skiprows=1)
+    assert np.allclose(us, si / INCH)
+    assert run(app, ["dbt", "--speed-unit", "kg", "--out", str(tmp_path / "x")]).exit_code == 2

@@ -181,12 +181,15 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         std_va: float = typer.Option(0.02, help="standard deviation of v_a (truncated normal)"),
         std_l: str = typer.Option("0.01 in", help="standard deviation of l (truncated normal)"),
         seed: int = typer.Option(0, help="seed of the Monte Carlo sample"),
+        length_unit: str = typer.Option("m", help="unit of the depths written, e.g. in"),
+        speed_unit: str = typer.Option("m/s", help="unit of the speeds written, e.g. in/s"),
+        accel_unit: str = typer.Option("m/s^2", help="unit of the amplitudes written, e.g. in/s^2"),
         out: Path = typer.Option(Path("granwave-dbt"), "--out")):
     """Wave speed and amplitude vs depth in a distributed body (Paper A), with the report's constitutive sets."""
     import numpy as np
     from granwave.continuum import dbt as D
     from granwave.continuum import paper_a
-    from granwave.units import to_si
+    from granwave.units import from_si, to_si
 
     try:
         if kind not in paper_a.CONSTITUTIVE:
@@ -200,10 +203,18 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         xa, amp = D.amplitude_rk4(c, d, A0, X, points)
     except ValueError as exc:
         _fail(str(exc))
+    try:
+        for unit, dim, opt in ((length_unit, "m", "--length-unit"), (speed_unit, "m/s", "--speed-unit"),
+                               (accel_unit, "m/s**2", "--accel-unit")):
+            to_si(f"1 {unit}", dim, opt)          # refuses a unit of the wrong dimension
+        ul, us, ua = from_si(1.0, length_unit), from_si(1.0, speed_unit), from_si(1.0, accel_unit)
+    except ValueError as exc:
+        _fail(str(exc))
     out.mkdir(parents=True, exist_ok=True)
-    np.savetxt(out / "profile.csv", np.column_stack([x, local, avg, amp[1:]]), delimiter=",",
-               header="depth_m,local_speed_m_per_s,average_speed_m_per_s,amplitude_m_per_s2", comments="")
-    console.print(f"{d.name}: average speed at {depth} = {avg[-1]:.1f} m/s, amplitude a/a0 = "
+    np.savetxt(out / "profile.csv", np.column_stack([x * ul, local * us, avg * us, amp[1:] * ua]), delimiter=",",
+               header=f"depth [{length_unit}],local_speed [{speed_unit}],average_speed [{speed_unit}],"
+                      f"amplitude [{accel_unit}]", comments="")
+    console.print(f"{d.name}: average speed at {depth} = {avg[-1] * us:.4g} {speed_unit}, amplitude a/a0 = "
                   f"{amp[-1] / A0:.3f}; wrote {out / 'profile.csv'}")
     if samples:
         from granwave.continuum.probabilistic import monte_carlo
@@ -214,11 +225,14 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
             mc = monte_carlo(c, v_a, std_va, L, to_si(std_l, "m", "--std-l"), A0, X, points, samples, seed)
         except ValueError as exc:
             _fail(str(exc))
-        np.savetxt(out / "monte_carlo.csv", np.column_stack([mc.depth, mc.speed_mean, mc.speed_std,
-                                                            mc.amplitude_mean, mc.amplitude_std]),
-                   delimiter=",", comments="", header="depth_m,speed_mean,speed_std,amplitude_mean,amplitude_std")
-        console.print(f"Monte Carlo, {samples} samples (seed {seed}): speed at {depth} = {mc.speed_mean[-1]:.1f} "
-                      f"+- {mc.speed_std[-1]:.1f} m/s; wrote {out / 'monte_carlo.csv'}")
+        np.savetxt(out / "monte_carlo.csv", np.column_stack([mc.depth * ul, mc.speed_mean * us, mc.speed_std * us,
+                                                            mc.amplitude_mean * ua, mc.amplitude_std * ua]),
+                   delimiter=",", comments="",
+                   header=f"depth [{length_unit}],speed_mean [{speed_unit}],speed_std [{speed_unit}],"
+                          f"amplitude_mean [{accel_unit}],amplitude_std [{accel_unit}]")
+        console.print(f"Monte Carlo, {samples} samples (seed {seed}): speed at {depth} = "
+                      f"{mc.speed_mean[-1] * us:.4g} +- {mc.speed_std[-1] * us:.2g} {speed_unit}; "
+                      f"wrote {out / 'monte_carlo.csv'}")
 
 
 @app.command()
