@@ -107,6 +107,8 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
         counts = [int(t) for t in threads.split(",")]
     except ValueError:
         _fail(f"--threads {threads!r}: give thread counts like 1,2")
+    if disks < 2 or steps < 1:
+        _fail(f"--disks {disks} --steps {steps}: the benchmark needs at least 2 disks and 1 step")
     results = []
     for th in counts:
         try:

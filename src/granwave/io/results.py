@@ -71,6 +71,8 @@ def load(path: str | Path) -> SimulationResult:
     path = Path(path)
     if path.is_dir():
         path = path / "results.nc"
+    if not path.is_file():
+        raise ValueError(f"{path}: no such results file; give a run's folder (granwave run --out) or its results.nc")
     try:
         ds = xr.load_dataset(path, engine="h5netcdf")
     except (OSError, ValueError) as exc:
