@@ -150,3 +150,15 @@ def test_settle_prestress_reaches_static_equilibrium():
     vertical = np.abs(sim.pos[sim.cj, 0] - sim.pos[sim.ci, 0]) < 1e-3
     assert np.allclose(fn[vertical], 250.0, rtol=1e-3)
     assert np.allclose(fn[~vertical], 0.0, atol=1e-3)
+
+
+def test_hertz_run_refuses_to_go_unstable_as_contacts_stiffen():
+    """A step fine for the light start becomes unstable under a huge load: stop with the new critical value."""
+    a = asm.chain(6)
+    law = ContactLaw(kind="hertz", tangential_stiffness_ratio=0, friction=None)
+    light = Simulation(a, law, Loading(pulses=[Pulse([0], 1.0, 2e-3)]))
+    hard = Simulation(a, law, Loading(pulses=[Pulse([0], 1.0, 2e-3)]), dt=0.9 * light.dt_critical)
+    hard.loading.pulses[0].peak = 2e6          # the load rises far beyond what the start assumed
+    with pytest.raises(UnstableTimeStep, match="stiffened"):
+        hard.run(steps=3000)
+    assert np.all(np.isfinite(hard.pos))

@@ -339,8 +339,8 @@ class Simulation:
         self.travel += np.sqrt(vmax2) * dt
         if self.travel > 0.5 * self.skin:
             self._rebuild()
-            if self.law == K.LAW_HERTZ:
-                self._check_running_dt()
+        if self.law == K.LAW_HERTZ and self.step_count % 50 == 0:
+            self._check_running_dt()      # Hertz contacts stiffen as they load
         self._apply_pulses(self.time)
         # trapezoidal work of the pulses: the kernel took F_n . v_(n+1/2) dt, add half the change
         for idx, prev in zip(self.pulse_idx, fext_prev):
