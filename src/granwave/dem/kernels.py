@@ -151,118 +151,179 @@ def _normal_law(law, overlap, kn, estar, rstar):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
-    """One contact: (Fn, Ft total, new tangential spring, damping loss, friction loss).
+    """One closed contact: (Fn, Ft total, new tangential spring, damping loss, friction loss).
 
-    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8; no tension.
+    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8; no tension.  Written
+    with selects, not branches, so that the pair loop vectorises.
     """
     fel, _, tfac = _normal_law(law, ov, kn, estar, rstar)
     if law == LAW_HERTZ:
         kt = 8.0 * gstar * tfac  # Mindlin
-    fn = fel + cn * vn
-    if fn < 0.0:
-        fn = 0.0
+    fn = max(fel + cn * vn, 0.0)
     ddamp = (fn - fel) * vn * dt
     ftrial = ft_old + kt * vt * dt
     fdamp = ct * vt
     ftot = ftrial + fdamp
     limit = mu * fn + coh
-    dfric = 0.0
-    if abs(ftot) > limit:
-        fs = limit if ftot > 0.0 else -limit
-        if kt > 0.0:
-            dfric = (ftrial * ftrial - fs * fs) / (2.0 * kt)
-        return fn, fs, fs, ddamp, dfric
-    return fn, ftot, ftrial, ddamp + fdamp * vt * dt, dfric
+    slip = abs(ftot) > limit
+    fs = limit if ftot > 0.0 else -limit
+    # a slipping spring drops from ftrial to fs: the difference of its energy is lost to friction
+    dfric = (ftrial * ftrial - fs * fs) * (0.5 / kt if kt > 0.0 else 0.0)
+    return (fn, fs if slip else ftot, fs if slip else ftrial, ddamp if slip else ddamp + fdamp * vt * dt,
+            dfric if slip else 0.0)
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-def disk_forces(state, material, row_ptr, cj, stripe, pair_params, law, dt, ft_spring, peak, time_now, out):
-    """Contact force and torque on every disk from the half list (Paper B eqs. 1-8).
+BLOCK = 256  # pairs evaluated as vectors before their forces are scattered to the disks
 
-    ``state`` packs per disk (x, y, vx, vy, omega, R) in one cache line; ``out``
-    receives (Fx, Fy, torque).  Rows (disk i, its partners j > i) are cut into
-    stripes of ``stripe`` disks, where ``stripe`` exceeds every j - i: a stripe
-    then writes only to itself and the next one, so even stripes run in
-    parallel, then odd ones, without races.  The order in which any disk's
-    forces are summed is fixed by the stripes, not by the threads, so results
-    do not depend on the thread count.  Returns the energy lost in this step to
-    local damping and to friction slip.  Compiled with fastmath (about 18 %
-    faster here): every value stays finite (the "no friction limit" is 1e250, not
-    inf), and reassociation is fixed at compile time, so results stay
-    bit-identical whatever the thread count.
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
+def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+                fxa, fya, fta):
+    """Contact law of pairs k0 .. k0+m-1 into fxa, fya (force on disk j) and fta (Ft).
+
+    Branch-free, with unsigned indices and ``law``/``single`` constant at every
+    call site, so LLVM vectorises it with gathers.  Open pairs get zero force;
+    their tangential history restarts when they close again, and the energy the
+    released linear spring held is lost (counted as friction).  Returns the
+    energy lost to local damping and to friction over the block.
     """
-    n = state.shape[0]
+    kn, kt, cn, ct, mu, coh, estar, gstar = (pair_params[0, 0, P_KN], pair_params[0, 0, P_KT],
+                                             pair_params[0, 0, P_CN], pair_params[0, 0, P_CT],
+                                             pair_params[0, 0, P_MU], pair_params[0, 0, P_COH],
+                                             pair_params[0, 0, P_ESTAR], pair_params[0, 0, P_GSTAR])
+    acc_damp = 0.0
+    acc_fric = 0.0
+    for q in range(m):
+        k = np.uint64(k0 + q)
+        i = np.uint64(ci[k])
+        j = np.uint64(cj[k])
+        if not single:
+            mi = material[i]
+            mj = material[j]
+            kn, kt, cn, ct = (pair_params[mi, mj, P_KN], pair_params[mi, mj, P_KT], pair_params[mi, mj, P_CN],
+                              pair_params[mi, mj, P_CT])
+            mu, coh, estar, gstar = (pair_params[mi, mj, P_MU], pair_params[mi, mj, P_COH],
+                                     pair_params[mi, mj, P_ESTAR], pair_params[mi, mj, P_GSTAR])
+        i8 = i * np.uint64(8)
+        j8 = j * np.uint64(8)
+        dx = state[j8] - state[i8]
+        dy = state[j8 + np.uint64(1)] - state[i8 + np.uint64(1)]
+        ri = state[i8 + np.uint64(5)]
+        rj = state[j8 + np.uint64(5)]
+        rsum = ri + rj
+        d2 = dx * dx + dy * dy
+        touch = d2 < rsum * rsum
+        d = np.sqrt(d2)
+        inv = 1.0 / d
+        nx = dx * inv
+        ny = dy * inv
+        rvx = state[i8 + np.uint64(2)] - state[j8 + np.uint64(2)]
+        rvy = state[i8 + np.uint64(3)] - state[j8 + np.uint64(3)]
+        vn = rvx * nx + rvy * ny                                                                    # eq. 1
+        vt = rvx * ny - rvy * nx - (state[i8 + np.uint64(4)] * ri + state[j8 + np.uint64(4)] * rj)  # eq. 2
+        rstar = ri * rj / rsum if law == LAW_HERTZ else 0.0
+        fold = ft_spring[k]
+        fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar,
+                                      gstar, dt, fold)
+        released = fold * fold * (0.5 / kt) if law == LAW_LINEAR and kt > 0.0 else 0.0
+        fn = fn if touch else 0.0
+        ft = ft if touch else 0.0
+        ft_spring[k] = fs if touch else 0.0
+        acc_damp += dd if touch else 0.0
+        acc_fric += df if touch else released
+        pk = peak_f[k]
+        up = fn > pk
+        peak_f[k] = fn if up else pk
+        peak_t[k] = time_now if up else peak_t[k]
+        fxa[q] = fn * nx + ft * ny
+        fya[q] = fn * ny - ft * nx
+        fta[q] = ft
+    return acc_damp, acc_fric
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
+def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t,
+                 time_now, out):
+    """:func:`disk_forces` for one law and one or many materials, inlined into a kernel of its own.
+
+    Each kernel then holds one copy of the pair loop with ``law`` and ``single``
+    constant, which is what lets LLVM vectorise it.
+    """
     out[:] = 0.0
+    n = row_ptr.shape[0] - 1
     nstripe = (n + stripe - 1) // stripe
     d_damp = np.zeros(nstripe)
     d_fric = np.zeros(nstripe)
-    single = pair_params.shape[0] == 1
-    kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[0, 0]
     for phase in range(2):
         for h in prange((nstripe - phase + 1) // 2):
             st = 2 * h + phase
+            # block by block: the law as vectors, then the scatter in pair order
+            fxa = np.empty(BLOCK)
+            fya = np.empty(BLOCK)
+            fta = np.empty(BLOCK)
             acc_damp = 0.0
             acc_fric = 0.0
-            for i in range(st * stripe, min(n, (st + 1) * stripe)):
-                xi = state[i, 0]
-                yi = state[i, 1]
-                vxi = state[i, 2]
-                vyi = state[i, 3]
-                ri = state[i, 5]
-                wri = state[i, 4] * ri
-                fxi = 0.0
-                fyi = 0.0
-                tqi = 0.0
-                for k in range(row_ptr[i], row_ptr[i + 1]):
-                    j = cj[k]
-                    dx = state[j, 0] - xi
-                    dy = state[j, 1] - yi
-                    rj = state[j, 5]
-                    rsum = ri + rj
-                    d2 = dx * dx + dy * dy
-                    if d2 >= rsum * rsum:
-                        # open contact: its tangential history restarts when it closes again; the
-                        # energy the released linear tangential spring held is lost (counted as friction)
-                        if ft_spring[k] != 0.0:
-                            if not single:
-                                kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
-                            if law == LAW_LINEAR and kt > 0.0:
-                                acc_fric += ft_spring[k] * ft_spring[k] / (2.0 * kt)
-                            ft_spring[k] = 0.0
-                        continue
-                    d = np.sqrt(d2)
-                    inv = 1.0 / d
-                    nx = dx * inv
-                    ny = dy * inv
-                    rvx = vxi - state[j, 2]
-                    rvy = vyi - state[j, 3]
-                    vn = rvx * nx + rvy * ny                                   # eq. 1
-                    vt = rvx * ny - rvy * nx - (wri + state[j, 4] * rj)        # eq. 2, t = (ny, -nx)
-                    if not single:
-                        kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
-                    rstar = ri * rj / rsum if law == LAW_HERTZ else 0.0
-                    fn, ft, fs, dd, df = _contact(law, rsum - d, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar,
-                                                  gstar, dt, ft_spring[k])
-                    ft_spring[k] = fs
-                    acc_damp += dd
-                    acc_fric += df
-                    fx = fn * nx + ft * ny
-                    fy = fn * ny - ft * nx
-                    fxi -= fx
-                    fyi -= fy
-                    tqi += ft
-                    out[j, 0] += fx
-                    out[j, 1] += fy
-                    out[j, 2] += ft * rj
-                    if fn > peak[k, 0]:
-                        peak[k, 0] = fn
-                        peak[k, 1] = time_now
-                out[i, 0] += fxi
-                out[i, 1] += fyi
-                out[i, 2] += tqi * ri
+            k_end = row_ptr[min(n, (st + 1) * stripe)]
+            for k0 in range(row_ptr[st * stripe], k_end, BLOCK):
+                m = min(BLOCK, k_end - k0)
+                dd, df = _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring,
+                                     peak_f, peak_t, time_now, fxa, fya, fta)
+                acc_damp += dd
+                acc_fric += df
+                for q in range(m):
+                    k = np.uint64(k0 + q)
+                    i4 = np.uint64(ci[k]) * np.uint64(4)
+                    j4 = np.uint64(cj[k]) * np.uint64(4)
+                    out[j4] += fxa[q]
+                    out[j4 + np.uint64(1)] += fya[q]
+                    out[j4 + np.uint64(2)] += fta[q] * state[j4 + j4 + np.uint64(5)]
+                    out[i4] -= fxa[q]
+                    out[i4 + np.uint64(1)] -= fya[q]
+                    out[i4 + np.uint64(2)] += fta[q] * state[i4 + i4 + np.uint64(5)]
             d_damp[st] = acc_damp
             d_fric[st] = acc_fric
     return d_damp.sum(), d_fric.sum()
+
+
+def _force_kernel(law, single):
+    """A parallel kernel of :func:`_disk_forces` with ``law`` and ``single`` frozen as constants.
+
+    numba caches each closure under the hash of its frozen values.
+    """
+    @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
+    def kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, t, out):
+        return _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
+                            peak_f, peak_t, t, out)
+    return kernel
+
+
+# (law, one material) -> its kernel
+_FORCE_KERNELS = {(law, single): _force_kernel(law, single) for law in (LAW_LINEAR, LAW_HERTZ)
+                  for single in (True, False)}
+
+
+def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t, time_now,
+                out):
+    """Contact force and torque on every disk from the half list (Paper B eqs. 1-8).
+
+    ``state`` is the packed state (x, y, vx, vy, omega, R, 1/m, 1/I a disk, one
+    cache line) flattened; ``out`` (flat, 4 a disk) receives (Fx, Fy, torque);
+    ``peak_f``/``peak_t`` hold each pair's peak normal force and its time.
+    Rows (disk i, its partners j > i) are cut into stripes of ``stripe`` disks,
+    where ``stripe`` exceeds every j - i: a stripe then writes only to itself and
+    the next one, so even stripes run in parallel, then odd ones, without races.
+    Within a stripe the law runs over blocks of ``BLOCK`` pairs as SIMD vectors
+    (gathers of the packed state), and the block's forces are then scattered to
+    its disks in pair order.  The order in which any disk's forces are summed is
+    fixed by the pair order, not by the threads, so results do not depend on the
+    thread count.  Returns the energy lost in this step to local damping and to
+    friction slip.  Compiled with fastmath: every value stays finite (the "no friction limit" is
+    1e250, not inf), and reassociation is fixed at compile time, so results stay
+    bit-identical whatever the thread count.
+    """
+    kernel = _FORCE_KERNELS[(law, pair_params.shape[0] == 1)]
+    return kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+                  out)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -377,56 +438,76 @@ def wall_candidates(pos, radius, wall_a, wall_b, skin):
 
 
 # ----------------------------------------------------------------- integrate
-@njit(cache=True, parallel=True, error_model="numpy")
-def advance(state, theta, force, fwall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt, kick, nchunk):
-    """Leapfrog step (Paper B eqs. 4 and 8): v += kick*dt*a, x += v*dt, on the packed ``state``.
+@njit(cache=True, inline="always", error_model="numpy")
+def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt,
+                 kick):
+    """Leapfrog kick and drift of the disks of stripe ``st`` (Paper B eqs. 4 and 8); clears their forces.
 
-    ``kick`` is 1 for a full step and 0.5 for the first (velocity-Verlet start).
-    The disk's force sums its contacts (``force`` holds Fx, Fy, torque), walls,
-    the external load ``fext`` and the global damping ``-Cg v`` (torque
-    ``-Cg R^2 w``, the dimensionally consistent reading of eq. 8).  ``nchunk``
-    splits the disks among threads.  Returns (largest squared speed, work of the
-    external loads, energy dissipated by global damping) over the step.
+    The disk's force sums its contacts (``force``, flat, 4 a disk: Fx, Fy,
+    torque), walls, the external load ``fext`` and the global damping ``-Cg v``
+    (torque ``-Cg R^2 w``, the dimensionally consistent reading of eq. 8).
+    Returns (largest squared speed, work of the external loads, energy
+    dissipated by global damping).
     """
-    n = state.shape[0]
-    vmax = np.zeros(nchunk * PAD)
-    work = np.zeros(nchunk * PAD)
-    dglob = np.zeros(nchunk * PAD)
-    size = (n + nchunk - 1) // nchunk
-    for c in prange(nchunk):
-        for i in range(c * size, min(n, (c + 1) * size)):
-            fx = force[i, 0]
-            fy = force[i, 1]
-            tq = force[i, 2]
-            if has_ext:
-                fx += fext[i, 0]
-                fy += fext[i, 1]
-            if fwall:
-                fx += wall_force_disk[i, 0]
-                fy += wall_force_disk[i, 1]
-                tq += wall_torque_disk[i]
-            r = state[i, 5]
-            if cg > 0.0:
-                fx -= cg * state[i, 2]
-                fy -= cg * state[i, 3]
-                tq -= cg * r * r * state[i, 4]
-            vx = state[i, 2] + kick * dt * fx * state[i, 6]
-            vy = state[i, 3] + kick * dt * fy * state[i, 6]
-            w = state[i, 4] + kick * dt * tq * state[i, 7]
-            state[i, 2] = vx
-            state[i, 3] = vy
-            state[i, 4] = w
-            state[i, 0] += vx * dt
-            state[i, 1] += vy * dt
-            theta[i] += w * dt
-            if has_ext:
-                work[c * PAD] += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
-            if cg > 0.0:
-                dglob[c * PAD] += cg * (vx * vx + vy * vy + r * r * w * w) * dt
-            v2 = vx * vx + vy * vy
-            if v2 > vmax[c * PAD]:
-                vmax[c * PAD] = v2
-    return vmax.max(), work.sum(), dglob.sum()
+    n = theta.shape[0]
+    vmax = 0.0
+    work = 0.0
+    dglob = 0.0
+    for ii in range(st * stripe, min(n, (st + 1) * stripe)):
+        i = np.uint64(ii)
+        i8 = i * np.uint64(8)
+        i4 = i * np.uint64(4)
+        fx = force[i4]
+        fy = force[i4 + np.uint64(1)]
+        tq = force[i4 + np.uint64(2)]
+        force[i4] = 0.0
+        force[i4 + np.uint64(1)] = 0.0
+        force[i4 + np.uint64(2)] = 0.0
+        if has_ext:
+            fx += fext[i, 0]
+            fy += fext[i, 1]
+        if has_wall:
+            fx += wall_force_disk[i, 0]
+            fy += wall_force_disk[i, 1]
+            tq += wall_torque_disk[i]
+        r = state[i8 + np.uint64(5)]
+        if cg > 0.0:
+            fx -= cg * state[i8 + np.uint64(2)]
+            fy -= cg * state[i8 + np.uint64(3)]
+            tq -= cg * r * r * state[i8 + np.uint64(4)]
+        vx = state[i8 + np.uint64(2)] + kick * dt * fx * state[i8 + np.uint64(6)]
+        vy = state[i8 + np.uint64(3)] + kick * dt * fy * state[i8 + np.uint64(6)]
+        w = state[i8 + np.uint64(4)] + kick * dt * tq * state[i8 + np.uint64(7)]
+        state[i8 + np.uint64(2)] = vx
+        state[i8 + np.uint64(3)] = vy
+        state[i8 + np.uint64(4)] = w
+        state[i8] += vx * dt
+        state[i8 + np.uint64(1)] += vy * dt
+        theta[i] += w * dt
+        if has_ext:
+            work += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
+        if cg > 0.0:
+            dglob += cg * (vx * vx + vy * vy + r * r * w * w) * dt
+        vmax = max(vmax, vx * vx + vy * vy)
+    return vmax, work, dglob
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt, kick):
+    """Leapfrog step v += kick*dt*a, x += v*dt on the flat packed ``state``, stripe by stripe.
+
+    ``kick`` is 1 for a full step and 0.5 for the first (velocity-Verlet start);
+    the contact forces in ``force`` are used up and cleared.  Returns (largest
+    squared speed, work of the external loads, energy dissipated by global
+    damping) over the step, summed in stripe order whatever the thread count.
+    """
+    n = theta.shape[0]
+    nstripe = (n + stripe - 1) // stripe
+    acc = np.zeros((nstripe, 3))
+    for st in prange(nstripe):
+        acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
+                                                          wall_torque_disk, has_ext, fext, cg, dt, kick)
+    return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
 
 
 @njit(cache=True, error_model="numpy")

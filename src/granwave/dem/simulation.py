@@ -73,6 +73,11 @@ class SimulationResult:
         return 0.0, float("nan")
 
 
+def _peak_table(m: int) -> np.ndarray:
+    """(peak normal force, time of peak) of m contacts, stored by column so the kernel reads each contiguously."""
+    return np.zeros((2, m)).T
+
+
 class Simulation:
     """Explicit DEM of a 2D disk assembly (Paper B; Paper C section 2).
 
@@ -96,6 +101,7 @@ class Simulation:
         o = self.order
         # one cache line per disk: x, y, vx, vy, spin, R, 1/m, 1/I; pos, vel and omega are views of it
         self.state = np.zeros((a.n, 8))
+        self._state_flat = self.state.reshape(-1)       # the kernels' view
         self.pos = self.state[:, 0:2]
         self.vel = self.state[:, 2:4]
         self.omega = self.state[:, 4]
@@ -178,13 +184,13 @@ class Simulation:
         self.ci = np.zeros(0, np.int32)
         self.cj = np.zeros(0, np.int32)
         self.ft_spring = np.zeros(0)
-        self.peak = np.zeros((0, 2))
+        self.peak = _peak_table(0)
 
     def _rebuild(self):
         row_ptr, ci, cj = K.build_pairs(self.pos, self.radius, self.skin, self.cell_size)
         m = ci.shape[0]
         ft = np.zeros((m, 1))
-        peak = np.zeros((m, 2))
+        peak = _peak_table(m)
         matched = np.zeros(self.ci.shape[0], np.bool_)
         K.merge_history(self.row_ptr, self.cj, self.ft_spring.reshape(-1, 1), row_ptr, cj, ft, matched)
         matched[:] = False
@@ -195,7 +201,7 @@ class Simulation:
         self.row_ptr, self.ci, self.cj = row_ptr, ci, cj
         self.ft_spring = ft.reshape(-1)
         self.peak = peak
-        self.force = np.zeros((self.pos.shape[0], 3))
+        self.force = np.zeros((self.pos.shape[0], 4))    # Fx, Fy, torque, pad: a disk in 32 bytes
         self.pair_keys = ci.astype(np.int64) * self.pos.shape[0] + cj
         self.stripe = int((cj - ci).max()) + 1 if m else max(1, self.pos.shape[0])
         self.travel = 0.0          # bound on any disk's displacement since this rebuild
@@ -309,8 +315,9 @@ class Simulation:
         return fn, ft
 
     def _evaluate(self, dt):
-        dd, df = K.disk_forces(self.state, self.material, self.row_ptr, self.cj, self.stripe, self.pair_params,
-                               self.law, dt, self.ft_spring, self.peak, self.time, self.force)
+        dd, df = K.disk_forces(self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe,
+                               self.pair_params, self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1],
+                               self.time, self.force.reshape(-1))
         if self.wall_state[0].size:
             wd, wf = K.wall_forces(self.pos, self.vel, self.omega, self.radius, self.material, self.wall_a,
                                    self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1],
@@ -328,9 +335,9 @@ class Simulation:
         dt = self.dt
         cg = self.contact.global_damping
         fext_prev = [self.fext[idx] for idx in self.pulse_idx]   # fancy indexing copies
-        vmax2, work, dglob = K.advance(self.state, self.theta, self.force, self.wall_state[0].size > 0,
-                                       self.wall_force_disk, self.wall_torque_disk, self.has_ext, self.fext, cg, dt,
-                                       0.5 if self._first else 1.0, numba.get_num_threads())
+        vmax2, work, dglob = K.advance(self._state_flat, self.theta, self.force.reshape(-1), self.stripe,
+                                       self.wall_state[0].size > 0, self.wall_force_disk, self.wall_torque_disk,
+                                       self.has_ext, self.fext, cg, dt, 0.5 if self._first else 1.0)
         self._first = False
         self.work_loads += work
         self.dissipated["global_damping"] += dglob
