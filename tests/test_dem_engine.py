@@ -162,3 +162,44 @@ def test_hertz_run_refuses_to_go_unstable_as_contacts_stiffen():
     with pytest.raises(UnstableTimeStep, match="stiffened"):
         hard.run(steps=3000)
     assert np.all(np.isfinite(hard.pos))
+
+
+@pytest.mark.parametrize("kind", ["linear", "hertz"])
+@pytest.mark.parametrize("mixed", [False, True])
+def test_vector_kernel_sums_the_scalar_contact_law(kind, mixed):
+    """Each disk's force from the vectorised kernel equals the sum of the scalar law over its pairs.
+
+    A squeezed, shaken HCP block of slightly uneven disks inside a held ring, with low friction
+    and tangential dashpots, so the list holds closed, open and slipping pairs; with steel
+    inclusions the mixed-material kernel runs.  The scalar path is the contact recorder's.
+    """
+    a = asm.hcp(10, 11)
+    rng = np.random.default_rng(3)
+    radii = a.radii * rng.uniform(0.9985, 1.0005, a.n)
+    a = asm.Assembly.from_arrays(a.positions * (1 - 5e-4), radii, materials=[HOMALITE_100])
+    if mixed:
+        a = asm.with_inclusions(a, a.ids[::7], STEEL)
+    lo, hi = a.positions.min(axis=0), a.positions.max(axis=0)
+    ring = a.ids[np.any((a.positions < lo + 0.01) | (a.positions > hi - 0.01), axis=1)]
+    law = ContactLaw(kind=kind, normal_stiffness=6.4e6 if kind == "linear" else None, normal_damping=5.0,
+                     tangential_damping=2.0, friction=0.05)
+    sim = Simulation(a, law, Loading(fixed=ring.tolist()))
+    inner = np.setdiff1d(a.ids, ring)
+    sim.set_velocity(inner, rng.uniform(-0.3, 0.3, (inner.size, 2)), spin=rng.uniform(-30, 30, inner.size))
+    sim.run(steps=40)
+    fn, ft = sim.contact_forces()
+    closed = fn > 0
+    slipping = np.isclose(np.abs(ft), 0.05 * fn, rtol=1e-9) & closed
+    assert closed.sum() > 50 and (~closed).sum() > 10 and slipping.sum() > 10
+    d = sim.pos[sim.cj] - sim.pos[sim.ci]
+    n = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    on_j = fn[:, None] * n + ft[:, None] * np.stack([n[:, 1], -n[:, 0]], 1)
+    expect = np.zeros((a.n, 3))
+    for col in range(2):
+        np.add.at(expect[:, col], sim.cj, on_j[:, col])
+        np.add.at(expect[:, col], sim.ci, -on_j[:, col])
+    np.add.at(expect[:, 2], sim.cj, ft * sim.radius[sim.cj])
+    np.add.at(expect[:, 2], sim.ci, ft * sim.radius[sim.ci])
+    scale = np.abs(expect[:, :2]).max()
+    assert np.abs(sim.force[:, :2] - expect[:, :2]).max() < 1e-9 * scale
+    assert np.abs(sim.force[:, 2] - expect[:, 2]).max() < 1e-9 * scale * sim.radius.max()

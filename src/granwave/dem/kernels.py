@@ -331,7 +331,8 @@ def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_o
     """Normal and total tangential force of chosen pairs at the last evaluation (for recorders).
 
     Evaluates the law with a zero increment on the stored spring, which gives the
-    force of that evaluation exactly (the slip limit is re-applied the same way).
+    force of that evaluation; a spring stored at the slip limit slipped, and its
+    force is the limit.
     ``kidx`` is each pair's place in the contact list, -1 when it is not listed.
     """
     for q in prange(ci.shape[0]):
@@ -357,8 +358,11 @@ def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_o
         vn = rvx * nx + rvy * ny
         vt = rvx * ny - rvy * nx - (state[i, 4] * ri + state[j, 4] * rj)
         kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+        spring = ft_spring[kidx[q]]
         fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, kn, kt, cn, ct, mu, coh, estar, gstar,
-                                   0.0, ft_spring[kidx[q]])
+                                   0.0, spring)
+        if abs(spring) >= (mu * fn + coh) * (1.0 - 1e-9):
+            ft = spring  # it slipped: the force sat at the limit, whatever the tangential dashpot adds now
         fn_out[q] = fn
         ft_out[q] = ft
 
