@@ -222,3 +222,36 @@ def test_disk_sliding_at_the_coulomb_limit_then_rolling():
     assert decel == pytest.approx(mu * g, rel=0.02)
     assert vx[-1] == pytest.approx(2 * v0 / 3, rel=0.01)
     assert -res.disk_omega[-1, 0] * r == pytest.approx(vx[-1], rel=0.01)  # rolling without slip
+
+
+def test_wall_impact_peak_load_is_v_sqrt_km_and_reaches_the_outputs(tmp_path):
+    """A disk hitting a rigid floor at v: peak wall load v*sqrt(K m) a quarter period sqrt(m/K)*pi/2 after touch.
+
+    The wall contact's peak is kept when it leaves the neighbour list and is written to results.nc
+    and summary.json.
+    """
+    import json
+
+    from granwave.dem import kernels as Kn
+    from granwave.io.results import load, write_outputs
+
+    gap, v = 1e-4, 0.5
+    a = asm.Assembly.from_arrays([(0.0, D / 2 + gap)], D / 2, materials=[HOMALITE_100])
+    floor = Wall((-D, 0.0), (D, 0.0), material="steel")
+    sim = Simulation(a, ContactLaw(normal_stiffness=K, friction=None), Loading(walls=[floor]), dt=2e-7)
+    sim.set_velocity([0], (0.0, -v))
+    kw = sim.pair_params[sim.material[0], sim.wall_mat[0], Kn.P_KN]
+    m = sim.mass[0]
+    quarter = 0.5 * np.pi * np.sqrt(m / kw)
+    sim.run(duration=gap / v + 4 * quarter + 3 * D / v)      # bounce well clear of the floor's skin
+    assert sim.vel[0, 1] == pytest.approx(v, rel=1e-3)         # elastic rebound
+    assert sim.wall_state[0].size == 0                         # the contact has left the list
+    pairs, vals = sim.wall_peaks()
+    assert pairs.tolist() == [[0, 0]]
+    assert vals[0, 0] == pytest.approx(v * np.sqrt(kw * m), rel=2e-3)
+    assert vals[0, 1] == pytest.approx(gap / v + quarter, rel=2e-3)
+    write_outputs(sim.result(), tmp_path)
+    back = load(tmp_path)
+    assert back.wall_peak_pairs.tolist() == [[0, 0]] and back.wall_peak_normal[0] == vals[0, 0]
+    walls = json.loads((tmp_path / "summary.json").read_text())["wall_contacts"]
+    assert walls == [{"disk": 0, "wall": 0, "peak_normal_force_N": vals[0, 0], "time_of_peak_s": vals[0, 1]}]

@@ -46,6 +46,9 @@ class SimulationResult:
     peak_pairs: np.ndarray
     peak_normal: np.ndarray
     peak_time: np.ndarray
+    wall_peak_pairs: np.ndarray             # (W, 2): disk id, wall index (order of Loading.walls)
+    wall_peak_normal: np.ndarray
+    wall_peak_time: np.ndarray
     disk_ids: np.ndarray
     disk_time: np.ndarray
     disk_position: np.ndarray
@@ -71,6 +74,22 @@ class SimulationResult:
             if {int(a), int(b)} == {disk_a, disk_b}:
                 return float(self.peak_normal[k]), float(self.peak_time[k])
         return 0.0, float("nan")
+
+
+def _keep_max(table: dict, key, peak) -> None:
+    """Keep the larger (peak, time) of a contact that left the neighbour list."""
+    prev = table.get(key)
+    if prev is None or peak[0] > prev[0]:
+        table[key] = peak.copy()
+
+
+def _peak_list(retired: dict, keys, peaks) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted (keys, (peak, time)) of the retired contacts and the live ones."""
+    table = {k: v.copy() for k, v in retired.items()}
+    for key, pk in zip(keys, peaks):
+        _keep_max(table, key, pk)
+    keys = sorted(table)
+    return np.array(keys, np.int64).reshape(-1, 2), np.array([table[k] for k in keys]).reshape(-1, 2)
 
 
 def _peak_table(m: int) -> np.ndarray:
@@ -156,7 +175,8 @@ class Simulation:
             raise ValueError(f"skin = {skin!r} must be > 0 (m)")
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
-        self.retired: dict[tuple[int, int], np.ndarray] = {}
+        self.retired: dict[tuple[int, int], np.ndarray] = {}       # (disk id, disk id) -> peak, time
+        self.wall_retired: dict[tuple[int, int], np.ndarray] = {}  # (disk id, wall index) -> peak, time
         self._rebuild()
         self.dissipated = {"local_damping": 0.0, "friction": 0.0, "global_damping": 0.0}
         self.work_loads = 0.0
@@ -197,7 +217,7 @@ class Simulation:
         K.merge_history(self.row_ptr, self.cj, self.peak, row_ptr, cj, peak, matched)
         if self.ci.size:
             for k in np.nonzero(~matched & (self.peak[:, 0] > 0))[0]:
-                self._retire(self.ci[k], self.cj[k], self.peak[k])
+                _keep_max(self.retired, self._pair_key(self.ci[k], self.cj[k]), self.peak[k])
         self.row_ptr, self.ci, self.cj = row_ptr, ci, cj
         self.ft_spring = ft.reshape(-1)
         self.peak = peak
@@ -213,8 +233,12 @@ class Simulation:
             lookup = {(d, w): k for k, (d, w) in enumerate(zip(old[0], old[1]))}
             for k, key in enumerate(zip(cand_d, cand_w)):
                 if key in lookup:
-                    hist[k] = self.ft_wall[lookup[key]]
-                    wpeak[k] = self.wall_peak[lookup[key]]
+                    k_old = lookup.pop(key)
+                    hist[k] = self.ft_wall[k_old]
+                    wpeak[k] = self.wall_peak[k_old]
+            for (d, w), k in lookup.items():          # wall contacts that left the list keep their peak
+                if self.wall_peak[k, 0] > 0:
+                    _keep_max(self.wall_retired, (int(self.ids[d]), int(w)), self.wall_peak[k])
         self.wall_state = (cand_d, cand_w)
         self.ft_wall = hist
         self.wall_peak = wpeak
@@ -223,11 +247,8 @@ class Simulation:
         self.wall_force_disk = np.zeros_like(self.pos)
         self.wall_torque_disk = np.zeros(self.pos.shape[0])
 
-    def _retire(self, i, j, peak):
-        key = tuple(sorted((int(self.ids[i]), int(self.ids[j]))))
-        prev = self.retired.get(key)
-        if prev is None or peak[0] > prev[0]:
-            self.retired[key] = peak.copy()
+    def _pair_key(self, i, j) -> tuple[int, int]:
+        return tuple(sorted((int(self.ids[i]), int(self.ids[j]))))
 
     # ------------------------------------------------------------- stability
     def critical_time_step(self) -> float:
@@ -412,6 +433,7 @@ class Simulation:
         self.peak[:] = 0.0
         self.wall_peak[:] = 0.0
         self.retired.clear()
+        self.wall_retired.clear()
         self.prestress_energy = self.elastic_energy()
         self.work_loads = 0.0
         for k in self.dissipated:
@@ -525,22 +547,21 @@ class Simulation:
     # ------------------------------------------------------------- results and checkpoints
     def peaks(self):
         """Per-contact peak normal force and its time, for every pair that ever closed."""
-        table: dict[tuple[int, int], np.ndarray] = {k: v.copy() for k, v in self.retired.items()}
         live = np.nonzero(self.peak[:, 0] > 0)[0]
-        for k in live:
-            key = tuple(sorted((int(self.ids[self.ci[k]]), int(self.ids[self.cj[k]]))))
-            if key not in table or self.peak[k, 0] > table[key][0]:
-                table[key] = self.peak[k].copy()
-        keys = sorted(table)
-        pairs = np.array(keys, np.int64).reshape(-1, 2)
-        vals = np.array([table[k] for k in keys]).reshape(-1, 2)
-        return pairs, vals
+        return _peak_list(self.retired, [self._pair_key(self.ci[k], self.cj[k]) for k in live], self.peak[live])
+
+    def wall_peaks(self):
+        """((disk id, wall index) pairs, (peak normal force, time)) of every disk-wall contact that ever closed."""
+        live = np.nonzero(self.wall_peak[:, 0] > 0)[0]
+        d, w = self.wall_state
+        return _peak_list(self.wall_retired, [(int(self.ids[d[k]]), int(w[k])) for k in live], self.wall_peak[live])
 
     def result(self) -> SimulationResult:
         rec = self._contact_rec
         dr = self._disk_rec
         er = self._energy_rec
         pairs, vals = self.peaks()
+        wpairs, wvals = self.wall_peaks()
         nd = 0 if dr is None else dr["idx"].size
         return SimulationResult(
             contact_pairs=np.zeros((0, 2), np.int64) if rec is None else rec.pairs,
@@ -548,6 +569,7 @@ class Simulation:
             contact_normal=np.zeros((0, 0)) if rec is None else np.array(rec.normal).reshape(len(rec.time), -1),
             contact_tangential=np.zeros((0, 0)) if rec is None else np.array(rec.tangential).reshape(len(rec.time), -1),
             peak_pairs=pairs, peak_normal=vals[:, 0], peak_time=vals[:, 1],
+            wall_peak_pairs=wpairs, wall_peak_normal=wvals[:, 0], wall_peak_time=wvals[:, 1],
             disk_ids=np.zeros(0, np.int64) if dr is None else self.ids[dr["idx"]],
             disk_time=np.array([] if dr is None else dr["time"]),
             disk_position=np.zeros((0, nd, 2)) if dr is None else np.array(dr["pos"]).reshape(-1, nd, 2),
@@ -582,6 +604,7 @@ class Simulation:
         import os
         data = {k: getattr(self, k) for k in self._STATE}
         data.update(time=self.time, step_count=self.step_count, first=self._first, retired=self.retired,
+                    wall_retired=self.wall_retired,
                     dissipated=self.dissipated, work_loads=self.work_loads, row_ptr=self.row_ptr, ci=self.ci,
                     cj=self.cj, wall_state=self.wall_state, contact_rec=self._contact_rec,
                     disk_rec=self._disk_rec, energy_rec=self._energy_rec,
@@ -612,6 +635,7 @@ class Simulation:
         self.travel = 0.0
         self.time, self.step_count, self._first = data["time"], data["step_count"], data["first"]
         self.retired, self.dissipated, self.work_loads = data["retired"], data["dissipated"], data["work_loads"]
+        self.wall_retired = data.get("wall_retired", {})
         self._contact_rec, self._disk_rec, self._energy_rec = data["contact_rec"], data["disk_rec"], data["energy_rec"]
         self._contact_stride = data["contact_stride"]
         if data["rec_internal"] is not None:

@@ -23,6 +23,8 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
             "contact": ("contact", np.arange(res.contact_pairs.shape[0]), {"long_name": "recorded contact"}),
             "time": ("time", res.contact_time, {"units": "s", "long_name": "time of contact record"}),
             "peak_contact": ("peak_contact", np.arange(res.peak_pairs.shape[0])),
+            "wall_contact": ("wall_contact", np.arange(res.wall_peak_pairs.shape[0]),
+                             {"long_name": "disk-wall contact that closed"}),
         },
         attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
                "conventions": "SI units; contact normal force >= 0 (compression)",
@@ -48,6 +50,11 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
     ds["peak_disk_b"] = ("peak_contact", res.peak_pairs[:, 1])
     ds["peak_normal_force"] = ("peak_contact", res.peak_normal, {"units": "N"})
     ds["time_of_peak"] = ("peak_contact", res.peak_time, {"units": "s"})
+    ds["wall_contact_disk"] = ("wall_contact", res.wall_peak_pairs[:, 0])
+    ds["wall_contact_wall"] = ("wall_contact", res.wall_peak_pairs[:, 1],
+                               {"long_name": "wall index, in the order the walls were given"})
+    ds["wall_peak_normal_force"] = ("wall_contact", res.wall_peak_normal, {"units": "N"})
+    ds["wall_time_of_peak"] = ("wall_contact", res.wall_peak_time, {"units": "s"})
     if res.disk_time.size:
         ds = ds.assign_coords(disk_time=("disk_time", res.disk_time, {"units": "s"}),
                               recorded_disk=("recorded_disk", res.disk_ids))
@@ -92,6 +99,8 @@ def load(path: str | Path) -> SimulationResult:
         contact_normal=ds.normal_force.values, contact_tangential=ds.tangential_force.values,
         peak_pairs=np.stack([ds.peak_disk_a.values, ds.peak_disk_b.values], 1),
         peak_normal=ds.peak_normal_force.values, peak_time=ds.time_of_peak.values,
+        wall_peak_pairs=np.stack([ds.wall_contact_disk.values, ds.wall_contact_wall.values], 1).astype(np.int64),
+        wall_peak_normal=ds.wall_peak_normal_force.values, wall_peak_time=ds.wall_time_of_peak.values,
         disk_ids=ds.recorded_disk.values if has_disk else np.zeros(0, np.int64),
         disk_time=ds.disk_time.values if has_disk else np.zeros(0),
         disk_position=ds.position.values if has_disk else np.zeros((0, 0, 2)),
@@ -110,12 +119,17 @@ def _atomic_write(path: Path, writer):
 
 
 def summary(res: SimulationResult) -> dict:
-    """Per-contact peaks and the run's parameters, for summary.json."""
+    """Per-contact peaks (disk pairs, then disk-wall contacts) and the run's parameters, for summary.json."""
     contacts = [
         {"disk_a": int(a), "disk_b": int(b), "peak_normal_force_N": float(f), "time_of_peak_s": float(t)}
         for (a, b), f, t in zip(res.peak_pairs, res.peak_normal, res.peak_time)
     ]
-    return {"granwave_version": granwave.__version__, "parameters": res.parameters, "contacts": contacts}
+    walls = [
+        {"disk": int(d), "wall": int(w), "peak_normal_force_N": float(f), "time_of_peak_s": float(t)}
+        for (d, w), f, t in zip(res.wall_peak_pairs, res.wall_peak_normal, res.wall_peak_time)
+    ]
+    return {"granwave_version": granwave.__version__, "parameters": res.parameters, "contacts": contacts,
+            "wall_contacts": walls}
 
 
 def write_outputs(res: SimulationResult, out: str | Path, extra: dict | None = None, plot_pairs=None) -> dict:
