@@ -93,14 +93,18 @@ def load(path: str | Path) -> SimulationResult:
         table = pl.pop("table")
         pulses.append(Pulse(**pl, table=None if table is None else tuple(np.array(c) for c in table)))
     has_disk = "position" in ds
+
+    def wall(name):  # files written before wall contacts were recorded have none
+        return ds[name].values if name in ds else np.zeros(0)
+
     has_energy = "energy_time" in ds.coords
     return SimulationResult(
         contact_pairs=np.stack([ds.disk_a.values, ds.disk_b.values], 1), contact_time=ds.time.values,
         contact_normal=ds.normal_force.values, contact_tangential=ds.tangential_force.values,
         peak_pairs=np.stack([ds.peak_disk_a.values, ds.peak_disk_b.values], 1),
         peak_normal=ds.peak_normal_force.values, peak_time=ds.time_of_peak.values,
-        wall_peak_pairs=np.stack([ds.wall_contact_disk.values, ds.wall_contact_wall.values], 1).astype(np.int64),
-        wall_peak_normal=ds.wall_peak_normal_force.values, wall_peak_time=ds.wall_time_of_peak.values,
+        wall_peak_pairs=np.stack([wall("wall_contact_disk"), wall("wall_contact_wall")], 1).astype(np.int64),
+        wall_peak_normal=wall("wall_peak_normal_force"), wall_peak_time=wall("wall_time_of_peak"),
         disk_ids=ds.recorded_disk.values if has_disk else np.zeros(0, np.int64),
         disk_time=ds.disk_time.values if has_disk else np.zeros(0),
         disk_position=ds.position.values if has_disk else np.zeros((0, 0, 2)),
