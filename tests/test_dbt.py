@@ -133,7 +133,7 @@ def test_monte_carlo_is_reproducible_and_degenerates_to_deterministic():
 def test_reproduce_computes_every_dbt_id(tmp_path):
     import json
     from typer.testing import CliRunner
-    from granwave.analysis.reproduce import reference_values
+    from granwave.report.reproduce import reference_values
     from granwave.cli.main import app
     r = CliRunner().invoke(app, ["reproduce", "--only", "dbt.", "--out", str(tmp_path), "--no-figures"])
     assert r.exit_code == 0, r.output

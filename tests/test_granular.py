@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 
 from granwave import assembly as asm
-from granwave.analysis import calibration, experiments, fabric, waves
+from granwave.dem.deposition import random_packing
+from granwave.dem.supports import frame_walls
+from granwave.analysis import calibration, fabric, waves
+from granwave.report import granular as G
 
 D = asm.lattices.DIAMETER
 
@@ -57,18 +60,18 @@ def test_branch_chain_refuses_overlapping_branches():
 
 
 def test_random_packing_is_reproducible_and_settled():
-    a = asm.random_packing(40, seed=3, polydispersity=0.2)
-    b = asm.random_packing(40, seed=3, polydispersity=0.2)
+    a = random_packing(40, seed=3, polydispersity=0.2)
+    b = random_packing(40, seed=3, polydispersity=0.2)
     assert np.array_equal(a.positions, b.positions)
     # a deposit at rest: in its box, under gravity, it stays put (a surface disk may creep a little as its
     # friction history is rebuilt from zero in the new run)
     from granwave.dem import ContactLaw, Loading, Simulation
     sim = Simulation(a, ContactLaw(normal_stiffness=6.4e6, friction=0.3, normal_damping=5.0),
-                     Loading(walls=asm.frame_walls(a), gravity=(0.0, -9.81)))
+                     Loading(walls=frame_walls(a), gravity=(0.0, -9.81)))
     sim.run(duration=0.02)
     moved = np.hypot(*(sim.pos[sim.rank] - a.positions).T)
     assert np.median(moved) < 5e-3 * D and moved.max() < 0.1 * D
-    assert not np.array_equal(a.positions, asm.random_packing(40, seed=4, polydispersity=0.2).positions)
+    assert not np.array_equal(a.positions, random_packing(40, seed=4, polydispersity=0.2).positions)
 
 
 def test_voids_and_inclusions():
@@ -108,22 +111,23 @@ def test_analysis_recovers_known_speed_and_duration_from_synthetic_signals():
 
 def test_calibration_round_trip():
     """Chain data made with known (Kn, Cn) -> calibrate -> the same (Kn, Cn) back."""
-    truth = replace(experiments.DemParameters(), normal_stiffness=5.5e6, normal_damping=12.0)
-    res, chain = experiments.chain_run(truth)
-    m = experiments.chain_measures(res, chain)
-    cal = calibration.calibrate(m["speed"], m["drop_5D"])
-    assert cal.parameters.normal_stiffness == pytest.approx(5.5e6, rel=2e-3)
-    assert cal.parameters.normal_damping == pytest.approx(12.0, rel=2e-2)
+    truth = replace(G.REPORT, normal_stiffness=5.5e6, tangential_stiffness=5.5e6, normal_damping=12.0)
+    res, chain = G.chain_run(truth)
+    m = G.chain_measures(res, chain, truth, fringe=False)
+    p, cal = G.calibrated(m["peak arrival"], m["drop_5D"])
+    assert p.normal_stiffness == pytest.approx(5.5e6, rel=2e-3) and p.tangential_stiffness == p.normal_stiffness
+    assert p.normal_damping == pytest.approx(12.0, rel=2e-2)
+    assert cal.speed == pytest.approx(m["peak arrival"], rel=1e-3)
     # the user's-data entry point gives the same targets from the histories themselves
     pairs = waves.chain_contacts(chain)[1:-2]
     f = np.stack([res.history(*q) for q in pairs], axis=1)
     speed, drop = calibration.chain_targets(res.contact_time, f, np.arange(len(pairs)) * D, start=0)
-    assert speed == pytest.approx(m["speed"], rel=1e-9) and drop == pytest.approx(m["drop_5D"], rel=1e-9)
+    assert speed == pytest.approx(m["peak arrival"], rel=1e-9) and drop == pytest.approx(m["drop_5D"], rel=1e-9)
 
 
 def test_reproduce_has_every_granular_id(tmp_path):
     from typer.testing import CliRunner
-    from granwave.analysis.reproduce import GRANULAR, reference_values
+    from granwave.report.reproduce import GRANULAR, STATUSES, reference_values
     from granwave.cli.main import app
     r = CliRunner().invoke(app, ["reproduce", "--only", *sum((["--only", g] for g in GRANULAR[1:]), [GRANULAR[0]]),
                                  "--out", str(tmp_path), "--no-figures"])
@@ -132,20 +136,32 @@ def test_reproduce_has_every_granular_id(tmp_path):
     want = {v["id"] for v in reference_values() if v["id"].startswith(GRANULAR)}
     assert want == set(rows)
     for x in rows.values():
-        assert x["status"] in ("computed", "not_reproduced")
-        if x["status"] == "not_reproduced":
+        assert x["status"] in STATUSES
+        if x["status"] in ("not_reproduced", "input"):
             assert x["reason"] and x["computed"] is None
-        elif isinstance(x["measured"], bool):
+        else:
+            assert set(x["variants"]) == {"report", "calibrated"} and x["variants"]["report"] == x["computed"]
+            assert set(x["sensitivity"]) == set(G.SENSITIVITY)
+        if isinstance(x["measured"], bool) and x["computed"] is not None:
             assert isinstance(x["computed"], bool) and x["measure"]
-    assert rows["bcc.single_column_only"]["computed"] is True
-    assert rows["chain.wave_speed_steady"]["computed"] == pytest.approx(1000.0, rel=1e-3)   # calibrated
+    assert rows["geom1b.peak_contact_1"]["status"] == "input"
+    assert rows["chain.peak_drop_5D"]["status"] == "calibration_target"
+    assert rows["geom1b.drop_1_to_6"]["extra"]["same_figure_as"] == "geom1b.peak_contact_6"
+    assert rows["chain.wave_speed_steady"]["computed"] != rows["chain.wave_speed_steady"]["variants"]["calibrated"]
+    assert set(rows["hcp.wave_speed_vertical"]["extra"]["speeds"]) == {"fringe front", "half-peak front",
+                                                                        "peak arrival"}
     assert rows["homalite.dynamic_stiffness"]["computed"] == pytest.approx(6.4e6, rel=0.015)
+    # no reason text carries a number the run did not compute: the report's own figures come from the table
+    for x in rows.values():
+        assert "(granwave demo)" not in x["reason"]
+    md = (tmp_path / "reproduce.md").read_text()
+    assert "## Sensitivity" in md and "Hertz contacts" in md
 
 
 def test_load_paths_in_hcp_and_square():
-    p = experiments.DemParameters()
+    p = G.REPORT
     a = asm.hcp(8, 9)
-    res = experiments.run(a, p, walls=asm.frame_walls(a))
+    res = G.run(a, p, walls=frame_walls(a))
     paths = waves.load_paths(res, a.tags["charge"][0], p.peak, threshold=0.05)
     # two primary chains at +-30 degrees from the vertical, straight down the packing
     assert len(paths["primary"]) == 2
@@ -154,6 +170,6 @@ def test_load_paths_in_hcp_and_square():
         assert np.allclose(np.abs(np.degrees(np.arctan2(d[:, 0], -d[:, 1]))), 30, atol=1e-6) and len(ch) >= 4
     assert paths["secondary"]
     sq = asm.square(6, 5)
-    res = experiments.run(sq, p, walls=asm.frame_walls(sq))
+    res = G.run(sq, p, walls=frame_walls(sq))
     paths = waves.load_paths(res, sq.tags["charge"][0], p.peak, threshold=0.05)
     assert len(paths["primary"]) == 1 and not paths["secondary"]       # a BCC column carries it all

@@ -141,11 +141,21 @@ def test_contacts_off_the_rim_are_refused():
         inversion.contact_angles_from_points((50, 50), 40, [(90, 50), (50, 60)])
 
 
+def dem_run(a, duration):
+    from granwave.dem.contact import ContactLaw
+    from granwave.dem.loads import Loading, Pulse
+    from granwave.dem.simulation import Simulation
+    sim = Simulation(a, ContactLaw(normal_damping=32.0), Loading(pulses=[Pulse(list(a.tags["charge"]), 1000.0)]),
+                     dt=2e-6)
+    sim.record_contacts()
+    sim.run(duration=duration)
+    return sim.result()
+
+
 def test_camera_frames_of_a_dem_run(tmp_path):
     from granwave import assembly as asm
-    from granwave.analysis import experiments as E
     a = asm.hcp(4, 5)
-    res = E.run(a, E.DemParameters(), duration=150e-6)
+    res = dem_run(a, 150e-6)
     times = camera.cranz_schardin_times(res, 20)
     fr = camera.frames(res, times, px_per_m=2000)
     assert len(fr) == 20
@@ -158,6 +168,127 @@ def test_camera_frames_of_a_dem_run(tmp_path):
     assert max(early) > 0.5
     paths = camera.save_sequence(fr[:3], tmp_path, white=True)
     assert paths[-1].name == "sequence.gif" and all(p.stat().st_size > 0 for p in paths)
+
+
+# ---------------------------------------------------------------- the camera's accelerating disks
+
+RHO = H.density
+
+
+def accelerating_set():
+    """Two unbalanced rim forces with normal and tangential parts: the disk translates and spins."""
+    pos, f = disk.forces_at_angles(R, [1.2, 4.0], [300.0, 120.0], [80.0, -20.0])
+    net = f.sum(axis=0)
+    moment = np.sum(pos[:, 0] * f[:, 1] - pos[:, 1] * f[:, 0])
+    assert np.hypot(*net) > 0.2 * np.abs(f).sum() and abs(moment) > 0.3
+    return pos, f, net, moment
+
+
+def dalembert(pts, net, moment):
+    """Body force per unit volume -rho a - rho alpha e_z x r of a disk accelerating under net force and moment."""
+    m = RHO * np.pi * R ** 2 * T
+    acc, alpha = net / m, moment / (m * R ** 2 / 2)
+    return -RHO * acc[None, :] - RHO * alpha * np.stack([-pts[:, 1], pts[:, 0]], axis=1)
+
+
+def test_an_accelerating_disk_has_a_free_rim_and_obeys_equilibrium_with_its_body_force():
+    # one rim force only: pure acceleration
+    pos, f = disk.forces_at_angles(R, [np.pi / 2], 400.0, 90.0)
+    th = np.linspace(0, 2 * np.pi, 1441)[:-1]
+    away = np.abs(np.angle(np.exp(1j * (th - np.pi / 2)))) > 0.1
+    rim = R * np.stack([np.cos(th), np.sin(th)], 1)[away]
+    sxx, syy, sxy = disk.stress(rim, (0, 0), R, T, pos, f, accelerating=True)
+    n = rim / R
+    tr = np.hypot(sxx * n[:, 0] + sxy * n[:, 1], sxy * n[:, 0] + syy * n[:, 1])
+    inside = np.abs(disk.stress(0.5 * rim, (0, 0), R, T, pos, f, accelerating=True)).max()
+    assert tr.max() < 1e-10 * inside
+    # div sigma + b = 0 inside, by central differences: that force, and two that translate and spin the disk
+    rng = np.random.default_rng(1)
+    r, a = R * np.sqrt(rng.uniform(0, 0.7, 30)), rng.uniform(0, 2 * np.pi, 30)
+    pts = np.stack([r * np.cos(a), r * np.sin(a)], 1)
+    e = 1e-5 * R
+    for pos, f, net, moment in [(pos, f, f[0], pos[0, 0] * f[0, 1] - pos[0, 1] * f[0, 0]), accelerating_set()]:
+        def s(p):
+            return np.array(disk.stress(p, (0, 0), R, T, pos, f, accelerating=True))
+        dx = (s(pts + [e, 0]) - s(pts - [e, 0])) / (2 * e)
+        dy = (s(pts + [0, e]) - s(pts - [0, e])) / (2 * e)
+        b = dalembert(pts, net, moment)
+        res = np.stack([dx[0] + dy[2] + b[:, 0], dx[2] + dy[1] + b[:, 1]], axis=1)
+        assert np.abs(res).max() < 1e-4 * np.abs(b).max()
+
+
+def test_balanced_forces_give_the_plain_flamant_field():
+    ang, fn, ft = balanced_four()
+    pos, f = disk.forces_at_angles(R, ang, fn, ft)
+    rng = np.random.default_rng(4)
+    r, a = R * np.sqrt(rng.uniform(0, 0.9, 40)), rng.uniform(0, 2 * np.pi, 40)
+    pts = np.stack([r * np.cos(a), r * np.sin(a)], 1)
+    ours = np.array(disk.stress(pts, (0, 0), R, T, pos, f, accelerating=True))
+    rr = pts[:, None, :] - pos[None, :, :]
+    c = -2 / (np.pi * T) * np.einsum("pkj,kj->pk", rr, f) / np.sum(rr ** 2, axis=2) ** 2
+    iso = -np.sum(f * pos / R) / (2 * np.pi * R * T)
+    ref = np.array([(c * rr[..., 0] ** 2).sum(1) + iso, (c * rr[..., 1] ** 2).sum(1) + iso,
+                    (c * rr[..., 0] * rr[..., 1]).sum(1)])
+    assert np.allclose(ours, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+def test_each_segment_of_an_accelerating_disk_moves_by_newtons_law():
+    # the part of the disk below a chord y = y0 is pulled only by the chord's traction, so
+    # h int (sxy, syy) dx = its mass x its acceleration; a flipped body force gets this wrong
+    pos, f = disk.forces_at_angles(R, [np.pi / 2], 400.0, 150.0)
+    net, moment = f.sum(axis=0), pos[0, 0] * f[0, 1] - pos[0, 1] * f[0, 0]
+    m = RHO * np.pi * R ** 2 * T
+    acc, alpha = net / m, moment / (m * R ** 2 / 2)
+    u, w = np.polynomial.legendre.leggauss(200)
+    for y0 in (-0.7 * R, -0.3 * R, 0.2 * R, 0.5 * R):
+        half = np.sqrt(R ** 2 - y0 ** 2)
+        pts = np.stack([half * u, np.full_like(u, y0)], 1)
+        sxx, syy, sxy = disk.stress(pts, (0, 0), R, T, pos, f, accelerating=True)
+        pull = T * half * np.array([w @ sxy, w @ syy])
+        area = R ** 2 * np.arccos(-y0 / R) + y0 * half
+        first_moment_y = -2 / 3 * half ** 3            # int y dA over the segment
+        want = RHO * T * (acc * area + alpha * np.array([-first_moment_y, 0.0]))
+        assert np.allclose(pull, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+
+
+def test_camera_draws_every_disk_of_a_dem_frame_with_a_free_rim():
+    from granwave import assembly as asm
+    from granwave.photoelastic import kernels
+    a = asm.hcp(4, 5)
+    res = dem_run(a, 80e-6)
+    centres, ptr, fpos, fvec = camera.disk_forces_at(res, 40e-6)
+    th = np.linspace(0, 2 * np.pi, 721)[:-1]
+    unbalanced = 0
+    for d in range(a.n):
+        s = slice(ptr[d], ptr[d + 1])
+        if ptr[d + 1] == ptr[d]:
+            continue
+        unbalanced += np.hypot(*fvec[s].sum(axis=0)) > 0.1 * np.abs(fvec[s]).sum()
+        u = (fpos[s] - centres[d]) / a.radii[d]
+        away = np.min(np.abs(np.angle(np.exp(1j * (th[:, None] - np.arctan2(u[:, 1], u[:, 0])[None, :])))),
+                      axis=1) > 0.1
+        n = np.stack([np.cos(th), np.sin(th)], 1)[away]
+        st = kernels.disk_stress(centres[d] + a.radii[d] * n, *centres[d], a.radii[d], T, fpos[s], fvec[s],
+                                 np.zeros(ptr[d + 1] - ptr[d]))
+        tr = np.hypot(st[:, 0] * n[:, 0] + st[:, 2] * n[:, 1], st[:, 2] * n[:, 0] + st[:, 1] * n[:, 1])
+        inside = np.abs(kernels.disk_stress(centres[d] + 0.5 * a.radii[d] * n, *centres[d], a.radii[d], T,
+                                            fpos[s], fvec[s], np.zeros(ptr[d + 1] - ptr[d]))).max()
+        assert tr.max() < 1e-9 * inside
+    assert unbalanced >= 3            # the frame is mid-pulse: disks accelerate
+    # the image is that field: one disk's pixels match disk.stress of its forces
+    fr = camera.render_forces(centres, a.radii, ptr, fpos, fvec, T, H.fringe_value, H.youngs_modulus,
+                              H.poisson_ratio, 2000.0)
+    d = int(np.argmax(np.diff(ptr)))
+    s = slice(ptr[d], ptr[d + 1])
+    rows, cols = np.nonzero(np.isfinite(fr.fringe_order))
+    x = fr.extent[0] + (cols + 0.5) / 2000.0
+    y = fr.extent[3] - (rows + 0.5) / 2000.0
+    mine = np.hypot(x - centres[d, 0], y - centres[d, 1]) < 0.8 * a.radii[d]
+    pts = np.stack([x[mine], y[mine]], 1)
+    sxx, syy, sxy = disk.stress(pts, centres[d], a.radii[d], T, fpos[s], fvec[s],
+                                regularize=(H.youngs_modulus, H.poisson_ratio), accelerating=True)
+    want = optics.fringe_order(np.sqrt((sxx - syy) ** 2 + 4 * sxy ** 2), H.fringe_value, T)
+    assert np.allclose(fr.fringe_order[rows[mine], cols[mine]], want, rtol=1e-9)
 
 
 def test_cli_render_fit_contact_and_fit_image(tmp_path):

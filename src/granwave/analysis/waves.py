@@ -2,14 +2,20 @@
 
 Wave-front arrival, wave speed by a least-squares line of position vs time,
 pulse duration, wavelength = speed x duration, attenuation of peak load along a
-path (Papers B, C, E).
+path (Papers B, C, E); and the same measurements on a whole simulation result:
+speed along a chain of disks, speed of the first-arrival front along a direction.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from granwave.assembly.core import Assembly
+    from granwave.dem.simulation import SimulationResult
 
 
 def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float | None = None) -> float:
@@ -160,3 +166,69 @@ def load_paths(res, charge: int, input_peak: float, threshold: float = 0.1, stra
                 secondary.append(s)
                 used |= {frozenset(p) for p in zip(s[:-1], s[1:])}
     return {"primary": primary, "secondary": secondary}
+
+
+# ----------------------------------------------------------------- measurements on a result
+
+
+def peaks_of(res: SimulationResult, pairs) -> np.ndarray:
+    return np.array([res.peak(int(x), int(y))[0] for x, y in pairs])
+
+
+def contact_point(a: Assembly, i: int, j: int) -> np.ndarray:
+    pi, pj = a.positions[a.index_of([i, j])]
+    ri, rj = a.radii[a.index_of([i, j])]
+    return pi + (pj - pi) * ri / (ri + rj)
+
+
+def path_speed(res: SimulationResult, chain: list[int], fraction=None, skip: int = 1, stop: int = 1) -> float:
+    """Wave speed along a chain of disk ids: least-squares line of contact distance vs arrival."""
+    a = res.assembly
+    pairs = chain_contacts(chain)[skip:len(chain) - 1 - stop]
+    p0 = contact_point(a, *pairs[0])
+    dist = [float(np.hypot(*(contact_point(a, x, y) - p0))) for x, y in pairs]
+    arr = [arrival_time(res.contact_time, res.history(x, y), fraction) for x, y in pairs]
+    return wave_speed(dist, arr).speed
+
+
+def front_speed(res: SimulationResult, direction=(0.0, -1.0), min_peak: float = 0.02, bin_width: float | None = None,
+                fraction=0.5, origin=None, max_distance: float | None = None) -> float:
+    """Speed of the wave front along a direction (the report's "average velocity in the vertical direction").
+
+    Contacts loaded above ``min_peak`` of the largest peak are binned by the
+    distance of their contact point along ``direction``; arrival is the half-peak
+    point of the rising front (in 2D the peak itself is blurred by waves arriving
+    along several paths); the earliest arrival in
+    each bin marks the front, and a least-squares line through (distance, time)
+    gives the speed, fitted through the first-arrival envelope.
+    """
+    a = res.assembly
+    bin_width = 0.5 * a.radii.mean() if bin_width is None else bin_width
+    u = np.asarray(direction, float) / np.hypot(*direction)
+    top = res.contact_normal.max(axis=0)
+    keep = np.nonzero(top >= min_peak * top.max())[0]
+    pts = np.array([contact_point(a, *res.contact_pairs[k]) for k in keep])
+    o = pts[np.argmin(pts @ u)] if origin is None else np.asarray(origin, float)
+    s = (pts - o) @ u
+    t = np.array([arrival_time(res.contact_time, res.contact_normal[:, k], fraction) for k in keep])
+    ok = np.isfinite(t) & ((s <= max_distance) if max_distance else True)
+    bins = np.round(s[ok] / bin_width).astype(int)
+    dist, arr = [], []
+    for b in np.unique(bins):
+        m = bins == b
+        kk = np.argmin(t[ok][m])
+        dist.append(s[ok][m][kk])
+        arr.append(t[ok][m][kk])
+    # the front is the first-arrival envelope: drop bins reached later than some deeper bin
+    # (contacts loaded sideways, such as those between disks of one row)
+    dist, arr = np.array(dist), np.array(arr)
+    later = np.minimum.accumulate(arr[::-1])[::-1]
+    front = arr <= later + 1e-12
+    return wave_speed(dist[front], arr[front]).speed
+
+
+def drop_over(res: SimulationResult, chain: list[int], start: int, contacts: int) -> float:
+    """Fractional drop of the peak load from contact ``start`` of a chain to ``contacts`` contacts further."""
+    pairs = chain_contacts(chain)
+    p = peaks_of(res, [pairs[start], pairs[start + contacts]])
+    return float(1 - p[1] / p[0])

@@ -1,10 +1,9 @@
-"""Disk assemblies: the report's packings, random packings, voids and inclusions, supports."""
+"""Disk assemblies: the report's packings, voids and inclusions (geometry only; no engine)."""
 
 from granwave.assembly.core import Assembly
 from granwave.assembly.defects import centreline, with_inclusions, with_voids
 from granwave.assembly.lattices import chain, hcp, square
-from granwave.assembly.packings import branch_chain, geometry_1b, hhcp, random_packing
-from granwave.assembly.supports import frame_walls
+from granwave.assembly.packings import branch_chain, geometry_1b, hhcp
 
-__all__ = ["Assembly", "chain", "hcp", "square", "geometry_1b", "hhcp", "branch_chain", "random_packing",
-           "centreline", "with_voids", "with_inclusions", "frame_walls"]
+__all__ = ["Assembly", "chain", "hcp", "square", "geometry_1b", "hhcp", "branch_chain",
+           "centreline", "with_voids", "with_inclusions"]

@@ -10,7 +10,7 @@ from granwave import assembly as asm
 from granwave.analysis import waves
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation
 from granwave.io.results import write_outputs
-from granwave.assembly.supports import frame_walls
+from granwave.dem.supports import frame_walls
 
 # the report's DEM parameters (Papers B and C)
 KN = 6.4e6

@@ -143,7 +143,7 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
               only: Optional[list[str]] = typer.Option(None, "--only", help="ids or id prefixes to compute"),
               figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures")):
     """Compute every figure the report states and set it beside the measured value."""
-    from granwave.analysis import reproduce as rp
+    from granwave.report import reproduce as rp
 
     prog, update = _progress("reproduce")
     try:
@@ -153,8 +153,8 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
         _fail(str(exc))
     figs = []
     if figures:
-        from granwave.analysis.granular import figures as granular_figures
-        from granwave.continuum.paper_a import plot_figures
+        from granwave.report.continuum import plot_figures
+        from granwave.report.granular import figures as granular_figures
         if "_figures" in rp.run.extras:
             figs += granular_figures(rp.run.extras, out / "figures")
         if any(r.id.startswith("dbt.") for r in rows):
@@ -166,8 +166,9 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     for r in rows:
         table.add_row(r.id, rp._fmt(r.measured), rp._fmt(r.computed), r.status)
     console.print(table)
-    n = sum(r.status == "computed" for r in rows)
-    console.print(f"{n} of {len(rows)} figures computed; wrote {paths['json']} and {paths['report']}")
+    counts = rp.summary(rows)
+    console.print(", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + f" of {len(rows)} figures; "
+                  f"wrote {paths['json']} and {paths['report']}")
 
 
 @app.command()
@@ -190,16 +191,16 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
     """Wave speed and amplitude vs depth in a distributed body (Paper A), with the report's constitutive sets."""
     import numpy as np
     from granwave.continuum import dbt as D
-    from granwave.continuum import paper_a
+    from granwave.report import continuum
     from granwave.units import from_si, to_si
 
     try:
-        if kind not in paper_a.CONSTITUTIVE:
-            raise ValueError(f"--kind {kind!r}: use one of {', '.join(paper_a.CONSTITUTIVE)}")
+        if kind not in continuum.CONSTITUTIVE:
+            raise ValueError(f"--kind {kind!r}: use one of {', '.join(continuum.CONSTITUTIVE)}")
         L, B, A0, X = to_si(l, "m", "--l"), to_si(b, "1/m", "--b"), to_si(a0, "m/s**2", "--a0"), \
             to_si(depth, "m", "--depth")
-        d = paper_a.distribution(kind, v_a=v_a, l=L, v_b=v_b, b=B)
-        c = paper_a.constitutive(kind)
+        d = continuum.distribution(kind, v_a=v_a, l=L, v_b=v_b, b=B)
+        c = continuum.constitutive(kind)
         x = np.linspace(X / points, X, points)
         avg, local = D.average_speed(c, d, x), D.fast_speed(c, d, x)
         xa, amp = D.amplitude_rk4(c, d, A0, X, points)

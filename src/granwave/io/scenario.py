@@ -15,8 +15,9 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from granwave import assembly as asm
 from granwave import materials as mat
-from granwave.assembly.supports import frame_walls
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall
+from granwave.dem.deposition import random_packing
+from granwave.dem.supports import frame_walls
 from granwave.units import to_si
 
 
@@ -201,8 +202,8 @@ def build_assembly(sc: Scenario, base: Path = Path(".")) -> asm.Assembly:
             "geometry1b": lambda: asm.geometry_1b(a.n, a.diameter, a.thickness, m),
             "branch": lambda: asm.branch_chain(a.theta1, a.theta2, diameter=a.diameter, thickness=a.thickness,
                                                material=m),
-            "random": lambda: asm.random_packing(a.n, diameter=a.diameter, polydispersity=a.polydispersity,
-                                                 seed=a.seed, thickness=a.thickness, material=m),
+            "random": lambda: random_packing(a.n, diameter=a.diameter, polydispersity=a.polydispersity,
+                                             seed=a.seed, thickness=a.thickness, material=m),
             "csv": lambda: asm.Assembly.from_csv(base / a.file, a.thickness, known, a.material.lower()),
         }
         out = builders[a.kind]()

@@ -2,9 +2,14 @@
 
 Each frame shows the isochromatics the report's 20-frame Cranz-Schardin camera
 would have recorded: for every disk, the whole-disk field of its instantaneous
-contact forces (and the charge on the loaded disk).  Like the report's analysis,
-this is the quasi-static field of the forces of that instant: the disks'
-inertia is left out.  Wall contacts are not recorded by the engine and are not drawn.
+contact forces (and the charge on the loaded disk).  During a pulse those forces
+do not balance -- the disks accelerate -- so each disk is drawn as the
+elastostatic field of a disk accelerating under exactly the forces drawn: the
+net force and moment of those forces give its d'Alembert body force
+(``kernels`` docstring), and every drawn disk is balanced whatever the record
+holds.  The engine records wall contacts as peaks only, not histories, so wall
+forces are not drawn; a disk against a wall is still drawn balanced, as if its
+other forces alone accelerated it.
 """
 
 from __future__ import annotations
@@ -67,7 +72,8 @@ def disk_forces_at(res: SimulationResult, t: float):
 
 def render_forces(centres, radii, ptr, fpos, fvec, thickness: float, fringe_value: float, youngs: float,
                   poisson: float, px_per_m: float, margin: float = 0.0) -> Frame:
-    """Fringe-order image of disks under the given boundary forces (both cores)."""
+    """Fringe-order image of disks under the given boundary forces, each disk accelerating under its own net force
+    and moment (disks drawn in parallel)."""
     lo = (centres - radii[:, None]).min(axis=0) - margin
     hi = (centres + radii[:, None]).max(axis=0) + margin
     cols = int(np.ceil((hi[0] - lo[0]) * px_per_m))

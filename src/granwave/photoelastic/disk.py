@@ -53,15 +53,20 @@ def check_equilibrium(pos, fvec, centre, tol: float = 1e-6):
                          f"net moment / R {moment:.3g} N; a whole-disk solution needs balanced forces")
 
 
-def stress(points, centre, radius: float, thickness: float, pos, fvec, regularize: tuple | None = None):
+def stress(points, centre, radius: float, thickness: float, pos, fvec, regularize: tuple | None = None,
+           accelerating: bool = False):
     """(sxx, syy, sxy) at ``points`` of a disk under boundary forces (superposed Flamant + isotropic term).
 
     ``regularize``: (E, nu) of the disk to round each point force over its Hertz
     half-length; None keeps exact point forces (singular at the load points).
+    Forces that do not balance are refused unless ``accelerating``: the disk is
+    then drawn accelerating rigidly under them, with its d'Alembert body force
+    (``kernels`` docstring; the stress does not depend on the density).
     """
     pos = np.asarray(pos, float).reshape(-1, 2)
     fvec = np.asarray(fvec, float).reshape(-1, 2)
-    check_equilibrium(pos, fvec, np.asarray(centre, float))
+    if not accelerating:
+        check_equilibrium(pos, fvec, np.asarray(centre, float))
     breg = np.zeros(pos.shape[0]) if regularize is None else hertz_widths(fvec, pos, centre, radius, thickness,
                                                                            *regularize)
     out = kernels.disk_stress(np.asarray(points, float).reshape(-1, 2), float(centre[0]), float(centre[1]),

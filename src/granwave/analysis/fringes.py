@@ -1,0 +1,98 @@
+"""Wave speed the way the report measured it: from the position of the fringe front in successive frames.
+
+The front is the leading edge of the first visible fringe, the half-order
+isochromatic (Paper G, Figs. 3 and 6: "position of the half order fringe as a
+function of time"); its position along a direction in each frame, against the
+frame's time, gives the speed by a least-squares line (Papers E and G plot the
+front position against time; Paper I fits the least-squares line).  Works on
+any frames with a fringe-order image (``photoelastic.camera.Frame``: ``time``,
+``fringe_order`` with nan off the material, ``extent``), simulated or measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from granwave.analysis.waves import SpeedFit, wave_speed
+
+_EIGHT = np.ones((3, 3), bool)
+
+
+def _pixel_centres(frame):
+    """x, y (m) of every pixel centre of a frame, and its pixels per metre."""
+    rows, cols = frame.fringe_order.shape
+    x0, x1, _, y1 = frame.extent
+    ppm = cols / (x1 - x0)
+    x = x0 + (np.arange(cols) + 0.5) / ppm
+    y = y1 - (np.arange(rows) + 0.5) / ppm
+    return np.meshgrid(x, y), ppm
+
+
+def _unit(direction) -> np.ndarray:
+    u = np.asarray(direction, float)
+    norm = np.hypot(*u)
+    if u.shape != (2,) or not norm > 0:
+        raise ValueError(f"direction = {direction!r}: give a non-zero 2D vector, e.g. (0, -1)")
+    return u / norm
+
+
+def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float = 0.5,
+                   min_pixels: int = 9) -> float:
+    """Distance (m) along ``direction`` from ``origin`` of the front of the first visible fringe; nan if none.
+
+    The front is the farthest pixel along the direction whose fringe order is at
+    least ``order`` (0.5: the half-order isochromatic, Paper G; the first bright
+    fringe of a dark field).  A pixel counts only inside an 8-connected patch of
+    such pixels of at least ``min_pixels`` (default a 3 x 3 block), so a lone
+    noisy pixel or a speck ahead of the front does not move it.
+    """
+    u = _unit(direction)
+    (x, y), _ = _pixel_centres(frame)
+    lit = frame.fringe_order >= order                # nan (off the material) compares False
+    labels, _ = ndimage.label(lit, structure=_EIGHT)
+    big = np.bincount(labels.ravel()) >= min_pixels
+    big[0] = False                                   # label 0 is the background
+    keep = big[labels]
+    if not keep.any():
+        return float("nan")
+    s = (x[keep] - origin[0]) * u[0] + (y[keep] - origin[1]) * u[1]
+    return float(s.max())
+
+
+def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float = 0.5, min_pixels: int = 9,
+                       edge: float | None = None, window: tuple[float, float] | None = None) -> SpeedFit:
+    """Speed of the fringe front: least-squares line of front position vs frame time (Papers E, G, I).
+
+    ``origin`` None: the material pixel farthest back along ``direction`` in the
+    first frame (the near edge of the assembly), so positions are travel from
+    there.  Frames with no front are skipped, and so are saturated frames, where
+    the front is within ``edge`` of the far edge of the material (its farthest
+    pixel along the direction in that frame): the front cannot run on there and
+    would bend the line.  ``edge`` None: the largest inscribed radius of the
+    material region, one disk radius for a disk assembly.  ``window`` = (near,
+    far) keeps only the fronts that far (m) from ``origin`` (a stretch of the
+    path, as Paper E read the chain's first four inches apart from the rest).
+    """
+    frames = list(frames)
+    if not frames:
+        raise ValueError("fringe_front_speed: no frames")
+    u = _unit(direction)
+    if origin is None:
+        (x, y), _ = _pixel_centres(frames[0])
+        s = np.where(np.isfinite(frames[0].fringe_order), x * u[0] + y * u[1], np.inf)
+        k = np.unravel_index(np.argmin(s), s.shape)
+        origin = (x[k], y[k])
+    lo, hi = (-np.inf, np.inf) if window is None else window
+    times, dist = [], []
+    for fr in frames:
+        (x, y), ppm = _pixel_centres(fr)
+        material = np.isfinite(fr.fringe_order)
+        end = ((x[material] - origin[0]) * u[0] + (y[material] - origin[1]) * u[1]).max()
+        # padded, so material cut by the image border counts as ending there
+        margin = ndimage.distance_transform_edt(np.pad(material, 1)).max() / ppm if edge is None else edge
+        d = front_position(fr, u, origin, order, min_pixels)
+        if np.isfinite(d) and d < end - margin and lo <= d <= hi:
+            times.append(fr.time)
+            dist.append(d)
+    return wave_speed(np.array(dist), np.array(times))

@@ -1,0 +1,747 @@
+"""The report's granular experiments (Papers B-F): set-ups, parameter sets, measurements, figures.
+
+Every geometry is run with one :class:`DemParameters`; only the assembly and its
+supports change, as in the report ("these values were then retained").  Two sets
+stand side by side:
+
+* ``REPORT`` -- exactly the printed set (Paper B p. 482, Paper C p. 609):
+  K_n = K_t = 6.4e6 N/m, C_n = 32 N s/m, tangential contact loading zero, no
+  global damping, a triangular 60 us pulse, dt = 2 us;
+* ``calibrated`` -- granwave's own fit of K_n and C_n on the chain
+  (:func:`calibrated`), everything else as printed.
+
+and the modelling choices the text leaves open are variants of ``REPORT``
+(:data:`SENSITIVITY`).  Speeds are read the way the report read them, off the
+fringe fronts of the high-speed camera's frames (:func:`fringe_speed`), with the
+force-history measures beside them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from granwave import assembly as asm
+from granwave.analysis import calibration, fabric, fringes, waves
+from granwave.assembly.core import Assembly
+from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall, dynamic_stiffness
+from granwave.dem.deposition import random_packing
+from granwave.dem.simulation import SimulationResult
+from granwave.dem.supports import frame_walls, side_supports
+from granwave.materials import HOMALITE_100
+from granwave.photoelastic import camera
+
+D = asm.lattices.DIAMETER
+R = D / 2
+INCH = 0.0254
+
+# (frame number, time s) pairs printed in the figure captions of Papers C (pp. 684-696) and F (Fig. 2)
+PRINTED_FRAMES = {"Paper C": [(1, 131e-6), (6, 158e-6), (11, 188e-6), (19, 233e-6)],
+                  "Paper F": [(3, 55.5e-6), (9, 93.5e-6), (14, 133e-6), (19, 164.5e-6)]}
+
+
+def frame_interval() -> float:
+    """The camera's interframe time: the mean slope of frame time against frame number in the printed captions."""
+    slopes = [np.polyfit(*np.array(v).T, 1)[0] for v in PRINTED_FRAMES.values()]
+    return float(np.mean(slopes))
+
+
+@dataclass(frozen=True)
+class DemParameters:
+    """One parameter set and one set of modelling choices for every geometry.  Defaults: the report's."""
+
+    normal_stiffness: float = 6.4e6
+    tangential_stiffness: float = 6.4e6
+    normal_damping: float = 32.0
+    tangential_loading: bool = False      # "tangential contact loading was set to zero"
+    friction: float = 0.5                 # used only with tangential loading (the report prints none)
+    global_damping: float = 0.0           # "global damping was not included"
+    kind: str = "linear"                  # or "hertz" (a variant: the report's law is linear)
+    pulse_shape: str = "triangular"
+    pulse_duration: float = 60e-6
+    peak: float = 1000.0
+    dt: float = 2e-6
+    supports: bool = True                 # the loading frame's side supports (chain, 1b, branches)
+    large_blocks: bool = False            # blocks of more disks than granwave's default reading
+
+    def contact_law(self) -> ContactLaw:
+        ratio = self.tangential_stiffness / self.normal_stiffness if self.tangential_loading else 0.0
+        return ContactLaw(kind=self.kind, normal_stiffness=self.normal_stiffness, tangential_stiffness_ratio=ratio,
+                          friction=self.friction, normal_damping=self.normal_damping,
+                          global_damping=self.global_damping)
+
+
+REPORT = DemParameters()
+
+# the modelling choices the text leaves open, each one flipped from the report's set
+SENSITIVITY = {
+    "tangential on": replace(REPORT, tangential_loading=True),
+    "supports off": replace(REPORT, supports=False),
+    "large blocks": replace(REPORT, large_blocks=True),
+    "Hertz contacts": replace(REPORT, kind="hertz"),
+}
+# which families each choice can change (the others keep the report set's value)
+AFFECTS = {"tangential on": None, "supports off": {"chain", "geom1b", "branch"},
+           "large blocks": {"bcc", "hcp", "hhcp", "voids", "inclusion", "random"}, "Hertz contacts": None}
+
+
+def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, static=(), settle: bool = False,
+        pulses=None, peak: float | None = None, fixed=()) -> SimulationResult:
+    """The explosive pulse (``p.pulse_shape``, ``p.pulse_duration``) down on the charge disk; all contacts recorded.
+
+    ``pulses``: (disk ids, direction) pairs to load instead of the charge disk.
+    """
+    pulses = pulses or [(a.tags["charge"], (0.0, -1.0))]
+    amp = p.peak if peak is None else peak
+    loading = Loading(pulses=[Pulse(list(d), amp, p.pulse_duration, direction=u, shape=p.pulse_shape)
+                              for d, u in pulses], walls=list(walls or []), static=list(static), fixed=list(fixed))
+    sim = Simulation(a, p.contact_law(), loading, dt=p.dt)
+    if settle:
+        sim.settle(tolerance=1e-9)
+    sim.record_contacts(stride=1)
+    sim.run(duration=duration)
+    return sim.result()
+
+
+# ----------------------------------------------------------------- speeds as the report read them
+
+
+def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None) -> float:
+    """Speed of the first visible fringe (Paper G's front) in frames at the report's interframe time.
+
+    Frames are taken every :func:`frame_interval` over the whole run, as if the
+    20-frame camera were fired at successive delays; ``window`` = (near, far)
+    keeps only the frames whose front lies that far (m) from ``origin`` along
+    ``direction`` (default: the top of the charge disk).
+    """
+    a = res.assembly
+    if origin is None:
+        origin = a.positions[a.index_of(a.tags["charge"])[0]] + np.array([0.0, R])
+    times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
+    frames = camera.frames(res, times, px_per_m=2000.0)
+    return fringes.fringe_front_speed(frames, direction, origin, window=window).speed
+
+
+def speed_measures(res: SimulationResult, fringe: float, chain=None, direction=(0.0, -1.0)) -> dict[str, float]:
+    """The speed three ways: fringe front, half-peak force front, peak arrival (along ``chain`` if given)."""
+    if chain is not None:
+        half = waves.path_speed(res, chain, fraction=0.5, skip=1, stop=2)
+        peak = waves.path_speed(res, chain, skip=1, stop=2)
+    else:
+        half = waves.front_speed(res, direction)
+        peak = waves.front_speed(res, direction, fraction=None)
+    return {"fringe front": fringe, "half-peak front": half, "peak arrival": peak}
+
+
+def support_ratio(res: SimulationResult, input_peak: float) -> float:
+    """Largest peak load on a support wall over the input peak (0 with no wall contact)."""
+    return float(res.wall_peak_normal.max(initial=0.0) / input_peak)
+
+
+# ----------------------------------------------------------------- single chain (geometry 1a)
+
+
+def chain_run(p: DemParameters, n: int = 16) -> tuple[SimulationResult, list[int]]:
+    a = asm.chain(n)
+    walls = side_supports(a, list(range(n))) if p.supports else []
+    return run(a, p, duration=n * D / 700.0 + 3 * p.pulse_duration, walls=walls), list(range(n))
+
+
+def chain_drops(res: SimulationResult, chain: list[int]) -> dict[str, float]:
+    """The 5 D drop under the two readings of "starting from the second disc" (Paper E)."""
+    pk = waves.peaks_of(res, waves.chain_contacts(chain))
+    return {"entry of disc 2": float(1 - pk[5] / pk[0]), "exit of disc 2": float(1 - pk[6] / pk[1])}
+
+
+def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters, fringe: bool = True) -> dict:
+    """Speeds (first four inches and after), pulse duration, wavelength, 5D drop, transfer coefficient, supports."""
+    pairs = waves.chain_contacts(chain)
+    peaks = waves.peaks_of(res, pairs)
+    mid = pairs[len(pairs) // 2]
+    duration = waves.pulse_duration(res.contact_time, res.history(*mid))
+    length = len(chain) * D
+    out = {"peak arrival": waves.path_speed(res, chain, skip=1, stop=2),
+           "pulse_duration": duration, "drop_5D": chain_drops(res, chain)["exit of disc 2"],
+           "drops": chain_drops(res, chain), "support_ratio": support_ratio(res, p.peak),
+           "transfer_coefficient": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean()))}
+    if fringe:
+        out["speed"] = fringe_speed(res, window=(4 * INCH, length - 2 * D))
+        out["initial_speed"] = fringe_speed(res, window=(0.0, 4 * INCH))
+        out["speeds"] = speed_measures(res, out["speed"], chain)
+        out["wavelength"] = out["speed"] * duration
+    return out
+
+
+def calibrated(target_speed: float = 1000.0, target_drop: float = 0.20, n: int = 16):
+    """granwave's own fit of (K_n, C_n) on the chain: peak-arrival speed and the 5D drop from the second disc.
+
+    The force-history speed is smooth in K_n, so the least-squares steps converge;
+    the fringe front moves in whole pixels.  Returns (parameters, calibration).
+    """
+    def measure(kn, cn):
+        m = chain_measures(*chain_run(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn,
+                                              normal_damping=cn), n), REPORT, fringe=False)
+        return m["peak arrival"], m["drop_5D"]
+
+    cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0))
+    return replace(REPORT, normal_stiffness=cal.normal_stiffness, tangential_stiffness=cal.normal_stiffness,
+                   normal_damping=cal.normal_damping), cal
+
+
+# ----------------------------------------------------------------- geometry 1b
+
+
+def geometry_1b_measures(p: DemParameters, point1_peak: float = 1300.0) -> dict:
+    """Input scaled so the peak at contact point 1 (the charge on disk X) is ``point1_peak``; side supports."""
+    a = asm.geometry_1b(5)
+    res = run(a, p, peak=point1_peak, walls=frame_walls(a, bottom=False) if p.supports else [], duration=700e-6)
+    p6 = res.peak(*a.tags["point6"])[0]
+    depth = -a.positions[:, 1].min()
+    fr = fringe_speed(res, window=(D, depth - D))
+    return {"speed_vertical": fr, "speeds": speed_measures(res, fr), "peak_6": p6,
+            "drop_1_to_6": 1 - p6 / point1_peak, "support_ratio": support_ratio(res, point1_peak),
+            "peak_2_3": float(np.mean(waves.peaks_of(res, [a.tags["point2"], a.tags["point3"]]))),
+            "peak_4_5": float(np.mean(waves.peaks_of(res, [a.tags["point4"], a.tags["point5"]])))}
+
+
+# ----------------------------------------------------------------- square ("BCC") packing
+
+
+def off_chain_ratio(res: SimulationResult, on_chain) -> float:
+    """Largest peak off the given chains over the largest on them (``on_chain(x_index, y_index) -> bool``)."""
+    a = res.assembly
+    on = np.array([on_chain(*a.index_of([x, y])) for x, y in res.peak_pairs])
+    return float(res.peak_normal[~on].max(initial=0) / res.peak_normal[on].max())
+
+
+def square_column(p: DemParameters) -> dict:
+    """Loaded on top of a column: the largest off-column peak relative to the column's."""
+    a = asm.square(12, 11) if p.large_blocks else asm.square(8, 7)
+    res = run(a, p, walls=frame_walls(a))
+    col = np.abs(a.positions[:, 0]) < 1e-9
+    return {"off_column_ratio": off_chain_ratio(res, lambda i, j: col[i] and col[j])}
+
+
+def centre_charge(a: Assembly) -> tuple[int, list]:
+    """The centre disk and the charge's pulses on its four neighbours, outward along the two normal chains."""
+    x, y = a.positions.T
+    c = int(np.argmin(np.hypot(x - x.mean(), y - y.mean())))
+    pulses = []
+    for u in ((0, -1), (0, 1), (1, 0), (-1, 0)):
+        k = np.nonzero(np.hypot(*(a.positions - a.positions[c] - np.multiply(u, 2 * a.radii[c])).T) < 1e-9)[0]
+        pulses.append(([int(a.ids[k[0]])], (float(u[0]), float(u[1]))))
+    return c, pulses
+
+
+def square_centre(p: DemParameters, prestress: float = 250.0) -> dict:
+    """The charge at the centre of a square block in the biaxial frame (Paper E, Fig. 16), free and prestressed.
+
+    The block sits against rigid walls at the left and the bottom; the right
+    column and the top row are pushed in with ``prestress`` per disk, so every row
+    and column carries it.  The charge drives the centre disk's four neighbours
+    outward.  Speed: the fringe front down the column below the charge.
+    """
+    a = asm.square(13, 13) if p.large_blocks else asm.square(9, 9)
+    x, y = a.positions.T
+    c, pulses = centre_charge(a)
+    walls = [Wall((x.min() - R, y.min() - R), (x.max() + R, y.min() - R)),
+             Wall((x.min() - R, y.min() - R), (x.min() - R, y.max() + R))]
+    row = np.abs(y - y[c]) < 1e-9
+    col = np.abs(x - x[c]) < 1e-9
+    origin = a.positions[c] - [0.0, R]
+    out = {}
+    for name, load in (("free", 0.0), ("prestressed", prestress)):
+        static = []
+        if load:
+            static = [StaticLoad([int(i) for i in a.ids[x > x.max() - 1e-9]], (-load, 0.0)),
+                      StaticLoad([int(i) for i in a.ids[y > y.max() - 1e-9]], (0.0, -load))]
+        res = run(a, p, walls=walls, static=static, settle=bool(load), pulses=pulses, duration=300e-6)
+        out[name] = fringe_speed(res, origin=origin, window=(D, y[c] - y.min() - D))
+        if load:
+            out["off_chain_ratio"] = off_chain_ratio(res, lambda i, j: (row[i] and row[j]) or (col[i] and col[j]))
+    out["speedup"] = out["prestressed"] / out["free"] - 1
+    return out
+
+
+# ----------------------------------------------------------------- HCP
+
+
+def hcp_block(p: DemParameters) -> Assembly:
+    return asm.hcp(14, 15) if p.large_blocks else asm.hcp(10, 11)
+
+
+def hcp_run(p: DemParameters, a: Assembly | None = None) -> SimulationResult:
+    a = hcp_block(p) if a is None else a
+    return run(a, p, walls=frame_walls(a))
+
+
+def primary_chain(a: Assembly, side: float) -> list[int]:
+    k = int(a.index_of(a.tags["charge"])[0])
+    idx = waves.follow_chain(a.positions, a.radii, k, (side * 0.5, -np.sqrt(3) / 2))
+    return [int(a.ids[i]) for i in idx]
+
+
+def inside_outside_ratio(res: SimulationResult, chains) -> float:
+    """Mean peak inside / outside the triangle bounded by the primary chains (chains themselves excluded)."""
+    a = res.assembly
+    prim = {tuple(sorted(q)) for ch in chains for q in waves.chain_contacts(ch)}
+    top = a.positions[a.index_of(a.tags["charge"])[0]]
+    inside, outside = [], []
+    for (x, y), f in zip(res.peak_pairs, res.peak_normal):
+        if (int(x), int(y)) in prim:
+            continue
+        q = waves.contact_point(a, x, y) - top
+        depth = -q[1]
+        edge = depth * np.tan(np.radians(30))
+        if depth <= 0.5 * D or abs(abs(q[0]) - edge) < 0.25 * D:
+            continue
+        (inside if abs(q[0]) < edge else outside).append(f)
+    return float(np.mean(inside) / np.mean(outside))
+
+
+def acute_ratio(res: SimulationResult, chain: list[int]) -> float:
+    """Disk A (second disk of a primary chain): largest peak across its contacts pointing back (branch angle
+    > 90 degrees) over its entry peak (Paper E: no load crosses them)."""
+    a = res.assembly
+    prev, disk = chain[1], chain[2]
+    back = [o for o, ang in fabric.contact_angles(a, disk, prev).items() if ang > 90 + 1]
+    return float(max(res.peak(disk, o)[0] for o in back) / res.peak(prev, disk)[0])
+
+
+def hcp_measures(res: SimulationResult, p: DemParameters) -> dict:
+    a = res.assembly
+    chains = [primary_chain(a, s) for s in (-1.0, 1.0)]
+    depth = -a.positions[:, 1].min()
+    fr = fringe_speed(res, window=(D, depth - D))
+    u = (0.5, -np.sqrt(3) / 2)
+    lead = fringe_speed(res, direction=u, window=(D, (len(chains[1]) - 1) * D))
+    out = {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_leading_front": lead,
+           "lead_speeds": {"fringe front": lead,
+                           "half-peak front": float(np.mean([waves.path_speed(res, c, fraction=0.5, skip=0, stop=1)
+                                                             for c in chains])),
+                           "peak arrival": float(np.mean([waves.path_speed(res, c, skip=0, stop=1)
+                                                          for c in chains]))},
+           "primary_drop_5D": float(np.mean([waves.drop_over(res, c, 0, 5) for c in chains]))}
+    # transfer coefficients of disks on the right primary chain (Paper D: C2 straight on, C1 at 60 degrees)
+    c = chains[1]
+    c1, c2 = [], []
+    for k in range(1, 4):
+        prev, disk, nxt = c[k - 1], c[k], c[k + 1]
+        pin = res.peak(prev, disk)[0]
+        c2.append(res.peak(disk, nxt)[0] / pin)
+        side = [o for o, ang in fabric.contact_angles(a, disk, prev).items() if abs(ang - 60) < 1]
+        c1.append(np.mean([res.peak(disk, o)[0] for o in side]) / pin)
+    out["C1"], out["C2"] = float(np.mean(c1)), float(np.mean(c2))
+    prim = {tuple(sorted(q)) for ch in chains for q in waves.chain_contacts(ch)}
+    cols = [k for k, q in enumerate(res.contact_pairs) if tuple(sorted(map(int, q))) in prim]
+    out["primary_tangential_ratio"] = float(np.abs(res.contact_tangential[:, cols]).max()
+                                            / res.contact_normal[:, cols].max())
+    out["acute_ratio"] = acute_ratio(res, c)
+    out["inside_outside_ratio"] = inside_outside_ratio(res, chains)
+    return out
+
+
+# ----------------------------------------------------------------- HHCP (geometry 1e)
+
+
+def hhcp_measures(p: DemParameters) -> dict:
+    a = asm.hhcp(13, 15) if p.large_blocks else asm.hhcp(9, 11)
+    res = run(a, p, walls=frame_walls(a), duration=600e-6)
+    y = a.positions[:, 1]
+    best, best_load = None, -1.0
+    for row_y in np.unique(np.round(y, 9))[::-1][:4]:       # the most loaded of the upper rows, outward
+        row = np.nonzero(np.abs(y - row_y) < 1e-9)[0]
+        row = row[np.argsort(a.positions[row, 0])]
+        right = [int(a.ids[k]) for k in row if a.positions[k, 0] >= -1e-9]
+        load = waves.peaks_of(res, waves.chain_contacts(right)).sum()
+        if load > best_load:
+            best, best_load = right, load
+    depth = -y.min()
+    fr = fringe_speed(res, window=(D, depth - D))
+    k0 = a.index_of([best[0]])[0]
+    half_width = a.positions[:, 0].max() - a.positions[k0, 0]
+    fh = fringe_speed(res, direction=(1.0, 0.0), origin=a.positions[k0], window=(D, half_width - D))
+    return {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_horizontal": fh,
+            "horizontal_speeds": {"fringe front": fh,
+                                  "half-peak front": waves.path_speed(res, best, fraction=0.5, skip=0, stop=0),
+                                  "peak arrival": waves.path_speed(res, best, skip=0, stop=0)}}
+
+
+# ----------------------------------------------------------------- branch chains (Paper F)
+
+
+def branch_supports(a: Assembly) -> list[Wall]:
+    """Side supports along the stem and both branches, trimmed clear of the other branch at the junction."""
+    return [w for name in ("stem_disks", "branch1_disks", "branch2_disks") for w in side_supports(a, a.tags[name])]
+
+
+def branch_measures(p: DemParameters, theta1: float, theta2: float) -> dict:
+    a = asm.branch_chain(theta1, theta2)
+    res = run(a, p, duration=600e-6, walls=branch_supports(a) if p.supports else [])
+    p1 = res.peak(*a.tags["stem"])[0]
+    h2 = res.history(*a.tags["branch2"])
+    return {"P2/P1": res.peak(*a.tags["branch2"])[0] / p1, "P3/P1": res.peak(*a.tags["branch1"])[0] / p1,
+            "duration_2": waves.pulse_duration(res.contact_time, h2) if h2.max() > 0 else float("nan"),
+            "support_ratio": support_ratio(res, p1)}
+
+
+def falls_with_theta2(grid: dict, angles) -> bool:
+    """P2/P1 strictly falls as theta2 rises, for every theta1 (Paper F, Fig. 11)."""
+    return all(bool(np.all(np.diff([grid[(t1, t2)]["P2/P1"] for t2 in angles if (t1, t2) in grid]) < 0))
+               for t1 in angles)
+
+
+def rises_with_theta1(grid: dict, angles) -> list[bool]:
+    """For each theta2: P2/P1 does not fall as theta1 rises (Paper F: higher theta1, less attenuation)."""
+    return [bool(np.all(np.diff([grid[(t1, t2)]["P2/P1"] for t1 in angles if (t1, t2) in grid]) >= 0))
+            for t2 in angles]
+
+
+# ----------------------------------------------------------------- voids and inclusions (Paper C)
+
+
+def neighbours(a: Assembly, disk: int) -> list[int]:
+    k = int(a.index_of([disk])[0])
+    d = np.hypot(*(a.positions - a.positions[k]).T)
+    return [int(a.ids[j]) for j in np.nonzero(d < (a.radii + a.radii[k]) * 1.01)[0] if j != k]
+
+
+def defect_measures(p: DemParameters, count: int = 1) -> dict:
+    """HCP with ``count`` centreline voids or steel inclusions from row 3 down (Paper C Figs. 8-11).
+
+    Per case: the summed peaks on the upper and lower contacts of the first defect
+    site, the summed peaks entering the next centreline disk below the last site
+    (path A-B), and the largest peak next to any site.
+    """
+    base = hcp_block(p)
+    sites = asm.centreline(base, below=1, count=count)
+    below = asm.centreline(base, below=1 + count, count=1)[0]
+    cases = {"intact": base, "void": asm.with_voids(base, sites), "inclusion": asm.with_inclusions(base, sites)}
+    pos = base.positions
+    y = {int(i): pos[k, 1] for k, i in enumerate(base.ids)}
+    first = sites[0]
+    upper = [j for j in neighbours(base, first) if y[j] > y[first] + 1e-9]
+    lower = [j for j in neighbours(base, first) if y[j] < y[first] - 1e-9]
+    into_b = [j for j in neighbours(base, below) if y[j] > y[below] + 1e-9]
+    ring = [(s, j) for s in sites for j in neighbours(base, s) if j not in sites]
+    out = {}
+    for name, a in cases.items():
+        r = hcp_run(p, a)
+        out[name] = {"upper": float(sum(r.peak(first, j)[0] for j in upper)),
+                     "lower": float(sum(r.peak(first, j)[0] for j in lower)),
+                     "below": float(sum(r.peak(below, j)[0] for j in into_b)),
+                     # next to a site: the ring disks' own contacts, not those with the site itself
+                     "near": float(max(r.peak(j, k)[0] for _, j in ring for k in neighbours(base, j)
+                                       if k not in sites))}
+    return out
+
+
+# ----------------------------------------------------------------- random packing (Paper B, Fig. 5)
+
+
+def random_block(p: DemParameters) -> Assembly:
+    """A deposit of one-inch disks, 20 % polydisperse (the report's random medium; its make is not described)."""
+    n = 240 if p.large_blocks else 120
+    return random_packing(n, width=10 * D, polydispersity=0.2, seed=0)
+
+
+def random_measures(p: DemParameters) -> dict:
+    a = random_block(p)
+    res = run(a, p, walls=frame_walls(a))
+    fn = res.contact_normal.max(axis=0)
+    loaded = fn > 0.05 * fn.max()
+    ratio = float(np.max(np.abs(res.contact_tangential[:, loaded]).max(axis=0) / fn[loaded]))
+    depth = -a.positions[:, 1].min()
+    return {"tangential_ratio": ratio, "speed_vertical": fringe_speed(res, window=(D, depth - D)), "result": res}
+
+
+# ----------------------------------------------------------------- the reproduction
+
+FAMILIES = ("chain", "geom1b", "bcc", "hcp", "hhcp", "branch", "voids", "inclusion", "random")
+BRANCH_ANGLES = (30, 45, 60, 75, 90)
+MISSING = ("the measured per-contact loads are drawn in the report's figures, which the text does not hold; "
+           "granwave's per-contact DEM peaks are in the figures of this report")
+SPEED_MEASURE = ("speed of the first visible fringe (half-order isochromatic, Homalite f = 21.9 kN/m, h = 6.35 mm) "
+                 "in synthetic camera frames at the report's interframe time, least squares of front vs time")
+
+
+def _steps(families) -> int:
+    return sum(1 for f in FAMILIES if families is None or f in families)
+
+
+def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> dict[str, dict]:
+    """Every granular figure under one parameter set; ``families`` limits which experiments run."""
+    tick = tick or (lambda: None)
+    ref = reference or {}
+    out: dict[str, dict] = {}
+    want = (lambda f: families is None or f in families)
+    tangential = "" if p.tangential_loading else (" With tangential loading off, as in the report's set, this holds "
+                                                    "for any parameters.")
+
+    if want("chain"):
+        res, chain = chain_run(p)
+        m = chain_measures(res, chain, p)
+        fit = ("the report chose its Kn and Cn to match its chain calibration experiments (Papers B, C), so this "
+               "figure tests that fit, not a prediction")
+        out["chain.wave_speed_steady"] = dict(computed=m["speed"], status="calibration_target", reason=fit,
+                                              measure=SPEED_MEASURE + ", front beyond four inches",
+                                              speeds=m["speeds"])
+        out["chain.wave_speed_initial"] = dict(
+            computed=m["initial_speed"], measure=SPEED_MEASURE + ", front within the first four inches",
+            reason="Paper E puts the fast start down to the first disks' stronger compression; a linear law has one "
+                   "stiffness, the Hertz variant stiffens with load")
+        out["chain.pulse_duration"] = dict(computed=m["pulse_duration"], measure="time above 5 % of the peak at the "
+                                           "middle contact", reason="the DEM input is the report's 60 us triangle; "
+                                           "dispersion spreads it down the chain")
+        out["chain.wavelength"] = dict(computed=m["wavelength"], measure="fringe-front speed x pulse duration")
+        d = m["drops"]
+        drop_reason = (f"{fit}. The report set drops {d['entry of disc 2']:.2f} (from the entry of disc 2) or "
+                       f"{d['exit of disc 2']:.2f} (from its exit) over 5 D")
+        if "chain.peak_drop_5D" in ref and "chain.transfer_coefficient" in ref:
+            c = ref["chain.transfer_coefficient"]
+            drop_reason += (f"; the {ref['chain.peak_drop_5D']:.2f} is Paper E's photographs, the {c:.2f} per disc "
+                            f"is Paper D's isolated two-contact disks and gives {1 - c ** 5:.2f} over 5 contacts; "
+                            "the report never prints its DEM's drop, so its figures come from different experiments "
+                            "and disagree among themselves, under either reading")
+        out["chain.peak_drop_5D"] = dict(computed=m["drop_5D"], status="calibration_target",
+                                         measure="1 - P(6,7)/P(1,2): 5 D of travel from the exit of disc 2",
+                                         measure_value=d, reason=drop_reason)
+        out["chain.transfer_coefficient"] = dict(computed=m["transfer_coefficient"],
+                                                 measure="geometric mean of P(n+1)/P(n) down the chain")
+        out["chain.dem_calibration_speed"] = dict(
+            computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
+            measure="the DEM chain speed (the same figure as chain.wave_speed_steady)",
+            reason="the report's 995 m/s and 'within 10 %' are stated for its HCP assemblies (Paper C)",
+            speeds=m["speeds"])
+        out["chain.no_load_at_supports"] = dict(
+            computed=bool(m["support_ratio"] < 0.05), measure_value=m["support_ratio"],
+            measure="largest side-support peak / input peak (< 0.05). A chain loaded along its axis presses no "
+                    "central contact sideways, so this holds for any parameters; an off-axis charge breaks it")
+        tick()
+
+    if want("geom1b"):
+        g = geometry_1b_measures(p)
+        reading = "geometry 1b read as a column of rhombic four-disk cells (see granwave.assembly.geometry_1b)"
+        out["geom1b.wave_speed_vertical"] = dict(computed=g["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
+                                                 reason=reading, speeds=g["speeds"])
+        out["geom1b.peak_contact_1"] = dict(computed=None, status="input",
+                                            reason="the charge is not known, so the input is scaled to make contact "
+                                                   "1 carry the measured load: it sets the scale of the other "
+                                                   "geometry-1b figures and cannot be predicted")
+        out["geom1b.peak_contact_6"] = dict(computed=g["peak_6"], measure="peak at point 6 with point 1 at the "
+                                            "measured load", measure_value={"points 2, 3": g["peak_2_3"],
+                                                                            "points 4, 5": g["peak_4_5"]})
+        out["geom1b.drop_1_to_6"] = dict(computed=g["drop_1_to_6"], measure="1 - P6/P1",
+                                         same_figure_as="geom1b.peak_contact_6")
+        out["geom1b.no_load_at_supports"] = dict(computed=bool(g["support_ratio"] < 0.05),
+                                                 measure="largest side-support peak / input peak (< 0.05)",
+                                                 measure_value=g["support_ratio"])
+        tick()
+
+    if want("bcc"):
+        s = square_column(p)
+        out["bcc.single_column_only"] = dict(
+            computed=bool(s["off_column_ratio"] < 0.05), measure_value=s["off_column_ratio"],
+            measure="largest off-column peak / largest column peak (< 0.05). A column loaded along its axis in a "
+                    "square lattice presses no contact sideways, so this holds for any parameters (by symmetry)")
+        c = square_centre(p)
+        out["bcc.prestress_speedup"] = dict(
+            computed=c["speedup"], measure_value={"free": c["free"], "prestressed": c["prestressed"]},
+            measure="fringe-front speed down the column below a centre charge, 250 N biaxial prestress vs none",
+            reason="a linear law's speed does not depend on the prestress except through contacts opening behind "
+                   "the pulse; the Hertz variant stiffens under it")
+        out["bcc.centre_charge_two_normal_chains"] = dict(
+            computed=bool(c["off_chain_ratio"] < 0.05), measure_value=c["off_chain_ratio"],
+            measure="prestressed, centre charge: largest peak off the row and column through the charge / largest "
+                    "on them (< 0.05); holds for any parameters by symmetry of the square lattice")
+        tick()
+
+    if want("hcp"):
+        h = hcp_measures(hcp_run(p), p)
+        out["hcp.wave_speed_vertical"] = dict(computed=h["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
+                                              speeds=h["speeds"])
+        out["hcp.wave_speed_leading_front"] = dict(computed=h["speed_leading_front"],
+                                                   measure=SPEED_MEASURE + ", along a primary chain (30 degrees)",
+                                                   speeds=h["lead_speeds"])
+        out["hcp.primary_chain_drop_5D"] = dict(computed=h["primary_drop_5D"],
+                                                measure="1 - P6/P1 along the primary chains from the charge")
+        out["hcp.transfer_C1"] = dict(computed=h["C1"], measure="DEM peak at the 60-degree contacts / entry peak, "
+                                      "disks 2-4 of a primary chain (inside the block: superposition mixes them)")
+        out["hcp.transfer_C2"] = dict(computed=h["C2"], measure="DEM peak straight on / entry peak, same disks")
+        out["hcp.primary_tangential_small"] = dict(
+            computed=bool(h["primary_tangential_ratio"] < 0.1), measure_value=h["primary_tangential_ratio"],
+            measure="max |Ft| / max Fn on the primary chains (< 0.1)." + tangential,
+            note_if_false="with tangential loading on and free rotation the primary-chain contacts carry "
+                          "tangential load in the DEM")
+        out["hcp.no_transfer_acute"] = dict(
+            computed=bool(h["acute_ratio"] < 0.1), measure_value=h["acute_ratio"],
+            measure="largest peak across disk A's contacts that point backwards (branch angle > 90) / its entry "
+                    "peak (< 0.1)",
+            note_if_false="the backward contacts of disk A are loaded by its other neighbours (superposition), "
+                          "not by transfer through A")
+        out["hcp.intense_region_between_primary_chains"] = dict(
+            computed=bool(h["inside_outside_ratio"] > 1.3), measure_value=h["inside_outside_ratio"],
+            measure="mean peak inside / outside the triangle bounded by the primary chains, chains excluded (> 1.3)",
+            note_if_false="the DEM spreads more load outside the primary chains than the photographs show")
+        out["hcp.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
+        tick()
+
+    if want("hhcp"):
+        hh = hhcp_measures(p)
+        reading = "geometry 1e read as rows stacked alternately hexagonally and square (see granwave.assembly.hhcp)"
+        out["hhcp.wave_speed_vertical"] = dict(computed=hh["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
+                                               reason=reading, speeds=hh["speeds"])
+        out["hhcp.wave_speed_horizontal"] = dict(computed=hh["speed_horizontal"],
+                                                 measure=SPEED_MEASURE + ", horizontal from the most loaded upper row",
+                                                 reason=reading, speeds=hh["horizontal_speeds"])
+        tick()
+
+    if want("branch"):
+        grid = {(t1, t2): branch_measures(p, t1, t2) for t1 in BRANCH_ANGLES for t2 in BRANCH_ANGLES
+                if t1 + t2 >= 60}
+        table = {str(t1): [round(grid[(t1, t2)]["P2/P1"], 3) for t2 in BRANCH_ANGLES if (t1, t2) in grid]
+                 for t1 in BRANCH_ANGLES}
+        side = ("" if p.supports else "without side supports the junction disk is pushed sideways by the "
+                "inclined branch's reaction; ")
+        out["branch.transfer_falls_with_angle"] = dict(
+            computed=falls_with_theta2(grid, BRANCH_ANGLES), measure_value=table,
+            measure="P2/P1 strictly falls as theta2 goes 30..90, for every theta1 30..90",
+            note_if_false=side + "see the sensitivity table")
+        z = grid[(90, 30)]["P3/P1"]
+        out["branch.zero_at_90"] = dict(computed=bool(z < 0.05), measure="P3/P1 for theta1 = 90, theta2 = 30 (< 0.05)",
+                                        measure_value=z, note_if_false=side + "see the sensitivity table")
+        rises = rises_with_theta1(grid, BRANCH_ANGLES)
+        out["branch.higher_theta1_less_attenuation"] = dict(
+            computed=bool(all(rises)), measure="for each theta2, P2/P1 does not fall as theta1 rises 30..90",
+            measure_value=rises, note_if_false=side + "see the sensitivity table")
+        d15 = branch_measures(p, 60, 15)["duration_2"]
+        out["branch.duration_ratio_15_to_75"] = dict(computed=grid[(60, 75)]["duration_2"] / d15,
+                                                     measure="contact-load duration on branch 2, theta2 = 75 vs 15, "
+                                                             "theta1 = 60")
+        worst = max(g["support_ratio"] for g in grid.values())
+        out["branch.no_load_at_supports"] = dict(
+            computed=bool(worst < 0.05), measure_value=worst,
+            measure="largest side-support peak / stem peak P1 over the whole angle grid (< 0.05)",
+            note_if_false="the inclined branch's reaction pushes the junction disk into its supports")
+        out["_branch_grid"] = grid
+        tick()
+
+    if want("voids") or want("inclusion"):
+        one = defect_measures(p, 1)
+        three = defect_measures(p, 3)
+        out["voids.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
+        out["inclusion.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
+        up = one["inclusion"]["upper"] / one["intact"]["upper"]
+        lo = one["inclusion"]["lower"] / one["intact"]["lower"]
+        out["inclusion.blocks_column"] = dict(
+            computed=blocks(up, lo), measure_value=[up, lo],
+            measure="steel disk on the centreline, row 3: its upper contacts' peaks vs the intact block (> 1.2: "
+                    "reflection) and its lower contacts' (< 1: little transmitted)")
+        out["inclusion.attenuates_more_than_void"] = dict(
+            computed=bool(one["inclusion"]["below"] < one["void"]["below"]),
+            measure="summed peaks entering the next centreline disk below the defect (path A-B), inclusion vs "
+                    "void, N", measure_value=[one["inclusion"]["below"], one["void"]["below"]])
+        up3 = three["inclusion"]["upper"] / three["intact"]["upper"]
+        lo3 = three["inclusion"]["lower"] / three["intact"]["lower"]
+        out["inclusion.series_blocks_column"] = dict(
+            computed=blocks(up3, lo3), measure_value=[up3, lo3],
+            measure="three steel disks on the centreline, rows 3, 5, 7: the first's upper and lower contacts vs "
+                    "the intact block (> 1.2 and < 1)")
+        att = three["void"]["below"] / three["intact"]["below"]
+        out["voids.series_attenuates_centreline"] = dict(
+            computed=bool(att < 1.0), measure_value=att,
+            measure="three centreline voids, rows 3, 5, 7: summed peaks entering the centreline disk below the "
+                    "series / intact (< 1)")
+        near = three["void"]["near"] / three["intact"]["near"]
+        out["voids.elevated_near_void"] = dict(
+            computed=bool(near > 1.0), measure_value=near,
+            measure="largest peak among the contacts of the voids' neighbours / the same contacts intact (> 1)")
+        tick()
+
+    if want("random"):
+        rnd = random_measures(p)
+        out["random.tangential_loads_noticeable"] = dict(
+            computed=bool(rnd["tangential_ratio"] > 0.1), measure_value=rnd["tangential_ratio"],
+            measure="largest |Ft| / Fn peak over the loaded contacts (> 5 % of the largest peak) of a 20 % "
+                    "polydisperse deposit (> 0.1)",
+            note_if_false="the report's own DEM of this packing was frictionless, as is its printed set; the "
+                          "'tangential on' variant has tangential loading",
+            reason=f"fringe-front speed down the deposit {rnd['speed_vertical']:.0f} m/s (the report gives none)")
+        out["_random_result"] = rnd["result"]
+        tick()
+    return out
+
+
+def blocks(upper_ratio: float, lower_ratio: float) -> bool:
+    """An inclusion blocks the column: a reflection above it (> 1.2 x intact) and less transmitted below (< 1)."""
+    return bool(upper_ratio > 1.2 and lower_ratio < 1.0)
+
+
+def reproduce(progress=None, reference=None) -> dict[str, dict]:
+    """Every granular figure under the report's set (``computed``), granwave's calibrated set and each
+    modelling choice flipped from the report's (``variants``, ``sensitivity``)."""
+    total = 1 + 2 * _steps(None) + sum(_steps(AFFECTS[k]) for k in SENSITIVITY)
+    done = [0]
+
+    def tick():
+        done[0] += 1
+        if progress:
+            progress(done[0], total)
+
+    base = figures_of(REPORT, tick=tick, reference=reference)
+    cal_p, cal = calibrated()
+    tick()
+    sets = {"calibrated": figures_of(cal_p, tick=tick, reference=reference)}
+    for name, q in SENSITIVITY.items():
+        sets[name] = figures_of(q, AFFECTS[name], tick=tick, reference=reference)
+    e = HOMALITE_100.youngs_modulus
+    k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, 0.27)
+    base["homalite.dynamic_stiffness"] = dict(computed=k, measure="eq. 2.10 with alpha = 0.27, E = 4.8 GPa, "
+                                              "h = 6.35 mm")
+    for key, row in base.items():
+        if key.startswith("_"):
+            continue
+        row.setdefault("status", "computed" if row.get("computed") is not None else "not_reproduced")
+        row["variants"] = {"report": row.get("computed"),
+                           "calibrated": sets["calibrated"].get(key, row).get("computed")}
+        row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
+                              for name in SENSITIVITY}
+    base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid"),
+                            random=base.pop("_random_result"),
+                            calibrated_branch_grid=sets["calibrated"].get("_branch_grid"))
+    return base
+
+
+def figures(extras: dict, folder) -> list:
+    """The granular figures: calibration, chain histories, peaks on the HCP, defect and random blocks, branches."""
+    from pathlib import Path
+
+    from granwave.analysis import figures as F
+    from granwave.io.results import plot_histories
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    info = extras["_figures"]
+    res, chain = chain_run(info["parameters"])
+    pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
+    paths = [folder / "calibration.png"]
+    calibration.plot(info["calibration"], paths[0], peaks=pk)
+    res, chain = chain_run(REPORT)
+    paths.append(folder / "chain_contact_loads.png")
+    plot_histories(res, paths[-1], pairs=list(zip(chain[:6], chain[1:7])))
+    paths.append(F.peaks_on_assembly(hcp_run(REPORT), folder / "hcp_peaks.png", REPORT.peak,
+                                     title="HCP: peak load / input (DEM, report set)"))
+    base = hcp_block(REPORT)
+    for count in (1, 3):
+        sites = asm.centreline(base, below=1, count=count)
+        for name, a in (("void", asm.with_voids(base, sites)), ("inclusion", asm.with_inclusions(base, sites))):
+            paths.append(F.peaks_on_assembly(hcp_run(REPORT, a), folder / f"hcp_{count}_{name}_peaks.png",
+                                             REPORT.peak, title=f"HCP with {count} centreline {name}"
+                                             f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))
+    paths.append(F.peaks_on_assembly(info["random"], folder / "random_peaks.png", REPORT.peak,
+                                     title="random deposit: peak load / input (DEM, report set)"))
+    paths.append(F.branch_curves(info["branch_grid"], folder / "branch_angle.png"))
+    if info.get("calibrated_branch_grid"):
+        paths.append(F.branch_curves(info["calibrated_branch_grid"], folder / "branch_angle_calibrated.png"))
+    return paths

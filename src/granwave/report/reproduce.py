@@ -1,0 +1,193 @@
+"""`granwave reproduce`: every figure the report states, computed beside the measured value.
+
+Each row has one status:
+
+* ``computed`` -- predicted by granwave under the report's parameter set;
+* ``calibration_target`` -- a parameter set was fitted to that very number;
+* ``input`` -- the figure sets the scale of the experiment and cannot be predicted;
+* ``not_reproduced`` -- with the reason.
+
+``computed`` holds the report's printed set; ``variants`` maps each parameter set
+to its value and ``sensitivity`` each modelling choice flipped from the report's.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+STATUSES = ("computed", "calibration_target", "input", "not_reproduced")
+
+
+@dataclass
+class Row:
+    id: str
+    what: str
+    measured: float | bool
+    computed: float | bool | None
+    unit: str
+    difference: float | None
+    status: str
+    reason: str = ""
+    measure: str = ""
+    measure_value: object = None
+    agrees: bool | None = None
+    extra: dict = field(default_factory=dict)
+    variants: dict = field(default_factory=dict)
+    sensitivity: dict = field(default_factory=dict)
+
+
+def reference_values() -> list[dict]:
+    """The shipped copy of the report's figures (report_values.toml), then the claims granwave adds."""
+    out = []
+    for name in ("report_values.toml", "report_claims.toml"):
+        text = resources.files("granwave").joinpath(f"data/{name}").read_text()
+        out += tomllib.loads(text)["value"]
+    return out
+
+
+GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "inclusion.", "random.",
+            "homalite.dynamic_stiffness")
+
+
+def _handlers():
+    from granwave.report import continuum, granular
+    return [(("dbt.",), continuum.reproduce), (GRANULAR, granular.reproduce)]
+
+
+PENDING = {
+    "porous.": "porous plates (Paper G) are not in granwave yet",
+    "contact.": "the dynamic contact of large bodies (Paper H) is not in granwave yet",
+    "rock.": "rock media (Paper I) are not in granwave yet",
+    "transfer.": "load transfer coefficients (Paper D) are not in granwave yet",
+    "homalite.plate": "plate wave speeds belong to the porous-plate pillar (Paper G), not in granwave yet",
+}
+
+
+def _difference(measured, computed):
+    if isinstance(measured, bool) or computed is None or isinstance(computed, bool):
+        return None
+    return float((computed - measured) / measured) if measured else None
+
+
+def _select(values, only):
+    if not only:
+        return values
+    unknown = [o for o in only if not any(v["id"] == o or v["id"].startswith(o) for v in values)]
+    if unknown:
+        raise ValueError(f"--only {unknown[0]!r}: no reference id is or starts with it")
+    return [v for v in values if any(v["id"] == o or v["id"].startswith(o) for o in only)]
+
+
+def run(only: list[str] | None = None, progress=None) -> list[Row]:
+    values = _select(reference_values(), only)
+    measured = {v["id"]: v["measured"] for v in reference_values()}
+    computed: dict[str, dict] = {}
+    handlers = [(pre, fn) for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
+    extras = {}
+    for pre, fn in handlers:
+        if pre == GRANULAR:
+            got = fn(progress=progress, reference=measured)
+        else:
+            got = fn()
+        extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
+        computed.update(got)
+    run.extras = extras     # what the figures need (calibration, branch grid), kept beside the rows
+    rows = []
+    for v in values:
+        c = computed.get(v["id"])
+        if c is None:
+            reason = next((r for p, r in PENDING.items() if v["id"].startswith(p)),
+                          "no computation for this figure yet")
+            rows.append(Row(v["id"], v["what"], v["measured"], None, v["unit"], None, "not_reproduced", reason))
+            continue
+        val = c.get("computed")
+        status = c.get("status", "computed" if val is not None else "not_reproduced")
+        agrees = (val == v["measured"]) if isinstance(v["measured"], bool) and val is not None else None
+        reason = c.get("note_if_false", "") if agrees is False else c.get("reason", "")
+        extra = {k: c[k] for k in ("speeds", "same_figure_as") if k in c}
+        rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
+                        status, reason, c.get("measure", ""), c.get("measure_value"), agrees, extra,
+                        c.get("variants", {}), c.get("sensitivity", {})))
+    return rows
+
+
+def _fmt(x):
+    if x is None:
+        return "—"
+    if isinstance(x, (bool, np.bool_)):
+        return "true" if x else "false"
+    return f"{x:.4g}"
+
+
+def _verdict(r: Row, value) -> str:
+    """A value next to the report's: its relative difference, or agrees / disagrees for a claim."""
+    if value is None:
+        return "—"
+    if isinstance(r.measured, bool):
+        return _fmt(value) + ("" if value == r.measured else " ✗")
+    d = _difference(r.measured, value)
+    return f"{_fmt(value)} ({d:+.0%})" if d is not None else _fmt(value)
+
+
+def summary(rows: list[Row]) -> dict[str, int]:
+    """How many rows have each status, and how many computed rows are figures of their own."""
+    out = {s: sum(r.status == s for r in rows) for s in STATUSES}
+    out["independent computed"] = sum(r.status == "computed" and "same_figure_as" not in r.extra for r in rows)
+    claims = [r for r in rows if r.status == "computed" and isinstance(r.measured, bool)]
+    out["claims agree"] = sum(bool(r.agrees) for r in claims)
+    out["claims disagree"] = sum(r.agrees is False for r in claims)
+    return out
+
+
+def write(rows: list[Row], out: Path, figures: list[Path] | None = None) -> dict[str, Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    js = out / "reproduce.json"
+    js.write_text(json.dumps([asdict(r) for r in rows], indent=1, default=float))
+    md = out / "reproduce.md"
+    counts = summary(rows)
+    lines = ["# granwave reproduces the report", "",
+             "`computed` is granwave under the report's own printed parameter set. " +
+             ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + ".", "",
+             "| id | what | measured | computed | difference | status |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        diff = _fmt(r.difference) if r.difference is not None else (
+            "agrees" if r.agrees else ("**disagrees**" if r.agrees is False else "—"))
+        lines.append(f"| `{r.id}` | {r.what} | {_fmt(r.measured)} {r.unit} | {_fmt(r.computed)} | {diff} | {r.status} |")
+    varied = [r for r in rows if r.variants]
+    if varied:
+        sets = list(varied[0].variants)
+        choices = list(varied[0].sensitivity)
+        lines += ["", "## Sensitivity: each modelling choice the text leaves open", "",
+                  "Every value beside the report's, with its difference (✗: the claim fails). `report` and "
+                  "`calibrated` are the two parameter sets; the other columns flip one choice of the report set "
+                  "(— : that choice does not touch this experiment). For speeds, the force-history measures "
+                  "stand beside the fringe front.", "",
+                  "| id | measured | " + " | ".join(sets + choices) + " | half-peak front | peak arrival |",
+                  "|---" * (4 + len(sets) + len(choices)) + "|"]
+        for r in varied:
+            cells = [_verdict(r, r.variants.get(s)) for s in sets]
+            cells += [_verdict(r, r.sensitivity.get(c)) for c in choices]
+            sp = r.extra.get("speeds", {})
+            cells += [_verdict(r, sp.get("half-peak front")), _verdict(r, sp.get("peak arrival"))]
+            lines.append(f"| `{r.id}` | {_fmt(r.measured)} | " + " | ".join(cells) + " |")
+    lines += ["", "## How each figure was decided", ""]
+    for r in rows:
+        same = f" The same figure as `{r.extra['same_figure_as']}`." if "same_figure_as" in r.extra else ""
+        if r.status in ("computed", "calibration_target"):
+            tag = " (calibration target)" if r.status == "calibration_target" else ""
+            lines.append(f"- `{r.id}`{tag}: {r.measure}; value {r.measure_value}." + same +
+                         (f" {r.reason}." if r.reason else ""))
+        elif r.status == "input":
+            lines.append(f"- `{r.id}`: an input — {r.reason}.")
+        else:
+            lines.append(f"- `{r.id}`: not reproduced — {r.reason}.")
+    if figures:
+        lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.relative_to(out)})" for p in figures]
+    md.write_text("\n".join(lines) + "\n")
+    return {"json": js, "report": md}
