@@ -53,15 +53,14 @@ def test_side_supports_touch_the_chain_and_clear_the_other_branch():
     a = asm.branch_chain(45, 30)
     walls = G.branch_supports(a)
     assert len(walls) == 6
-    for name in ("stem_disks", "branch1_disks", "branch2_disks"):
-        for w in side_supports(a, a.tags[name]):
-            pa, pb = np.array(w.a), np.array(w.b)
-            u = (pb - pa) / np.hypot(*(pb - pa))
-            rel = a.positions - pa
-            along = np.clip(rel @ u, 0, np.hypot(*(pb - pa)))
-            dist = np.hypot(*(rel - np.outer(along, u)).T)
-            assert dist.min() == pytest.approx(D / 2, rel=1e-6)          # touches, never cuts
-            assert np.hypot(*(pb - pa)) > 2 * D
+    for w in walls:
+        pa, pb = np.array(w.a), np.array(w.b)
+        u = (pb - pa) / np.hypot(*(pb - pa))
+        rel = a.positions - pa
+        along = np.clip(rel @ u, 0, np.hypot(*(pb - pa)))
+        dist = np.hypot(*(rel - np.outer(along, u)).T)
+        assert dist.min() == pytest.approx(D / 2, rel=1e-6)          # touches, never cuts
+        assert np.hypot(*(pb - pa)) > 2 * D
     with pytest.raises(ValueError, match="straight line"):
         side_supports(a, [a.tags["stem_disks"][-2], a.tags["junction"][0], a.tags["branch2_disks"][1]])
 
@@ -133,7 +132,7 @@ def test_branch_junction_supports_stop_the_sideways_push():
     """Without supports a 90-degree branch picks up load from the junction's sideways motion."""
     loose = G.branch_measures(replace(G.REPORT, supports=False), 90, 30)["P3/P1"]
     held = G.branch_measures(G.REPORT, 90, 30)["P3/P1"]
-    assert held < loose
+    assert held < loose and loose >= 0.05                   # the zero-at-90 measure fails on the loose junction
 
 
 def test_inclusion_blocks_and_a_homalite_inclusion_does_not():
@@ -155,3 +154,10 @@ def test_random_packing_tangential_claim_needs_tangential_loading():
     off = G.random_measures(small)["tangential_ratio"]
     on = G.random_measures(replace(small, tangential_loading=True))["tangential_ratio"]
     assert off == 0.0 and on > off
+
+
+def test_defect_measures_against_the_intact_block():
+    one = G.defect_measures(G.REPORT, 1)
+    assert G.attenuates_more(one["void"], one["intact"])            # a void on path A-B lets less through
+    assert not G.attenuates_more(one["intact"], one["void"])        # counter-case: the intact block does not
+    assert one["void"]["upper"] == 0.0 and one["inclusion"]["upper"] > one["intact"]["upper"]

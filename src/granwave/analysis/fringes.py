@@ -66,13 +66,15 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
 
     ``origin`` None: the material pixel farthest back along ``direction`` in the
     first frame (the near edge of the assembly), so positions are travel from
-    there.  Frames with no front are skipped, and so are saturated frames, where
-    the front is within ``edge`` of the far edge of the material (its farthest
-    pixel along the direction in that frame): the front cannot run on there and
-    would bend the line.  ``edge`` None: the largest inscribed radius of the
-    material region, one disk radius for a disk assembly.  ``window`` = (near,
+    there.  Frames with no front are skipped.  The line follows the first
+    arrival only: it ends at the first saturated frame, where the front is within
+    ``edge`` of the far edge of the material (its farthest pixel along the
+    direction in that frame), since after that the fringes are reflections and
+    fading pulses, not the front.  ``edge`` None: the largest inscribed radius of
+    the material region, one disk radius for a disk assembly.  ``window`` = (near,
     far) keeps only the fronts that far (m) from ``origin`` (a stretch of the
-    path, as Paper E read the chain's first four inches apart from the rest).
+    path, as Paper E read the chain's first four inches apart from the rest); the
+    line ends at the first front past ``far``.
     """
     frames = list(frames)
     if not frames:
@@ -92,7 +94,14 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
         # padded, so material cut by the image border counts as ending there
         margin = ndimage.distance_transform_edt(np.pad(material, 1)).max() / ppm if edge is None else edge
         d = front_position(fr, u, origin, order, min_pixels)
-        if np.isfinite(d) and d < end - margin and lo <= d <= hi:
+        if not np.isfinite(d):
+            continue
+        if d >= end - margin or d > hi:
+            break
+        if d >= lo:
             times.append(fr.time)
             dist.append(d)
+    if len(dist) < 2:
+        raise ValueError(f"fringe_front_speed: the front was seen in {len(dist)} frame(s) before it left the window "
+                         "or the material; take frames closer together or widen the window")
     return wave_speed(np.array(dist), np.array(times))

@@ -107,15 +107,21 @@ def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, sta
 # ----------------------------------------------------------------- speeds as the report read them
 
 
-def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None) -> float:
+def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None,
+                 increment: bool = False) -> float:
     """Speed of the first visible fringe (Paper G's front) in frames at the report's interframe time.
 
     Frames are taken every :func:`frame_interval` over the whole run, as if the
     20-frame camera were fired at successive delays; ``window`` = (near, far)
     keeps only the frames whose front lies that far (m) from ``origin`` along
-    ``direction`` (default: the top of the charge disk).
+    ``direction`` (default: the top of the charge disk).  ``increment``: draw the
+    change of the contact forces since t = 0, so a prestressed block, lit
+    everywhere by its static fringes, shows the front of the wave's own fringes.
     """
     a = res.assembly
+    if increment:
+        res = replace(res, contact_normal=res.contact_normal - res.contact_normal[0],
+                      contact_tangential=res.contact_tangential - res.contact_tangential[0])
     if origin is None:
         origin = a.positions[a.index_of(a.tags["charge"])[0]] + np.array([0.0, R])
     times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
@@ -208,11 +214,18 @@ def geometry_1b_measures(p: DemParameters, point1_peak: float = 1300.0) -> dict:
 # ----------------------------------------------------------------- square ("BCC") packing
 
 
-def off_chain_ratio(res: SimulationResult, on_chain) -> float:
-    """Largest peak off the given chains over the largest on them (``on_chain(x_index, y_index) -> bool``)."""
+def off_chain_ratio(res: SimulationResult, on_chain, increment: bool = False) -> float:
+    """Largest peak off the given chains over the largest on them (``on_chain(x_index, y_index) -> bool``).
+
+    ``increment``: peaks of the change since t = 0 (under a prestress every contact carries its static load).
+    """
     a = res.assembly
-    on = np.array([on_chain(*a.index_of([x, y])) for x, y in res.peak_pairs])
-    return float(res.peak_normal[~on].max(initial=0) / res.peak_normal[on].max())
+    if increment:
+        pairs, peaks = res.contact_pairs, (res.contact_normal - res.contact_normal[0]).max(axis=0)
+    else:
+        pairs, peaks = res.peak_pairs, res.peak_normal
+    on = np.array([on_chain(*a.index_of([x, y])) for x, y in pairs])
+    return float(peaks[~on].max(initial=0) / peaks[on].max())
 
 
 def square_column(p: DemParameters) -> dict:
@@ -257,9 +270,10 @@ def square_centre(p: DemParameters, prestress: float = 250.0) -> dict:
             static = [StaticLoad([int(i) for i in a.ids[x > x.max() - 1e-9]], (-load, 0.0)),
                       StaticLoad([int(i) for i in a.ids[y > y.max() - 1e-9]], (0.0, -load))]
         res = run(a, p, walls=walls, static=static, settle=bool(load), pulses=pulses, duration=300e-6)
-        out[name] = fringe_speed(res, origin=origin, window=(D, y[c] - y.min() - D))
+        out[name] = fringe_speed(res, origin=origin, window=(D, y[c] - y.min() - D), increment=bool(load))
         if load:
-            out["off_chain_ratio"] = off_chain_ratio(res, lambda i, j: (row[i] and row[j]) or (col[i] and col[j]))
+            out["off_chain_ratio"] = off_chain_ratio(res, lambda i, j: (row[i] and row[j]) or (col[i] and col[j]),
+                                                     increment=True)
     out["speedup"] = out["prestressed"] / out["free"] - 1
     return out
 
@@ -372,8 +386,13 @@ def hhcp_measures(p: DemParameters) -> dict:
 
 
 def branch_supports(a: Assembly) -> list[Wall]:
-    """Side supports along the stem and both branches, trimmed clear of the other branch at the junction."""
-    return [w for name in ("stem_disks", "branch1_disks", "branch2_disks") for w in side_supports(a, a.tags[name])]
+    """Side supports along the stem (the junction disk included) and along each branch from its first disk.
+
+    The branches' supports start past the junction: supports running on to the
+    junction disk would meet in the crotch between the branches and wedge it.
+    """
+    return side_supports(a, a.tags["stem_disks"]) + [w for name in ("branch1_disks", "branch2_disks")
+                                                     for w in side_supports(a, a.tags[name][1:])]
 
 
 def branch_measures(p: DemParameters, theta1: float, theta2: float) -> dict:
@@ -412,7 +431,7 @@ def defect_measures(p: DemParameters, count: int = 1) -> dict:
 
     Per case: the summed peaks on the upper and lower contacts of the first defect
     site, the summed peaks entering the next centreline disk below the last site
-    (path A-B), and the largest peak next to any site.
+    (path A-B), and the mean peak of the contacts of the disks around the sites.
     """
     base = hcp_block(p)
     sites = asm.centreline(base, below=1, count=count)
@@ -431,9 +450,9 @@ def defect_measures(p: DemParameters, count: int = 1) -> dict:
         out[name] = {"upper": float(sum(r.peak(first, j)[0] for j in upper)),
                      "lower": float(sum(r.peak(first, j)[0] for j in lower)),
                      "below": float(sum(r.peak(below, j)[0] for j in into_b)),
-                     # next to a site: the ring disks' own contacts, not those with the site itself
-                     "near": float(max(r.peak(j, k)[0] for _, j in ring for k in neighbours(base, j)
-                                       if k not in sites))}
+                     # next to a site: the mean peak of the ring disks' own contacts, not those with a site
+                     "near": float(np.mean([r.peak(j, k)[0] for _, j in ring for k in neighbours(base, j)
+                                            if k not in sites]))}
     return out
 
 
@@ -458,16 +477,19 @@ def random_measures(p: DemParameters) -> dict:
 
 # ----------------------------------------------------------------- the reproduction
 
-FAMILIES = ("chain", "geom1b", "bcc", "hcp", "hhcp", "branch", "voids", "inclusion", "random")
+# the experiments in the order they run, one progress step each (voids and inclusions share their runs)
+GROUPS = (("chain",), ("geom1b",), ("bcc",), ("hcp",), ("hhcp",), ("branch",), ("voids", "inclusion"), ("random",))
 BRANCH_ANGLES = (30, 45, 60, 75, 90)
 MISSING = ("the measured per-contact loads are drawn in the report's figures, which the text does not hold; "
            "granwave's per-contact DEM peaks are in the figures of this report")
-SPEED_MEASURE = ("speed of the first visible fringe (half-order isochromatic, Homalite f = 21.9 kN/m, h = 6.35 mm) "
-                 "in synthetic camera frames at the report's interframe time, least squares of front vs time")
+SPEED_MEASURE = (f"speed of the first visible fringe (half-order isochromatic, Homalite f = "
+                 f"{HOMALITE_100.fringe_value / 1e3:.3g} kN/m, h = {asm.lattices.THICKNESS * 1e3:.3g} mm) in synthetic "
+                 f"camera frames every {frame_interval() * 1e6:.2g} us (the report's interframe time), least squares "
+                 "of front vs time")
 
 
 def _steps(families) -> int:
-    return sum(1 for f in FAMILIES if families is None or f in families)
+    return sum(1 for g in GROUPS if families is None or set(g) & set(families))
 
 
 def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> dict[str, dict]:
@@ -489,11 +511,14 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
                                               speeds=m["speeds"])
         out["chain.wave_speed_initial"] = dict(
             computed=m["initial_speed"], measure=SPEED_MEASURE + ", front within the first four inches",
-            reason="Paper E puts the fast start down to the first disks' stronger compression; a linear law has one "
-                   "stiffness, the Hertz variant stiffens with load")
+            reason=f"Paper E puts the fast start down to the first disks' stronger compression, but this linear "
+                   f"law's fringe front slows too, from {m['initial_speed']:.0f} to {m['speed']:.0f} m/s: the "
+                   "low-amplitude front of a dispersive chain runs ahead of the pulse and falls back, with no "
+                   "stiffening at all; the Hertz variant stiffens with load as well")
         out["chain.pulse_duration"] = dict(computed=m["pulse_duration"], measure="time above 5 % of the peak at the "
-                                           "middle contact", reason="the DEM input is the report's 60 us triangle; "
-                                           "dispersion spreads it down the chain")
+                                           "middle contact",
+                                           reason=f"the DEM input is the report's {p.pulse_duration * 1e6:.3g} us "
+                                                  "triangle; dispersion spreads it down the chain")
         out["chain.wavelength"] = dict(computed=m["wavelength"], measure="fringe-front speed x pulse duration")
         d = m["drops"]
         drop_reason = (f"{fit}. The report set drops {d['entry of disc 2']:.2f} (from the entry of disc 2) or "
@@ -512,7 +537,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         out["chain.dem_calibration_speed"] = dict(
             computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
             measure="the DEM chain speed (the same figure as chain.wave_speed_steady)",
-            reason="the report's 995 m/s and 'within 10 %' are stated for its HCP assemblies (Paper C)",
+            reason="the report's figure and its 'within 10 %' are stated for its HCP assemblies (Paper C)",
             speeds=m["speeds"])
         out["chain.no_load_at_supports"] = dict(
             computed=bool(m["support_ratio"] < 0.05), measure_value=m["support_ratio"],
@@ -639,7 +664,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
             measure="steel disk on the centreline, row 3: its upper contacts' peaks vs the intact block (> 1.2: "
                     "reflection) and its lower contacts' (< 1: little transmitted)")
         out["inclusion.attenuates_more_than_void"] = dict(
-            computed=bool(one["inclusion"]["below"] < one["void"]["below"]),
+            computed=attenuates_more(one["inclusion"], one["void"]),
             measure="summed peaks entering the next centreline disk below the defect (path A-B), inclusion vs "
                     "void, N", measure_value=[one["inclusion"]["below"], one["void"]["below"]])
         up3 = three["inclusion"]["upper"] / three["intact"]["upper"]
@@ -653,10 +678,12 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
             computed=bool(att < 1.0), measure_value=att,
             measure="three centreline voids, rows 3, 5, 7: summed peaks entering the centreline disk below the "
                     "series / intact (< 1)")
-        near = three["void"]["near"] / three["intact"]["near"]
+        near = [one["void"]["near"] / one["intact"]["near"], three["void"]["near"] / three["intact"]["near"]]
         out["voids.elevated_near_void"] = dict(
-            computed=bool(near > 1.0), measure_value=near,
-            measure="largest peak among the contacts of the voids' neighbours / the same contacts intact (> 1)")
+            computed=bool(near[0] > 1.0), measure_value={"one void": near[0], "three voids": near[1]},
+            measure="mean peak of the contacts among the disks around a centreline void (row 3, Paper C Fig. 8) / "
+                    "the same contacts intact (> 1); the series of three beside it",
+            note_if_false="the DEM sends the load around the void through contacts farther out")
         tick()
 
     if want("random"):
@@ -671,6 +698,11 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         out["_random_result"] = rnd["result"]
         tick()
     return out
+
+
+def attenuates_more(case: dict, other: dict) -> bool:
+    """Along path A-B (into the centreline disk below the defect) ``case`` lets less load through than ``other``."""
+    return bool(case["below"] < other["below"])
 
 
 def blocks(upper_ratio: float, lower_ratio: float) -> bool:
@@ -697,8 +729,8 @@ def reproduce(progress=None, reference=None) -> dict[str, dict]:
         sets[name] = figures_of(q, AFFECTS[name], tick=tick, reference=reference)
     e = HOMALITE_100.youngs_modulus
     k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, 0.27)
-    base["homalite.dynamic_stiffness"] = dict(computed=k, measure="eq. 2.10 with alpha = 0.27, E = 4.8 GPa, "
-                                              "h = 6.35 mm")
+    base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with alpha = 0.27, E = {e / 1e9:.3g} "
+                                              f"GPa, h = {asm.lattices.THICKNESS * 1e3:.3g} mm")
     for key, row in base.items():
         if key.startswith("_"):
             continue
