@@ -138,3 +138,15 @@ contacts = [[1, 4], [0, 1]]
     assert float(ds.normal_force[0, 0]) == pytest.approx(250.0, rel=5e-3)
     assert float(ds.normal_force[0, 1]) == pytest.approx(0.0, abs=1e-3)
     assert float(ds.normal_force[:, 0].max()) > 250.0 + 50.0
+
+
+def test_reproduce_refuses_a_file_as_its_folder_before_any_work(tmp_path, monkeypatch):
+    from granwave.report import reproduce as rp
+
+    def computed(*a, **k):
+        raise AssertionError("reproduce computed before checking --out")
+    monkeypatch.setattr(rp, "run", computed)
+    f = tmp_path / "taken"
+    f.write_text("")
+    r = CliRunner().invoke(app, ["reproduce", "--out", str(f), "--only", "chain."])
+    assert r.exit_code == 2 and "is a file, not a folder" in " ".join(r.output.split()), r.output

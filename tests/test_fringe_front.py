@@ -83,3 +83,15 @@ def test_front_position_is_the_farthest_half_order_pixel_and_ignores_specks():
     # before any load there is no front
     dark = camera.frames(front_result(c), [0.0], px_per_m=4000.0)[0]
     assert np.isnan(fringes.front_position(dark))
+
+
+def test_band_follows_the_front_along_one_path():
+    """A fringe far ahead but off the path moves the front only when the whole frame counts."""
+    img = np.zeros((100, 100))
+    img[18:23, 48:53] = 1.0                   # on the path (x = 50 px), 20 px down
+    img[58:63, 5:10] = 1.0                    # off the path, 60 px down
+    fr = camera.Frame(0.0, img, (0.0, 0.1, -0.1, 0.0))       # 1 mm pixels, top edge at y = 0
+    origin = (0.0505, 0.0)
+    assert fringes.front_position(fr, (0, -1), origin) == pytest.approx(0.0625, abs=1e-3)
+    assert fringes.front_position(fr, (0, -1), origin, band=0.005) == pytest.approx(0.0225, abs=1e-3)
+    assert np.isnan(fringes.front_position(fr, (1, 0), origin, band=0.002))     # nothing lit along +x

@@ -110,15 +110,15 @@ def test_analysis_recovers_known_speed_and_duration_from_synthetic_signals():
 
 
 def test_calibration_round_trip():
-    """Chain data made with known (Kn, Cn) -> calibrate -> the same (Kn, Cn) back."""
+    """Chain data made with known (Kn, Cn) -> calibrate -> the same (Kn, Cn) back, to the pixel of the fringe front."""
     truth = replace(G.REPORT, normal_stiffness=5.5e6, tangential_stiffness=5.5e6, normal_damping=12.0)
     res, chain = G.chain_run(truth)
-    m = G.chain_measures(res, chain, truth, fringe=False)
-    p, cal = G.calibrated(m["peak arrival"], m["drop_5D"])
-    assert p.normal_stiffness == pytest.approx(5.5e6, rel=2e-3) and p.tangential_stiffness == p.normal_stiffness
-    assert p.normal_damping == pytest.approx(12.0, rel=2e-2)
-    assert cal.speed == pytest.approx(m["peak arrival"], rel=1e-3)
-    # the user's-data entry point gives the same targets from the histories themselves
+    m = G.chain_measures(res, chain, truth)
+    p, cal = G.calibrated(m["speed"], m["drop_5D"])
+    assert p.normal_stiffness == pytest.approx(5.5e6, rel=0.02) and p.tangential_stiffness == p.normal_stiffness
+    assert p.normal_damping == pytest.approx(12.0, rel=0.1)
+    assert cal.speed == pytest.approx(m["speed"], rel=2e-3) and cal.drop == pytest.approx(m["drop_5D"], rel=2e-3)
+    # the user's-data entry point: speed and drop from the force histories themselves
     pairs = waves.chain_contacts(chain)[1:-2]
     f = np.stack([res.history(*q) for q in pairs], axis=1)
     speed, drop = calibration.chain_targets(res.contact_time, f, np.arange(len(pairs)) * D, start=0)
@@ -147,7 +147,9 @@ def test_reproduce_has_every_granular_id(tmp_path):
     assert rows["geom1b.peak_contact_1"]["status"] == "input"
     assert rows["chain.peak_drop_5D"]["status"] == "calibration_target"
     assert rows["geom1b.drop_1_to_6"]["extra"]["same_figure_as"] == "geom1b.peak_contact_6"
-    assert rows["chain.wave_speed_steady"]["computed"] != rows["chain.wave_speed_steady"]["variants"]["calibrated"]
+    steady = rows["chain.wave_speed_steady"]
+    assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=2e-3)     # fitted to it
+    assert steady["computed"] != steady["variants"]["calibrated"]
     assert set(rows["hcp.wave_speed_vertical"]["extra"]["speeds"]) == {"fringe front", "half-peak front",
                                                                         "peak arrival"}
     assert rows["homalite.dynamic_stiffness"]["computed"] == pytest.approx(6.4e6, rel=0.015)

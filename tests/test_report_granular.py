@@ -9,7 +9,10 @@ import pytest
 from granwave import assembly as asm
 from granwave.analysis import waves
 from granwave.dem.supports import side_supports
+from granwave.dem import ContactLaw
+from granwave.materials import HOMALITE_100, STEEL
 from granwave.report import granular as G
+from granwave.report import photoelastic as P
 
 D = asm.lattices.DIAMETER
 
@@ -21,15 +24,22 @@ def test_report_set_is_the_printed_numbers():
     assert p.tangential_loading is False and p.global_damping == 0.0
     assert (p.pulse_shape, p.pulse_duration, p.dt, p.kind) == ("triangular", 60e-6, 2e-6, "linear")
     law = p.contact_law()
-    assert law.tangential_stiffness_ratio == 0.0 and law.normal_stiffness == 6.4e6 and law.normal_damping == 32.0
+    assert law.tangential_stiffness_ratio == 0.0 and law.normal_damping == 32.0
+    # K_n is the Homalite pair's; steel pairs follow eq. 2.10 with the same alpha (Paper C)
+    table = law.pair_table([HOMALITE_100, STEEL], np.full(2, asm.lattices.THICKNESS))
+    assert table[0, 0, 0] == pytest.approx(6.4e6, rel=1e-12)
+    e1, e2 = HOMALITE_100.youngs_modulus, STEEL.youngs_modulus
+    assert table[0, 1, 0] / table[0, 0, 0] == pytest.approx(2 * e2 / (e1 + e2), rel=1e-12)
+    assert ContactLaw(alpha=p.alpha).pair_table([HOMALITE_100], np.full(1, 6.35e-3))[0, 0, 0] == \
+        pytest.approx(6.4e6, rel=1e-12)
     on = replace(p, tangential_loading=True).contact_law()
     assert on.tangential_stiffness_ratio == 1.0
 
 
 def test_frame_interval_comes_from_the_printed_frame_times():
-    dt = G.frame_interval()
+    dt = P.frame_interval()
     assert 5e-6 < dt < 8e-6
-    c = np.array(G.PRINTED_FRAMES["Paper C"])
+    c = np.array(P.PRINTED_FRAMES["Paper C"])
     assert np.polyfit(c[:, 0], c[:, 1], 1)[0] == pytest.approx(5.6e-6, rel=0.05)
 
 
@@ -96,15 +106,34 @@ def test_centre_charge_loads_the_two_normal_chains():
     assert G.off_chain_ratio(res, lambda i, j: col[i] and col[j]) > 0.5
 
 
+def test_prestressed_block_is_read_on_the_increment():
+    """Under the 250 N biaxial prestress every contact carries its static load: the peaks and the frames must be
+    taken on the change since the pulse began, or the measure sees the prestress instead of the wave."""
+    c = G.square_centre(G.REPORT)
+    assert c["off_chain_ratio"] < 0.05                     # increments: only the two normal chains
+    assert 0.7 < c["prestressed"] / c["free"] < 1.3        # a linear law: the front about as fast
+    a = asm.square(9, 9)
+    x, y = a.positions.T
+    centre, pulses = G.centre_charge(a)
+    from granwave.dem import StaticLoad, Wall
+    r = G.R
+    walls = [Wall((x.min() - r, y.min() - r), (x.max() + r, y.min() - r)),
+             Wall((x.min() - r, y.min() - r), (x.min() - r, y.max() + r))]
+    static = [StaticLoad([int(i) for i in a.ids[x > x.max() - 1e-9]], (-250.0, 0.0)),
+              StaticLoad([int(i) for i in a.ids[y > y.max() - 1e-9]], (0.0, -250.0))]
+    res = G.run(a, G.REPORT, walls=walls, static=static, settle=True, pulses=pulses, duration=150e-6)
+    row, col = np.abs(y - y[centre]) < 1e-9, np.abs(x - x[centre]) < 1e-9
+    on = lambda i, j: (row[i] and row[j]) or (col[i] and col[j])   # noqa: E731
+    assert G.off_chain_ratio(res, on) > 0.05               # counter-case: totals include the prestress
+    with pytest.raises(ValueError, match="front was seen"):
+        P.fringe_speed(res, origin=a.positions[centre] - [0, r], window=(D, 3 * D))   # lit everywhere
+
+
 def test_tangential_measure_holds_only_with_tangential_loading_off():
     a = asm.hcp(6, 7)
-    ratios = []
-    for p in (G.REPORT, replace(G.REPORT, tangential_loading=True)):
-        res = G.run(a, p, duration=200e-6)
-        chains = [G.primary_chain(a, s) for s in (-1.0, 1.0)]
-        prim = {tuple(sorted(q)) for ch in chains for q in waves.chain_contacts(ch)}
-        cols = [k for k, q in enumerate(res.contact_pairs) if tuple(sorted(map(int, q))) in prim]
-        ratios.append(np.abs(res.contact_tangential[:, cols]).max() / res.contact_normal[:, cols].max())
+    chains = [G.primary_chain(a, s) for s in (-1.0, 1.0)]
+    ratios = [G.tangential_ratio(G.run(a, p, duration=200e-6), chains)
+              for p in (G.REPORT, replace(G.REPORT, tangential_loading=True))]
     assert ratios[0] == 0.0 and ratios[1] > 0.01
 
 
@@ -143,10 +172,11 @@ def test_inclusion_blocks_and_a_homalite_inclusion_does_not():
     up = [j for j in G.neighbours(base, first) if base.positions[base.index_of([j])[0], 1]
           > base.positions[base.index_of([first])[0], 1]]
     peaks = []
-    for a in (base, asm.with_inclusions(base, site)):
+    for a in (base, asm.with_inclusions(base, site), asm.with_inclusions(base, site, HOMALITE_100)):
         r = G.hcp_run(G.REPORT, a)
         peaks.append(sum(r.peak(first, j)[0] for j in up))
     assert peaks[1] / peaks[0] > 1.2                                         # steel reflects
+    assert peaks[2] / peaks[0] == pytest.approx(1.0, rel=1e-9)               # a Homalite "inclusion" does not
 
 
 def test_random_packing_tangential_claim_needs_tangential_loading():
@@ -161,3 +191,10 @@ def test_defect_measures_against_the_intact_block():
     assert G.attenuates_more(one["void"], one["intact"])            # a void on path A-B lets less through
     assert not G.attenuates_more(one["intact"], one["void"])        # counter-case: the intact block does not
     assert one["void"]["upper"] == 0.0 and one["inclusion"]["upper"] > one["intact"]["upper"]
+    # counter-case of the centreline-attenuation measure: voids in the bottom corner, off path A-B
+    base = G.hcp_block(G.REPORT)
+    corner = [int(base.ids[k]) for k in np.argsort(base.positions[:, 0] - 3 * base.positions[:, 1])[:3]]
+    off = G.defect_measures(G.REPORT, 3, sites=corner)
+    assert off["void"]["below"] / off["intact"]["below"] == pytest.approx(1.0, abs=0.02)
+    three = G.defect_measures(G.REPORT, 3)
+    assert three["void"]["below"] / three["intact"]["below"] < 0.98

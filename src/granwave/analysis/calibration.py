@@ -44,8 +44,12 @@ def chain_targets(t, forces, distances, start: int = 1, over: int = 5):
 
 
 def calibrate(measure: Callable[[float, float], tuple[float, float]], target_speed: float, target_drop: float,
-              start: tuple[float, float] = (6.4e6, 32.0)) -> Calibration:
-    """Least-squares fit of (K_n, C_n) to a chain's speed and peak drop (relative residuals)."""
+              start: tuple[float, float] = (6.4e6, 32.0), diff_step: float = 1e-3) -> Calibration:
+    """Least-squares fit of (K_n, C_n) to a chain's speed and peak drop (relative residuals).
+
+    ``diff_step``: relative step of the finite-difference Jacobian; widen it for a
+    measure that moves in steps (a front read off pixels).
+    """
     if not target_speed > 0 or not 0 < target_drop < 1:
         raise ValueError("calibrate: the target speed must be > 0 and the drop lie in (0, 1)")
     history = []
@@ -60,7 +64,7 @@ def calibrate(measure: Callable[[float, float], tuple[float, float]], target_spe
         return np.array([speed / target_speed - 1, drop / target_drop - 1])
 
     fit = least_squares(residual, [start[0] / 1e6, start[1]], bounds=([0.5, 0.0], [50.0, 500.0]),
-                        x_scale=[1.0, 10.0], diff_step=1e-3, xtol=1e-6, ftol=1e-6)
+                        x_scale=[1.0, 10.0], diff_step=diff_step, xtol=1e-6, ftol=1e-6)
     speed, drop = run(fit.x)
     return Calibration(fit.x[0] * 1e6, fit.x[1], target_speed, target_drop, speed, drop, fit.fun, fit.nfev, history)
 

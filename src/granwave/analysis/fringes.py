@@ -38,18 +38,22 @@ def _unit(direction) -> np.ndarray:
 
 
 def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float = 0.5,
-                   min_pixels: int = 9) -> float:
+                   min_pixels: int = 9, band: float | None = None) -> float:
     """Distance (m) along ``direction`` from ``origin`` of the front of the first visible fringe; nan if none.
 
     The front is the farthest pixel along the direction whose fringe order is at
     least ``order`` (0.5: the half-order isochromatic, Paper G; the first bright
     fringe of a dark field).  A pixel counts only inside an 8-connected patch of
-    such pixels of at least ``min_pixels`` (default a 3 x 3 block), so a lone
-    noisy pixel or a speck ahead of the front does not move it.
+    at least ``min_pixels`` such pixels (default 9, a 3 x 3 block's worth), so a
+    lone noisy pixel or a speck ahead of the front does not move it.  ``band``:
+    only pixels within that distance (m) of the line through ``origin`` along
+    ``direction`` count, to follow the front along one path (a chain, a row).
     """
     u = _unit(direction)
     (x, y), _ = _pixel_centres(frame)
     lit = frame.fringe_order >= order                # nan (off the material) compares False
+    if band is not None:
+        lit &= np.abs((x - origin[0]) * u[1] - (y - origin[1]) * u[0]) <= band
     labels, _ = ndimage.label(lit, structure=_EIGHT)
     big = np.bincount(labels.ravel()) >= min_pixels
     big[0] = False                                   # label 0 is the background
@@ -61,7 +65,8 @@ def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float
 
 
 def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float = 0.5, min_pixels: int = 9,
-                       edge: float | None = None, window: tuple[float, float] | None = None) -> SpeedFit:
+                       edge: float | None = None, window: tuple[float, float] | None = None,
+                       band: float | None = None) -> SpeedFit:
     """Speed of the fringe front: least-squares line of front position vs frame time (Papers E, G, I).
 
     ``origin`` None: the material pixel farthest back along ``direction`` in the
@@ -74,7 +79,8 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
     the material region, one disk radius for a disk assembly.  ``window`` = (near,
     far) keeps only the fronts that far (m) from ``origin`` (a stretch of the
     path, as Paper E read the chain's first four inches apart from the rest); the
-    line ends at the first front past ``far``.
+    line ends at the first front past ``far``.  ``band``: follow the front along
+    one path only (see :func:`front_position`).
     """
     frames = list(frames)
     if not frames:
@@ -93,7 +99,7 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
         end = ((x[material] - origin[0]) * u[0] + (y[material] - origin[1]) * u[1]).max()
         # padded, so material cut by the image border counts as ending there
         margin = ndimage.distance_transform_edt(np.pad(material, 1)).max() / ppm if edge is None else edge
-        d = front_position(fr, u, origin, order, min_pixels)
+        d = front_position(fr, u, origin, order, min_pixels, band)
         if not np.isfinite(d):
             continue
         if d >= end - margin or d > hi:

@@ -21,6 +21,16 @@ def _fail(msg: str):
     raise typer.Exit(2)
 
 
+def _out_folder(out: Path) -> None:
+    """Make the output folder before any work, or fail naming it (an existing file, no permission)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        _fail(f"--out {str(out)!r} is a file, not a folder: name a folder to write into")
+    except OSError as exc:
+        _fail(f"--out {str(out)!r} cannot be made: {exc.strerror}")
+
+
 def _progress(label: str):
     prog = Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
                     TimeRemainingColumn(), console=console, transient=False)
@@ -145,6 +155,7 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     """Compute every figure the report states and set it beside the measured value."""
     from granwave.report import reproduce as rp
 
+    _out_folder(out)
     prog, update = _progress("reproduce")
     try:
         with prog:

@@ -23,29 +23,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from granwave import assembly as asm
-from granwave.analysis import calibration, fabric, fringes, waves
+from granwave.analysis import calibration, fabric, waves
 from granwave.assembly.core import Assembly
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall, dynamic_stiffness
 from granwave.dem.deposition import random_packing
 from granwave.dem.simulation import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
-from granwave.photoelastic import camera
+from granwave.report.photoelastic import frame_interval, fringe_speed
+from granwave.report.reproduce import measured_values
 
 D = asm.lattices.DIAMETER
 R = D / 2
 INCH = 0.0254
-
-# (frame number, time s) pairs printed in the figure captions of Papers C (pp. 684-696) and F (Fig. 2)
-PRINTED_FRAMES = {"Paper C": [(1, 131e-6), (6, 158e-6), (11, 188e-6), (19, 233e-6)],
-                  "Paper F": [(3, 55.5e-6), (9, 93.5e-6), (14, 133e-6), (19, 164.5e-6)]}
-
-
-def frame_interval() -> float:
-    """The camera's interframe time: the mean slope of frame time against frame number in the printed captions."""
-    slopes = [np.polyfit(*np.array(v).T, 1)[0] for v in PRINTED_FRAMES.values()]
-    return float(np.mean(slopes))
-
 
 @dataclass(frozen=True)
 class DemParameters:
@@ -65,14 +55,21 @@ class DemParameters:
     supports: bool = True                 # the loading frame's side supports (chain, 1b, branches)
     large_blocks: bool = False            # blocks of more disks than granwave's default reading
 
+    @property
+    def alpha(self) -> float:
+        """The alpha of eq. 2.10 that gives the Homalite pair this K_n; steel pairs and walls follow eq. 2.10 with
+        it (Paper C: "retaining the same value of alpha")."""
+        e = HOMALITE_100.youngs_modulus
+        return self.normal_stiffness / dynamic_stiffness(e, e, asm.lattices.THICKNESS, alpha=1.0)
+
     def contact_law(self) -> ContactLaw:
         ratio = self.tangential_stiffness / self.normal_stiffness if self.tangential_loading else 0.0
-        return ContactLaw(kind=self.kind, normal_stiffness=self.normal_stiffness, tangential_stiffness_ratio=ratio,
-                          friction=self.friction, normal_damping=self.normal_damping,
-                          global_damping=self.global_damping)
+        return ContactLaw(kind=self.kind, alpha=self.alpha, tangential_stiffness_ratio=ratio, friction=self.friction,
+                          normal_damping=self.normal_damping, global_damping=self.global_damping)
 
 
 REPORT = DemParameters()
+ALPHA = 0.27               # Paper C p. 609: "K_n = K_t = 6.4e6 N/m (alpha = 0.27)"
 
 # the modelling choices the text leaves open, each one flipped from the report's set
 SENSITIVITY = {
@@ -105,28 +102,6 @@ def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, sta
 
 
 # ----------------------------------------------------------------- speeds as the report read them
-
-
-def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None,
-                 increment: bool = False) -> float:
-    """Speed of the first visible fringe (Paper G's front) in frames at the report's interframe time.
-
-    Frames are taken every :func:`frame_interval` over the whole run, as if the
-    20-frame camera were fired at successive delays; ``window`` = (near, far)
-    keeps only the frames whose front lies that far (m) from ``origin`` along
-    ``direction`` (default: the top of the charge disk).  ``increment``: draw the
-    change of the contact forces since t = 0, so a prestressed block, lit
-    everywhere by its static fringes, shows the front of the wave's own fringes.
-    """
-    a = res.assembly
-    if increment:
-        res = replace(res, contact_normal=res.contact_normal - res.contact_normal[0],
-                      contact_tangential=res.contact_tangential - res.contact_tangential[0])
-    if origin is None:
-        origin = a.positions[a.index_of(a.tags["charge"])[0]] + np.array([0.0, R])
-    times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
-    frames = camera.frames(res, times, px_per_m=2000.0)
-    return fringes.fringe_front_speed(frames, direction, origin, window=window).speed
 
 
 def speed_measures(res: SimulationResult, fringe: float, chain=None, direction=(0.0, -1.0)) -> dict[str, float]:
@@ -179,18 +154,20 @@ def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters, fr
     return out
 
 
-def calibrated(target_speed: float = 1000.0, target_drop: float = 0.20, n: int = 16):
-    """granwave's own fit of (K_n, C_n) on the chain: peak-arrival speed and the 5D drop from the second disc.
+def calibrated(target_speed: float, target_drop: float, n: int = 16):
+    """granwave's own fit of (K_n, C_n) on the chain: the fringe-front speed beyond four inches, as every speed is
+    read, and the 5D drop from the second disc.  Returns (parameters, calibration).
 
-    The force-history speed is smooth in K_n, so the least-squares steps converge;
-    the fringe front moves in whole pixels.  Returns (parameters, calibration).
+    The front moves in whole pixels, so the Jacobian is taken over 2 % steps, wide
+    enough to average over them.
     """
     def measure(kn, cn):
         m = chain_measures(*chain_run(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn,
-                                              normal_damping=cn), n), REPORT, fringe=False)
-        return m["peak arrival"], m["drop_5D"]
+                                              normal_damping=cn), n), REPORT)
+        return m["speed"], m["drop_5D"]
 
-    cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0))
+    cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0),
+                                diff_step=0.02)
     return replace(REPORT, normal_stiffness=cal.normal_stiffness, tangential_stiffness=cal.normal_stiffness,
                    normal_damping=cal.normal_damping), cal
 
@@ -198,7 +175,7 @@ def calibrated(target_speed: float = 1000.0, target_drop: float = 0.20, n: int =
 # ----------------------------------------------------------------- geometry 1b
 
 
-def geometry_1b_measures(p: DemParameters, point1_peak: float = 1300.0) -> dict:
+def geometry_1b_measures(p: DemParameters, point1_peak: float) -> dict:
     """Input scaled so the peak at contact point 1 (the charge on disk X) is ``point1_peak``; side supports."""
     a = asm.geometry_1b(5)
     res = run(a, p, peak=point1_peak, walls=frame_walls(a, bottom=False) if p.supports else [], duration=700e-6)
@@ -275,6 +252,7 @@ def square_centre(p: DemParameters, prestress: float = 250.0) -> dict:
             out["off_chain_ratio"] = off_chain_ratio(res, lambda i, j: (row[i] and row[j]) or (col[i] and col[j]),
                                                      increment=True)
     out["speedup"] = out["prestressed"] / out["free"] - 1
+    out["prestress"] = prestress
     return out
 
 
@@ -314,9 +292,16 @@ def inside_outside_ratio(res: SimulationResult, chains) -> float:
     return float(np.mean(inside) / np.mean(outside))
 
 
+def tangential_ratio(res: SimulationResult, chains) -> float:
+    """Largest |F_t| over the largest F_n on the contacts of the given chains (Paper E: close to zero)."""
+    prim = {tuple(sorted(q)) for ch in chains for q in waves.chain_contacts(ch)}
+    cols = [k for k, q in enumerate(res.contact_pairs) if tuple(sorted(map(int, q))) in prim]
+    return float(np.abs(res.contact_tangential[:, cols]).max() / res.contact_normal[:, cols].max())
+
+
 def acute_ratio(res: SimulationResult, chain: list[int]) -> float:
-    """Disk A (second disk of a primary chain): largest peak across its contacts pointing back (branch angle
-    > 90 degrees) over its entry peak (Paper E: no load crosses them)."""
+    """Disk A (the second disk below the charge on a primary chain): largest peak across its contacts pointing back
+    (branch angle > 90 degrees) over its entry peak (Paper E: no load crosses them)."""
     a = res.assembly
     prev, disk = chain[1], chain[2]
     back = [o for o, ang in fabric.contact_angles(a, disk, prev).items() if ang > 90 + 1]
@@ -329,7 +314,8 @@ def hcp_measures(res: SimulationResult, p: DemParameters) -> dict:
     depth = -a.positions[:, 1].min()
     fr = fringe_speed(res, window=(D, depth - D))
     u = (0.5, -np.sqrt(3) / 2)
-    lead = fringe_speed(res, direction=u, window=(D, (len(chains[1]) - 1) * D))
+    charge = a.positions[a.index_of(a.tags["charge"])[0]]
+    lead = fringe_speed(res, direction=u, origin=charge, window=(D, (len(chains[1]) - 1) * D), band=R)
     out = {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_leading_front": lead,
            "lead_speeds": {"fringe front": lead,
                            "half-peak front": float(np.mean([waves.path_speed(res, c, fraction=0.5, skip=0, stop=1)
@@ -347,10 +333,7 @@ def hcp_measures(res: SimulationResult, p: DemParameters) -> dict:
         side = [o for o, ang in fabric.contact_angles(a, disk, prev).items() if abs(ang - 60) < 1]
         c1.append(np.mean([res.peak(disk, o)[0] for o in side]) / pin)
     out["C1"], out["C2"] = float(np.mean(c1)), float(np.mean(c2))
-    prim = {tuple(sorted(q)) for ch in chains for q in waves.chain_contacts(ch)}
-    cols = [k for k, q in enumerate(res.contact_pairs) if tuple(sorted(map(int, q))) in prim]
-    out["primary_tangential_ratio"] = float(np.abs(res.contact_tangential[:, cols]).max()
-                                            / res.contact_normal[:, cols].max())
+    out["primary_tangential_ratio"] = tangential_ratio(res, chains)
     out["acute_ratio"] = acute_ratio(res, c)
     out["inside_outside_ratio"] = inside_outside_ratio(res, chains)
     return out
@@ -375,7 +358,7 @@ def hhcp_measures(p: DemParameters) -> dict:
     fr = fringe_speed(res, window=(D, depth - D))
     k0 = a.index_of([best[0]])[0]
     half_width = a.positions[:, 0].max() - a.positions[k0, 0]
-    fh = fringe_speed(res, direction=(1.0, 0.0), origin=a.positions[k0], window=(D, half_width - D))
+    fh = fringe_speed(res, direction=(1.0, 0.0), origin=a.positions[k0], window=(D, half_width - D), band=R)
     return {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_horizontal": fh,
             "horizontal_speeds": {"fringe front": fh,
                                   "half-peak front": waves.path_speed(res, best, fraction=0.5, skip=0, stop=0),
@@ -426,15 +409,16 @@ def neighbours(a: Assembly, disk: int) -> list[int]:
     return [int(a.ids[j]) for j in np.nonzero(d < (a.radii + a.radii[k]) * 1.01)[0] if j != k]
 
 
-def defect_measures(p: DemParameters, count: int = 1) -> dict:
+def defect_measures(p: DemParameters, count: int = 1, sites=None) -> dict:
     """HCP with ``count`` centreline voids or steel inclusions from row 3 down (Paper C Figs. 8-11).
 
     Per case: the summed peaks on the upper and lower contacts of the first defect
-    site, the summed peaks entering the next centreline disk below the last site
-    (path A-B), and the mean peak of the contacts of the disks around the sites.
+    site, the summed peaks entering the centreline disk below the last centreline
+    site (path A-B), and the mean peak of the contacts of the disks around the
+    sites.  ``sites``: other disk ids for the defects (path A-B stays on the centreline).
     """
     base = hcp_block(p)
-    sites = asm.centreline(base, below=1, count=count)
+    sites = asm.centreline(base, below=1, count=count) if sites is None else list(sites)
     below = asm.centreline(base, below=1 + count, count=1)[0]
     cases = {"intact": base, "void": asm.with_voids(base, sites), "inclusion": asm.with_inclusions(base, sites)}
     pos = base.positions
@@ -495,7 +479,7 @@ def _steps(families) -> int:
 def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> dict[str, dict]:
     """Every granular figure under one parameter set; ``families`` limits which experiments run."""
     tick = tick or (lambda: None)
-    ref = reference or {}
+    ref = reference or measured_values()
     out: dict[str, dict] = {}
     want = (lambda f: families is None or f in families)
     tangential = "" if p.tangential_loading else (" With tangential loading off, as in the report's set, this holds "
@@ -521,23 +505,30 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
                                                   "triangle; dispersion spreads it down the chain")
         out["chain.wavelength"] = dict(computed=m["wavelength"], measure="fringe-front speed x pulse duration")
         d = m["drops"]
-        drop_reason = (f"{fit}. The report set drops {d['entry of disc 2']:.2f} (from the entry of disc 2) or "
-                       f"{d['exit of disc 2']:.2f} (from its exit) over 5 D")
+        bare = chain_drops(*chain_run(replace(p, normal_damping=0.0)))
+        drop_reason = (f"{fit}. This set drops {d['entry of disc 2']:.2f} (from the entry of disc 2) or "
+                       f"{d['exit of disc 2']:.2f} (from its exit) over 5 D; with no damping at all the chain "
+                       f"already drops {bare['entry of disc 2']:.2f} or {bare['exit of disc 2']:.2f}, by dispersion "
+                       "of the pulse alone")
         if "chain.peak_drop_5D" in ref and "chain.transfer_coefficient" in ref:
             c = ref["chain.transfer_coefficient"]
             drop_reason += (f"; the {ref['chain.peak_drop_5D']:.2f} is Paper E's photographs, the {c:.2f} per disc "
                             f"is Paper D's isolated two-contact disks and gives {1 - c ** 5:.2f} over 5 contacts; "
                             "the report never prints its DEM's drop, so its figures come from different experiments "
-                            "and disagree among themselves, under either reading")
+                            "and disagree among themselves, under either reading. The printed C_n, as a dashpot on "
+                            "the relative normal velocity, cannot give the photographs' drop: the report's damping "
+                            "was probably defined otherwise")
         out["chain.peak_drop_5D"] = dict(computed=m["drop_5D"], status="calibration_target",
                                          measure="1 - P(6,7)/P(1,2): 5 D of travel from the exit of disc 2",
-                                         measure_value=d, reason=drop_reason)
+                                         measure_value={**d, "undamped, entry": bare["entry of disc 2"],
+                                                        "undamped, exit": bare["exit of disc 2"]},
+                                         reason=drop_reason)
         out["chain.transfer_coefficient"] = dict(computed=m["transfer_coefficient"],
                                                  measure="geometric mean of P(n+1)/P(n) down the chain")
         out["chain.dem_calibration_speed"] = dict(
             computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
             measure="the DEM chain speed (the same figure as chain.wave_speed_steady)",
-            reason="the report's figure and its 'within 10 %' are stated for its HCP assemblies (Paper C)",
+            reason="the report states this figure, and its DEM's agreement with it, for its HCP assemblies (Paper C)",
             speeds=m["speeds"])
         out["chain.no_load_at_supports"] = dict(
             computed=bool(m["support_ratio"] < 0.05), measure_value=m["support_ratio"],
@@ -546,7 +537,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         tick()
 
     if want("geom1b"):
-        g = geometry_1b_measures(p)
+        g = geometry_1b_measures(p, ref["geom1b.peak_contact_1"])
         reading = "geometry 1b read as a column of rhombic four-disk cells (see granwave.assembly.geometry_1b)"
         out["geom1b.wave_speed_vertical"] = dict(computed=g["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
                                                  reason=reading, speeds=g["speeds"])
@@ -573,13 +564,17 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         c = square_centre(p)
         out["bcc.prestress_speedup"] = dict(
             computed=c["speedup"], measure_value={"free": c["free"], "prestressed": c["prestressed"]},
-            measure="fringe-front speed down the column below a centre charge, 250 N biaxial prestress vs none",
+            measure=f"fringe-front speed down the column below a centre charge, {c['prestress']:.0f} N biaxial "
+                    "prestress vs none",
             reason="a linear law's speed does not depend on the prestress except through contacts opening behind "
                    "the pulse; the Hertz variant stiffens under it")
         out["bcc.centre_charge_two_normal_chains"] = dict(
             computed=bool(c["off_chain_ratio"] < 0.05), measure_value=c["off_chain_ratio"],
             measure="prestressed, centre charge: largest peak off the row and column through the charge / largest "
-                    "on them (< 0.05); holds for any parameters by symmetry of the square lattice")
+                    "on them (< 0.05)." + (" With tangential loading off, as in the report's set, this holds for "
+                                           "any parameters by symmetry of the square lattice" if not p.tangential_loading
+                                           else ""),
+            note_if_false="friction couples the prestressed rows and columns")
         tick()
 
     if want("hcp"):
@@ -592,7 +587,8 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         out["hcp.primary_chain_drop_5D"] = dict(computed=h["primary_drop_5D"],
                                                 measure="1 - P6/P1 along the primary chains from the charge")
         out["hcp.transfer_C1"] = dict(computed=h["C1"], measure="DEM peak at the 60-degree contacts / entry peak, "
-                                      "disks 2-4 of a primary chain (inside the block: superposition mixes them)")
+                                      "the first three disks below the charge on a primary chain (inside the block: "
+                                      "superposition mixes them)")
         out["hcp.transfer_C2"] = dict(computed=h["C2"], measure="DEM peak straight on / entry peak, same disks")
         out["hcp.primary_tangential_small"] = dict(
             computed=bool(h["primary_tangential_ratio"] < 0.1), measure_value=h["primary_tangential_ratio"],
@@ -693,8 +689,9 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
             measure="largest |Ft| / Fn peak over the loaded contacts (> 5 % of the largest peak) of a 20 % "
                     "polydisperse deposit (> 0.1)",
             note_if_false="the report's own DEM of this packing was frictionless, as is its printed set; the "
-                          "'tangential on' variant has tangential loading",
-            reason=f"fringe-front speed down the deposit {rnd['speed_vertical']:.0f} m/s (the report gives none)")
+                          "'tangential on' variant has tangential loading")
+        out["random.tangential_loads_noticeable"]["measure_value"] = {
+            "tangential ratio": rnd["tangential_ratio"], "fringe-front speed down the deposit": rnd["speed_vertical"]}
         out["_random_result"] = rnd["result"]
         tick()
     return out
@@ -721,22 +718,29 @@ def reproduce(progress=None, reference=None) -> dict[str, dict]:
         if progress:
             progress(done[0], total)
 
+    reference = reference or measured_values()
     base = figures_of(REPORT, tick=tick, reference=reference)
-    cal_p, cal = calibrated()
+    cal_p, cal = calibrated(reference["chain.wave_speed_steady"], reference["chain.peak_drop_5D"])
     tick()
     sets = {"calibrated": figures_of(cal_p, tick=tick, reference=reference)}
     for name, q in SENSITIVITY.items():
         sets[name] = figures_of(q, AFFECTS[name], tick=tick, reference=reference)
     e = HOMALITE_100.youngs_modulus
-    k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, 0.27)
-    base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with alpha = 0.27, E = {e / 1e9:.3g} "
+    k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, ALPHA)
+    base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with the printed alpha = {ALPHA}, "
+                                              f"E = {e / 1e9:.3g} "
                                               f"GPa, h = {asm.lattices.THICKNESS * 1e3:.3g} mm")
+    hz = sets["Hertz contacts"]
+    if "chain.wave_speed_initial" in hz:
+        base["chain.wave_speed_initial"]["reason"] += (
+            f". With Hertz contacts the front goes from {hz['chain.wave_speed_initial']['computed']:.0f} to "
+            f"{hz['chain.wave_speed_steady']['computed']:.0f} m/s")
     for key, row in base.items():
         if key.startswith("_"):
             continue
         row.setdefault("status", "computed" if row.get("computed") is not None else "not_reproduced")
         row["variants"] = {"report": row.get("computed"),
-                           "calibrated": sets["calibrated"].get(key, row).get("computed")}
+                           "calibrated": sets["calibrated"].get(key, {}).get("computed")}
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
                               for name in SENSITIVITY}
     base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid"),

@@ -51,6 +51,11 @@ def reference_values() -> list[dict]:
     return out
 
 
+def measured_values() -> dict:
+    """The report's figures by id."""
+    return {v["id"]: v["measured"] for v in reference_values()}
+
+
 GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "inclusion.", "random.",
             "homalite.dynamic_stiffness")
 
@@ -86,7 +91,7 @@ def _select(values, only):
 
 def run(only: list[str] | None = None, progress=None) -> list[Row]:
     values = _select(reference_values(), only)
-    measured = {v["id"]: v["measured"] for v in reference_values()}
+    measured = measured_values()
     computed: dict[str, dict] = {}
     handlers = [(pre, fn) for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
     extras = {}

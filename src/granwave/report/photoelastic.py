@@ -1,0 +1,56 @@
+"""The report's photoelastic set-up: its high-speed camera, and wave speeds read off its frames.
+
+Paper B: a multiple-spark-gap (Cranz-Schardin) camera, 20 frames; the papers
+print frame numbers with their times in the figure captions, which give the
+interframe time.  Speeds were read as the position of the fringe front against
+frame time (Papers C, E, G); Paper G's front is the half-order isochromatic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from granwave.analysis import fringes
+from granwave.dem.simulation import SimulationResult
+from granwave.photoelastic import camera
+
+# (frame number, time s) printed in the figure captions of Paper C (lines ~684-696) and Paper F (Fig. 2)
+PRINTED_FRAMES = {"Paper C": [(1, 131e-6), (6, 158e-6), (11, 188e-6), (19, 233e-6)],
+                  "Paper F": [(3, 55.5e-6), (9, 93.5e-6), (14, 133e-6), (19, 164.5e-6)]}
+PX_PER_M = 2000.0          # 0.5 mm pixels: a 3 x 3 patch of the half-order fringe marks a contact of ~20 N
+
+
+def frame_interval() -> float:
+    """The camera's interframe time: the mean slope of frame time against frame number in the printed captions."""
+    slopes = [np.polyfit(*np.array(v).T, 1)[0] for v in PRINTED_FRAMES.values()]
+    return float(np.mean(slopes))
+
+
+def frames(res: SimulationResult, increment: bool = False) -> list[camera.Frame]:
+    """Frames every :func:`frame_interval` over the whole run, as if the camera were fired at successive delays.
+
+    ``increment``: draw the change of the contact forces since t = 0, so that a
+    prestressed block, lit everywhere by its static fringes, shows the wave's own
+    fringes.  Contacts that unload below their static force are then not drawn.
+    """
+    if increment:
+        res = replace(res, contact_normal=res.contact_normal - res.contact_normal[0],
+                      contact_tangential=res.contact_tangential - res.contact_tangential[0])
+    times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
+    return camera.frames(res, times, px_per_m=PX_PER_M)
+
+
+def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None, band=None,
+                 increment: bool = False) -> float:
+    """Speed of the first visible fringe in the report's frames (least squares of front position vs time).
+
+    ``origin`` defaults to the top of the charge disk; ``window`` = (near, far)
+    keeps the fronts that far (m) along ``direction``; ``band`` follows one path.
+    """
+    a = res.assembly
+    if origin is None:
+        k = a.index_of(a.tags["charge"])[0]
+        origin = a.positions[k] + np.array([0.0, a.radii[k]])
+    return fringes.fringe_front_speed(frames(res, increment), direction, origin, window=window, band=band).speed
