@@ -37,6 +37,11 @@ def _unit(direction) -> np.ndarray:
     return u / norm
 
 
+def _in_band(x, y, origin, u, band):
+    """Pixels within ``band`` of the line through ``origin`` along the unit vector ``u``."""
+    return np.abs((x - origin[0]) * u[1] - (y - origin[1]) * u[0]) <= band
+
+
 def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float = 0.5,
                    min_pixels: int = 9, band: float | None = None) -> float:
     """Distance (m) along ``direction`` from ``origin`` of the front of the first visible fringe; nan if none.
@@ -53,7 +58,7 @@ def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float
     (x, y), _ = _pixel_centres(frame)
     lit = frame.fringe_order >= order                # nan (off the material) compares False
     if band is not None:
-        lit &= np.abs((x - origin[0]) * u[1] - (y - origin[1]) * u[0]) <= band
+        lit &= _in_band(x, y, origin, u, band)
     labels, _ = ndimage.label(lit, structure=_EIGHT)
     big = np.bincount(labels.ravel()) >= min_pixels
     big[0] = False                                   # label 0 is the background
@@ -96,6 +101,8 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
     for fr in frames:
         (x, y), ppm = _pixel_centres(fr)
         material = np.isfinite(fr.fringe_order)
+        if band is not None:               # the path ends where its strip leaves the material
+            material &= _in_band(x, y, origin, u, band)
         end = ((x[material] - origin[0]) * u[0] + (y[material] - origin[1]) * u[1]).max()
         # padded, so material cut by the image border counts as ending there
         margin = ndimage.distance_transform_edt(np.pad(material, 1)).max() / ppm if edge is None else edge

@@ -170,7 +170,7 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
             figs += granular_figures(rp.run.extras, out / "figures")
         if any(r.id.startswith("dbt.") for r in rows):
             figs += plot_figures(out / "figures")
-    paths = rp.write(rows, out, figs)
+    paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"))
     table = Table(title="report vs granwave")
     for col in ("id", "measured", "computed", "status"):
         table.add_column(col)

@@ -315,7 +315,8 @@ def hcp_measures(res: SimulationResult, p: DemParameters) -> dict:
     fr = fringe_speed(res, window=(D, depth - D))
     u = (0.5, -np.sqrt(3) / 2)
     charge = a.positions[a.index_of(a.tags["charge"])[0]]
-    lead = fringe_speed(res, direction=u, origin=charge, window=(D, (len(chains[1]) - 1) * D), band=R)
+    # the front stalls at the chain's last contact (the frame's walls are not drawn): stop a disk short of it
+    lead = fringe_speed(res, direction=u, origin=charge, window=(D, (len(chains[1]) - 2) * D), band=R)
     out = {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_leading_front": lead,
            "lead_speeds": {"fringe front": lead,
                            "half-peak front": float(np.mean([waves.path_speed(res, c, fraction=0.5, skip=0, stop=1)
@@ -527,7 +528,8 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
                                                  measure="geometric mean of P(n+1)/P(n) down the chain")
         out["chain.dem_calibration_speed"] = dict(
             computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
-            measure="the DEM chain speed (the same figure as chain.wave_speed_steady)",
+            measure="the DEM chain speed (the same figure as chain.wave_speed_steady); the report's 'calibrated "
+                    "parameters' are its own printed set, which it fitted to its calibration chain",
             reason="the report states this figure, and its DEM's agreement with it, for its HCP assemblies (Paper C)",
             speeds=m["speeds"])
         out["chain.no_load_at_supports"] = dict(
@@ -707,10 +709,27 @@ def blocks(upper_ratio: float, lower_ratio: float) -> bool:
     return bool(upper_ratio > 1.2 and lower_ratio < 1.0)
 
 
-def reproduce(progress=None, reference=None) -> dict[str, dict]:
+def parameter_table(p: DemParameters) -> dict:
+    """The numbers of a parameter set that the report prints, for the human report."""
+    return {"K_n": p.normal_stiffness, "K_t": p.tangential_stiffness, "C_n": p.normal_damping,
+            "tangential loading": "on" if p.tangential_loading else "off", "global damping": p.global_damping,
+            "pulse": f"{p.pulse_shape} {p.pulse_duration * 1e6:.3g} us", "dt": p.dt}
+
+
+def _within(families, affects):
+    if families is None:
+        return affects
+    return set(families) if affects is None else set(families) & set(affects)
+
+
+def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
     """Every granular figure under the report's set (``computed``), granwave's calibrated set and each
-    modelling choice flipped from the report's (``variants``, ``sensitivity``)."""
-    total = 1 + 2 * _steps(None) + sum(_steps(AFFECTS[k]) for k in SENSITIVITY)
+    modelling choice flipped from the report's (``variants``, ``sensitivity``).
+
+    ``families``: only these experiments (id prefixes such as "chain", "hcp"); the
+    calibration on the chain runs whatever is asked, since the calibrated set needs it.
+    """
+    total = 1 + 2 * _steps(families) + sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
     done = [0]
 
     def tick():
@@ -719,12 +738,12 @@ def reproduce(progress=None, reference=None) -> dict[str, dict]:
             progress(done[0], total)
 
     reference = reference or measured_values()
-    base = figures_of(REPORT, tick=tick, reference=reference)
+    base = figures_of(REPORT, families, tick=tick, reference=reference)
     cal_p, cal = calibrated(reference["chain.wave_speed_steady"], reference["chain.peak_drop_5D"])
     tick()
-    sets = {"calibrated": figures_of(cal_p, tick=tick, reference=reference)}
+    sets = {"calibrated": figures_of(cal_p, families, tick=tick, reference=reference)}
     for name, q in SENSITIVITY.items():
-        sets[name] = figures_of(q, AFFECTS[name], tick=tick, reference=reference)
+        sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference)
     e = HOMALITE_100.youngs_modulus
     k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, ALPHA)
     base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with the printed alpha = {ALPHA}, "
@@ -743,8 +762,9 @@ def reproduce(progress=None, reference=None) -> dict[str, dict]:
                            "calibrated": sets["calibrated"].get(key, {}).get("computed")}
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
                               for name in SENSITIVITY}
-    base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid"),
-                            random=base.pop("_random_result"),
+    base["_parameter_sets"] = {"report": parameter_table(REPORT), "calibrated": parameter_table(cal_p)}
+    base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid", None),
+                            random=base.pop("_random_result", None),
                             calibrated_branch_grid=sets["calibrated"].get("_branch_grid"))
     return base
 
@@ -775,9 +795,11 @@ def figures(extras: dict, folder) -> list:
             paths.append(F.peaks_on_assembly(hcp_run(REPORT, a), folder / f"hcp_{count}_{name}_peaks.png",
                                              REPORT.peak, title=f"HCP with {count} centreline {name}"
                                              f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))
-    paths.append(F.peaks_on_assembly(info["random"], folder / "random_peaks.png", REPORT.peak,
-                                     title="random deposit: peak load / input (DEM, report set)"))
-    paths.append(F.branch_curves(info["branch_grid"], folder / "branch_angle.png"))
+    if info.get("random") is not None:
+        paths.append(F.peaks_on_assembly(info["random"], folder / "random_peaks.png", REPORT.peak,
+                                         title="random deposit: peak load / input (DEM, report set)"))
+    if info.get("branch_grid"):
+        paths.append(F.branch_curves(info["branch_grid"], folder / "branch_angle.png"))
     if info.get("calibrated_branch_grid"):
         paths.append(F.branch_curves(info["calibrated_branch_grid"], folder / "branch_angle_calibrated.png"))
     return paths

@@ -47,7 +47,7 @@ def reference_values() -> list[dict]:
     out = []
     for name in ("report_values.toml", "report_claims.toml"):
         text = resources.files("granwave").joinpath(f"data/{name}").read_text()
-        out += tomllib.loads(text)["value"]
+        out += [dict(v, added_by_granwave=name == "report_claims.toml") for v in tomllib.loads(text)["value"]]
     return out
 
 
@@ -95,9 +95,12 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
     computed: dict[str, dict] = {}
     handlers = [(pre, fn) for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
     extras = {}
+    families = None
+    if only:
+        families = {v["id"].split(".")[0] for v in values if v["id"].startswith(GRANULAR)}
     for pre, fn in handlers:
         if pre == GRANULAR:
-            got = fn(progress=progress, reference=measured)
+            got = fn(progress=progress, reference=measured, families=families)
         else:
             got = fn()
         extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
@@ -116,10 +119,21 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
         agrees = (val == v["measured"]) if isinstance(v["measured"], bool) and val is not None else None
         reason = c.get("note_if_false", "") if agrees is False else c.get("reason", "")
         extra = {k: c[k] for k in ("speeds", "same_figure_as") if k in c}
+        if v["added_by_granwave"]:
+            extra["source"] = v["note"]
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
                         status, reason, c.get("measure", ""), c.get("measure_value"), agrees, extra,
                         c.get("variants", {}), c.get("sensitivity", {})))
     return rows
+
+
+UNITLESS = ("1", "bool")
+STATUS_TEXT = {
+    "computed": "predicted by granwave under the report's printed parameter set",
+    "calibration_target": "a parameter set was fitted to this very number, so agreement is by construction",
+    "input": "the figure sets the scale of the experiment and cannot be predicted",
+    "not_reproduced": "not computed, with the reason below",
+}
 
 
 def _fmt(x):
@@ -150,7 +164,13 @@ def summary(rows: list[Row]) -> dict[str, int]:
     return out
 
 
-def write(rows: list[Row], out: Path, figures: list[Path] | None = None) -> dict[str, Path]:
+def _sentence(text: str) -> str:
+    return f" {text[0].upper()}{text[1:]}." if text else ""
+
+
+def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
+          parameter_sets: dict[str, dict] | None = None) -> dict[str, Path]:
+    """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided)."""
     out.mkdir(parents=True, exist_ok=True)
     js = out / "reproduce.json"
     js.write_text(json.dumps([asdict(r) for r in rows], indent=1, default=float))
@@ -158,12 +178,21 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None) -> dict
     counts = summary(rows)
     lines = ["# granwave reproduces the report", "",
              "`computed` is granwave under the report's own printed parameter set. " +
-             ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + ".", "",
-             "| id | what | measured | computed | difference | status |", "|---|---|---|---|---|---|"]
+             ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + " (a figure that repeats "
+             "another, marked 'the same figure as', is not independent).", ""]
+    lines += [f"- `{k}`: {t}." for k, t in STATUS_TEXT.items()] + [""]
+    if parameter_sets:
+        keys = list(next(iter(parameter_sets.values())))
+        lines += ["| parameter set | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
+        lines += [f"| {name} | " + " | ".join(_fmt(v) if isinstance(v, (int, float)) else str(v)
+                                               for v in ps.values()) + " |" for name, ps in parameter_sets.items()]
+        lines += ["", "SI units (N/m, N s/m, s, N).", ""]
+    lines += ["| id | what | measured | computed | difference | status |", "|---|---|---|---|---|---|"]
     for r in rows:
         diff = _fmt(r.difference) if r.difference is not None else (
             "agrees" if r.agrees else ("**disagrees**" if r.agrees is False else "—"))
-        lines.append(f"| `{r.id}` | {r.what} | {_fmt(r.measured)} {r.unit} | {_fmt(r.computed)} | {diff} | {r.status} |")
+        unit = "" if r.unit in UNITLESS else f" {r.unit}"
+        lines.append(f"| `{r.id}` | {r.what} | {_fmt(r.measured)}{unit} | {_fmt(r.computed)} | {diff} | {r.status} |")
     varied = [r for r in rows if r.variants]
     if varied:
         sets = list(varied[0].variants)
@@ -184,14 +213,15 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None) -> dict
     lines += ["", "## How each figure was decided", ""]
     for r in rows:
         same = f" The same figure as `{r.extra['same_figure_as']}`." if "same_figure_as" in r.extra else ""
+        source = f" A claim granwave adds to the reference list: {r.extra['source']}." if "source" in r.extra else ""
         if r.status in ("computed", "calibration_target"):
             tag = " (calibration target)" if r.status == "calibration_target" else ""
-            lines.append(f"- `{r.id}`{tag}: {r.measure}; value {r.measure_value}." + same +
-                         (f" {r.reason}." if r.reason else ""))
+            value = f"; value {r.measure_value}" if r.measure_value is not None else ""
+            lines.append(f"- `{r.id}`{tag}: {r.measure}{value}." + same + _sentence(r.reason) + source)
         elif r.status == "input":
             lines.append(f"- `{r.id}`: an input — {r.reason}.")
         else:
-            lines.append(f"- `{r.id}`: not reproduced — {r.reason}.")
+            lines.append(f"- `{r.id}`: not reproduced — {r.reason}." + source)
     if figures:
         lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.relative_to(out)})" for p in figures]
     md.write_text("\n".join(lines) + "\n")
