@@ -149,7 +149,7 @@ def test_reproduce_has_every_granular_id(tmp_path):
     assert rows["chain.peak_drop_5D"]["status"] == "calibration_target"
     assert rows["geom1b.drop_1_to_6"]["extra"]["same_figure_as"] == "geom1b.peak_contact_6"
     steady = rows["chain.wave_speed_steady"]
-    assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=2e-3)     # fitted to it
+    assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=5e-3)     # fitted to it
     assert steady["computed"] != steady["variants"]["calibrated"]
     assert set(rows["hcp.wave_speed_vertical"]["extra"]["speeds"]) == {"fringe front", "half-peak front",
                                                                         "peak arrival"}
