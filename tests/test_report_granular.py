@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from granwave import assembly as asm
-from granwave.analysis import waves
 from granwave.dem.supports import side_supports
 from granwave.dem import ContactLaw
 from granwave.materials import HOMALITE_100, STEEL

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from granwave import materials as mat
 from granwave.assembly.core import Assembly
 from granwave.assembly.lattices import DIAMETER, THICKNESS, _build
 

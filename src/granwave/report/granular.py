@@ -655,8 +655,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         three = defect_measures(p, 3)
         out["voids.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
         out["inclusion.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
-        up = one["inclusion"]["upper"] / one["intact"]["upper"]
-        lo = one["inclusion"]["lower"] / one["intact"]["lower"]
+        up, lo = blocking_ratios(one)
         out["inclusion.blocks_column"] = dict(
             computed=blocks(up, lo), measure_value=[up, lo],
             measure="steel disk on the centreline, row 3: its upper contacts' peaks vs the intact block (> 1.2: "
@@ -665,8 +664,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
             computed=attenuates_more(one["inclusion"], one["void"]),
             measure="summed peaks entering the next centreline disk below the defect (path A-B), inclusion vs "
                     "void, N", measure_value=[one["inclusion"]["below"], one["void"]["below"]])
-        up3 = three["inclusion"]["upper"] / three["intact"]["upper"]
-        lo3 = three["inclusion"]["lower"] / three["intact"]["lower"]
+        up3, lo3 = blocking_ratios(three)
         out["inclusion.series_blocks_column"] = dict(
             computed=blocks(up3, lo3), measure_value=[up3, lo3],
             measure="three steel disks on the centreline, rows 3, 5, 7: the first's upper and lower contacts vs "
@@ -702,6 +700,11 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
 def attenuates_more(case: dict, other: dict) -> bool:
     """Along path A-B (into the centreline disk below the defect) ``case`` lets less load through than ``other``."""
     return bool(case["below"] < other["below"])
+
+
+def blocking_ratios(m: dict) -> tuple[float, float]:
+    """Peaks on the first inclusion's upper and lower contacts over the intact block's (of ``defect_measures``)."""
+    return m["inclusion"]["upper"] / m["intact"]["upper"], m["inclusion"]["lower"] / m["intact"]["lower"]
 
 
 def blocks(upper_ratio: float, lower_ratio: float) -> bool:
