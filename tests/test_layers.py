@@ -25,6 +25,7 @@ def imports_of(package: str) -> set[str]:
     ("analysis", ("granwave.report",)),
     ("photoelastic", ("granwave.report",)),
     ("continuum", ("granwave.report",)),
+    ("transfer", ("granwave.report",)),
 ])
 def test_generic_layers_do_not_import_the_layers_above(package, forbidden):
     bad = sorted(m for m in imports_of(package) if m.startswith(forbidden))

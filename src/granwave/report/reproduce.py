@@ -61,15 +61,14 @@ GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "
 
 
 def _handlers():
-    from granwave.report import continuum, granular
-    return [(("dbt.",), continuum.reproduce), (GRANULAR, granular.reproduce)]
+    from granwave.report import continuum, granular, transfer
+    return [(("dbt.",), continuum.reproduce), (GRANULAR, granular.reproduce), (("transfer.",), transfer.reproduce)]
 
 
 PENDING = {
     "porous.": "porous plates (Paper G) are not in granwave yet",
     "contact.": "the dynamic contact of large bodies (Paper H) is not in granwave yet",
     "rock.": "rock media (Paper I) are not in granwave yet",
-    "transfer.": "load transfer coefficients (Paper D) are not in granwave yet",
     "homalite.plate": "plate wave speeds belong to the porous-plate pillar (Paper G), not in granwave yet",
 }
 
@@ -101,6 +100,8 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
     for pre, fn in handlers:
         if pre == GRANULAR:
             got = fn(progress=progress, reference=measured, families=families)
+        elif pre == ("transfer.",):
+            got = fn(progress=progress)
         else:
             got = fn()
         extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})

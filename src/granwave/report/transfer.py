@@ -1,0 +1,129 @@
+"""The report's load-transfer study (Paper D): its coefficients, its worked example, and the hybrid predictor
+set beside the full DEM on the report's packings.
+
+Paper D compared its hybrid prediction with measured peak loads that the text
+does not hold, so the mean errors here compare the hybrid with granwave's full
+DEM on the same packing and the same parameter set instead, and say so.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from granwave import assembly as asm
+from granwave.dem.deposition import random_packing
+from granwave.dem.supports import frame_walls
+from granwave.report import granular as G
+from granwave.transfer import calibration, predict, tables
+
+# the points of the worked example (Paper D, "NUMERICAL METHOD"): C1(theta1, 0, 60) at theta1 = 60, 70, 80
+EXAMPLE = {"angles": (60.0, 70.0, 80.0), "C1": (0.28, 0.294, 0.32), "at": 65.0}
+LOADED = 0.05           # contacts below 5 % of the input peak are left out of the mean errors
+
+
+def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
+    return calibration.VirtualTest(p.contact_law(), p.peak, p.pulse_duration, p.pulse_shape, p.dt)
+
+
+def dem_table(p: G.DemParameters, folder: Path, step: float = 5.0, client=None) -> tables.CoefficientTable:
+    """Paper D's three calibration series run in the DEM with parameter set ``p`` (kept in ``folder``)."""
+    points = [q for which in ("two", "three", "four") for q in calibration.series(which, step)]
+    return calibration.sweep(virtual_test(p), points, folder, client=client, source="granwave DEM, Paper D models")
+
+
+def packings(p: G.DemParameters) -> dict:
+    """The packings of Paper D, Figs. 12-15: chain, HCP, HHCP, random; each with its supports."""
+    chain = asm.chain(16)
+    hcp = asm.hcp(10, 11)
+    hhcp = asm.hhcp(9, 11)
+    rnd = random_packing(120, width=10 * G.D, polydispersity=0.2, seed=0)
+    return {"chain": (chain, []), "hcp": (hcp, frame_walls(hcp)), "hhcp": (hhcp, frame_walls(hhcp)),
+            "random": (rnd, frame_walls(rnd))}
+
+
+def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> float:
+    """Mean |hybrid - DEM| / DEM over the contacts the DEM loads above 5 % of the input, the charge's excluded.
+
+    Paper D's input P_1 is the first contact's measured load, not the charge's:
+    the hybrid is scaled so the charge disk's contacts carry the DEM's peaks
+    (their mean ratio), and those contacts, being inputs, are left out.
+    """
+    charge = [(x, y) for x, y in dem.peak_pairs if source in (int(x), int(y))]
+    ratio = [dem.peak(int(x), int(y))[0] / hybrid.peak(int(x), int(y)) for x, y in charge
+             if hybrid.peak(int(x), int(y)) > 0]
+    scale = float(np.mean(ratio))
+    errs = []
+    for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
+        if f >= LOADED * input_peak and source not in (int(x), int(y)):
+            errs.append(abs(scale * hybrid.peak(int(x), int(y)) - f) / f)
+    return float(np.mean(errs))
+
+
+def needed_angles(a, source: int) -> list[tuple[float, float, float]]:
+    """The distinct (theta1, theta2, theta3) of every disk and input contact the wave meets, to 1 degree."""
+    seen = set()
+
+    def probe(j, t1, t2, t3):
+        t = np.broadcast_arrays(np.asarray(j), np.asarray(t1, float), np.asarray(t2, float), np.asarray(t3, float))
+        seen.update(zip(*(np.round(x.ravel(), 0) for x in t[1:])))
+        return np.zeros(t[0].shape)
+    predict.predict(a, source, 1.0, probe)
+    return sorted(seen)
+
+
+def on_demand_table(p: G.DemParameters, a, source: int) -> tables.CoefficientTable:
+    """A virtual calibration of exactly the angle triples this packing needs, each run as its own Paper D model."""
+    test = virtual_test(p)
+    rows = []
+    for t in needed_angles(a, source):
+        for j, c in calibration.measure(test, *t).items():
+            rows.append((j, *t, c))
+    return tables.CoefficientTable(rows, source="granwave DEM, Paper D models at this packing's angles",
+                                   parameters=test.parameters())
+
+
+def rounded(table: tables.CoefficientTable):
+    """The table's coefficient at angles rounded to the degree its points were measured at."""
+    return lambda j, t1, t2, t3: table.coefficient(j, *(np.round(np.asarray(t, float), 0) for t in (t1, t2, t3)))
+
+
+def reproduce(progress=None) -> dict[str, dict]:
+    """The `transfer.` figures: the worked example, and the hybrid against the full DEM (report set)."""
+    out: dict[str, dict] = {}
+    v = tables.lagrange(EXAMPLE["at"], EXAMPLE["angles"], EXAMPLE["C1"])
+    notes = tables.consistency_check(tables.stated_table())
+    out["transfer.lagrange_example"] = dict(
+        computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at 65 degrees",
+        reason="; ".join(notes))
+    p = G.REPORT
+    sets = packings(p)
+    for k, (name, (a, walls)) in enumerate(sets.items()):
+        key = f"transfer.{name}_mean_error"
+        if name == "random":
+            out[key] = dict(computed=None, reason="the polydisperse deposit's contacts meet at angles Paper D's "
+                            "models of equal disks cannot be built at (< 60 degrees apart); the hybrid needs "
+                            "coefficients for them that neither the report's series nor granwave's have yet")
+            continue
+        src = a.tags["charge"][0]
+        dem = G.run(a, p, walls=walls)
+        table = on_demand_table(p, a, src)
+        hybrid = predict.predict(a, src, p.peak, rounded(table))
+        err = mean_error(hybrid, dem, src, p.peak)
+        variants = {"report": err}
+        try:
+            stated = predict.predict(a, src, p.peak, tables.stated_table().coefficient)
+            variants["stated coefficients"] = mean_error(stated, dem, src, p.peak)
+        except ValueError:
+            variants["stated coefficients"] = None     # the text states too few coefficients for this packing
+        out[key] = dict(computed=err, variants=variants,
+                        measure="mean |hybrid - DEM| / DEM over the contacts the DEM loads above "
+                                f"{LOADED:.0%} of the input, the hybrid started from the DEM's loads on the charge "
+                                "disk's contacts (Paper D's P_1); its coefficients come from the DEM itself, each "
+                                "angle triple run as an isolated Paper D model",
+                        reason="against granwave's full DEM on the same packing and parameter set, not against "
+                               "the experiment, whose per-contact loads the text does not hold")
+        if progress:
+            progress(k + 1, len(sets))
+    return out

@@ -1,0 +1,49 @@
+"""Paper D's load-transfer study: the virtual calibration on dask, and the hybrid against the full DEM."""
+
+import csv
+
+import pytest
+
+from granwave.report import granular as G
+from granwave.report import transfer as T
+from granwave.transfer import calibration, predict
+
+
+def test_virtual_calibration_runs_on_dask_and_keeps_finished_points(tmp_path):
+    from dask.distributed import Client, LocalCluster
+    test = T.virtual_test(G.REPORT)
+    points = calibration.series("two", step=30.0)                # theta2 = 0, 30, 60
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        table = calibration.sweep(test, points, tmp_path, client=client)
+        rows = list(csv.reader((tmp_path / "points.csv").open()))
+        again = calibration.sweep(test, points, tmp_path, client=client)      # nothing left to run
+    assert list(csv.reader((tmp_path / "points.csv").open())) == rows and len(rows) == 1 + len(points)
+    assert again.coefficient(2, 90.0, 30.0, 90.0) == table.coefficient(2, 90.0, 30.0, 90.0)
+    # the DEM's straight chain loses a few per cent per disk; a bent one loses more (Paper D, Fig. 4)
+    straight, bent = table.coefficient(2, 90.0, 0.0, 90.0), table.coefficient(2, 90.0, 60.0, 90.0)
+    assert 0.85 < straight < 1.0 and bent < straight
+    assert table.parameters["contact.normal_damping"] == G.REPORT.normal_damping
+    assert (tmp_path / "table.csv").exists()
+
+
+def test_hybrid_on_a_chain_is_eq_4_and_follows_the_dem():
+    """P_n = C^(n-1) P_1 with C measured on the isolated two-contact model; within 20 % of the full DEM."""
+    dem, chain = G.chain_run(G.REPORT)
+    a = dem.assembly
+    table = T.on_demand_table(G.REPORT, a, 0)
+    c = table.coefficient(2, 90.0, 0.0, 90.0)
+    hybrid = predict.predict(a, 0, 1.0, T.rounded(table))
+    n = len(chain) - 1
+    assert [hybrid.peak(k, k + 1) for k in range(n)] == pytest.approx([c ** (k + 1) for k in range(n)], rel=1e-12)
+    assert T.mean_error(hybrid, dem, 0, G.REPORT.peak) < 0.2
+
+
+def test_reproduce_gives_the_transfer_ids():
+    out = T.reproduce()
+    assert out["transfer.lagrange_example"]["computed"] == pytest.approx(0.2855, abs=1e-9)
+    assert "0.273" in out["transfer.lagrange_example"]["reason"]        # the text's two readings are flagged
+    for name in ("chain", "hcp", "hhcp"):
+        row = out[f"transfer.{name}_mean_error"]
+        assert 0 <= row["computed"] < 1 and "not against the experiment" in row["reason"]
+    assert out["transfer.random_mean_error"]["computed"] is None
