@@ -8,8 +8,6 @@ DEM on the same packing and the same parameter set instead, and say so.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from granwave import assembly as asm
@@ -18,19 +16,12 @@ from granwave.dem.supports import frame_walls
 from granwave.report import granular as G
 from granwave.transfer import calibration, predict, tables
 
-# the points of the worked example (Paper D, "NUMERICAL METHOD"): C1(theta1, 0, 60) at theta1 = 60, 70, 80
-EXAMPLE = {"angles": (60.0, 70.0, 80.0), "C1": (0.28, 0.294, 0.32), "at": 65.0}
+EXAMPLE_AT = 65.0       # the worked example (Paper D, "NUMERICAL METHOD") interpolates C1 to theta1 = 65
 LOADED = 0.05           # contacts below 5 % of the input peak are left out of the mean errors
 
 
 def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
     return calibration.VirtualTest(p.contact_law(), p.peak, p.pulse_duration, p.pulse_shape, p.dt)
-
-
-def dem_table(p: G.DemParameters, folder: Path, step: float = 5.0, client=None) -> tables.CoefficientTable:
-    """Paper D's three calibration series run in the DEM with parameter set ``p`` (kept in ``folder``)."""
-    points = [q for which in ("two", "three", "four") for q in calibration.series(which, step)]
-    return calibration.sweep(virtual_test(p), points, folder, client=client, source="granwave DEM, Paper D models")
 
 
 def packings(p: G.DemParameters) -> dict:
@@ -92,11 +83,17 @@ def rounded(table: tables.CoefficientTable):
 def reproduce(progress=None) -> dict[str, dict]:
     """The `transfer.` figures: the worked example, and the hybrid against the full DEM (report set)."""
     out: dict[str, dict] = {}
-    v = tables.lagrange(EXAMPLE["at"], EXAMPLE["angles"], EXAMPLE["C1"])
+    points = [c for c in tables.STATED if "interpolation point" in c.source]
+    v = tables.lagrange(EXAMPLE_AT, [c.theta1 for c in points], [c.value for c in points])
     notes = tables.consistency_check(tables.stated_table())
+    test = virtual_test(G.REPORT)
+    beside = {f"C{c.j}({c.theta1:g}, {c.theta2:g}, {c.theta3:g})": {
+        "stated": c.value, "DEM": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]}
+        for c in tables.STATED}
     out["transfer.lagrange_example"] = dict(
-        computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at 65 degrees",
-        reason="; ".join(notes))
+        computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at "
+        f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the report set's DEM on the "
+        "isolated Paper D model", measure_value=beside, reason="; ".join(notes))
     p = G.REPORT
     sets = packings(p)
     for k, (name, (a, walls)) in enumerate(sets.items()):
