@@ -47,3 +47,25 @@ def test_reproduce_gives_the_transfer_ids():
         row = out[f"transfer.{name}_mean_error"]
         assert 0 <= row["computed"] < 1 and "not against the experiment" in row["reason"]
     assert out["transfer.random_mean_error"]["computed"] is None
+
+
+def test_transfer_commands_build_a_table_and_predict_a_chain(tmp_path):
+    from typer.testing import CliRunner
+    from granwave.cli.main import app
+    r = CliRunner().invoke(app, ["transfer", "table", "--out", str(tmp_path / "t"), "--series", "two", "--step", "30"])
+    assert r.exit_code == 0, r.output
+    sc = tmp_path / "chain.toml"
+    sc.write_text('[assembly]\nkind = "chain"\nn = 6\n\n[[load]]\ndisks = [0]\npeak = "1 kN"\nduration = "60 us"\n')
+    r = CliRunner().invoke(app, ["transfer", "predict", str(sc), "--table", str(tmp_path / "t" / "table.csv"),
+                                 "--out", str(tmp_path / "p")])
+    assert r.exit_code == 0, r.output
+    rows = [line.split(",") for line in (tmp_path / "p" / "peaks.csv").read_text().splitlines()[1:]]
+    c = calibration.measure(T.virtual_test(G.REPORT), 90.0, 0.0, 90.0)[2]
+    assert [float(x[2]) for x in rows] == pytest.approx([1000 * c ** (k + 1) for k in range(5)], rel=1e-5)
+    bad = CliRunner().invoke(app, ["transfer", "table", "--out", str(tmp_path / "x"), "--set", "mine"])
+    assert bad.exit_code == 2 and "--set" in bad.output
+    (tmp_path / "broken.csv").write_text("j,theta1_deg,theta2_deg,theta3_deg,C\n2,90,zero,90,0.9\n")
+    bad = CliRunner().invoke(app, ["transfer", "predict", str(sc), "--table", str(tmp_path / "broken.csv"),
+                                   "--out", str(tmp_path / "q")])
+    said = " ".join(bad.output.split())
+    assert bad.exit_code == 2 and "theta2_deg" in said and "line 2" in said, said

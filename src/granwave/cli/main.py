@@ -272,6 +272,80 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
                   f"wrote {out}/frame_01.png .. and {paths[-1].name}")
 
 
+transfer_app = typer.Typer(no_args_is_help=True, help="Load transfer coefficients and the hybrid predictor (Paper D).")
+app.add_typer(transfer_app, name="transfer")
+
+
+@transfer_app.command("table")
+def transfer_table(out: Path = typer.Option(..., "--out", help="folder for points.csv and table.csv"),
+                   series: str = typer.Option("two,three,four", help="Paper D series to run: two, three, four"),
+                   step: float = typer.Option(5.0, help="angle step of the sweep, degrees"),
+                   parameters: str = typer.Option("report", "--set",
+                                                  help="report (the printed set) or frictional (tangential on)"),
+                   scheduler: Optional[str] = typer.Option(None, help="address of a dask scheduler (default: "
+                                                           "a local cluster of two workers)")):
+    """Run Paper D's calibration series in the DEM; a rerun keeps the finished points."""
+    from dataclasses import replace
+
+    from granwave.report import granular as G
+    from granwave.report import transfer as T
+    from granwave.transfer import calibration
+
+    sets = {"report": G.REPORT, "frictional": replace(G.REPORT, tangential_loading=True)}
+    if parameters not in sets:
+        _fail(f"--set {parameters!r}: use report or frictional")
+    if not 0 < step <= 45:
+        _fail(f"--step {step}: give an angle step in (0, 45] degrees")
+    try:
+        points = [q for which in series.split(",") for q in calibration.series(which.strip(), step)]
+    except ValueError as exc:
+        _fail(f"--series: {exc}")
+    _out_folder(out)
+    client = None
+    if scheduler:
+        from dask.distributed import Client
+        try:
+            client = Client(scheduler, timeout=10)
+        except OSError as exc:
+            _fail(f"--scheduler {scheduler!r} cannot be reached: {exc}")
+    prog, update = _progress("transfer table")
+    with prog:
+        table = calibration.sweep(T.virtual_test(sets[parameters]), points, out, client=client,
+                                  source=f"granwave DEM, Paper D models, {parameters} set", progress=update)
+    console.print(f"{len(points)} angle triples; wrote {out / 'table.csv'} ({len(table.points)} coefficients)")
+
+
+@transfer_app.command("predict")
+def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (its assembly and first load)"),
+                     table: Path = typer.Option(..., "--table", help="coefficient CSV (granwave transfer table)"),
+                     out: Path = typer.Option(..., "--out", help="folder for peaks.csv"),
+                     speed: str = typer.Option("1000 m/s", help="constant wave speed for the arrival times")):
+    """Predict the peak load at every contact from the scenario's charge (Paper D, eqs. 3-4, Fig. 7)."""
+    import numpy as np
+
+    from granwave.io import scenario as scn
+    from granwave.transfer import predict, read_csv
+    from granwave.units import to_si
+
+    try:
+        sc, base = scn.load(scenario)
+        a = scn.build_assembly(sc, base)
+        if not sc.load:
+            raise ValueError(f"scenario {str(scenario)!r} has no [[load]]: the predictor needs the charge's disk")
+        ld = sc.load[0]
+        source = scn.disk_ids(ld.disks, a, "load.0.disks")[0]
+        coeff = read_csv(table)
+        pred = predict.predict(a, source, ld.peak, coeff.coefficient, speed=to_si(speed, "m/s", "--speed"),
+                               source_direction=ld.direction)
+    except ValueError as exc:
+        _fail(str(exc))
+    _out_folder(out)
+    np.savetxt(out / "peaks.csv", np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
+               header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"])
+    console.print(f"{a.n} disks, {len(pred.peaks)} contacts; largest predicted peak {pred.peaks.max():.4g} N; "
+                  f"wrote {out / 'peaks.csv'}")
+
+
 @app.command("fit-contact")
 def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,z_m,N around one contact"),
                     radius: str = typer.Option("12.7 mm", help="radius of both disks"),

@@ -218,7 +218,7 @@ def build_assembly(sc: Scenario, base: Path = Path(".")) -> asm.Assembly:
         raise ScenarioError(f"scenario field assembly: {exc}") from None
 
 
-def _disk_ids(refs, assembly: asm.Assembly, field: str) -> list[int]:
+def disk_ids(refs, assembly: asm.Assembly, field: str) -> list[int]:
     out = []
     for r in refs:
         if isinstance(r, str):
@@ -247,7 +247,7 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
         raise ScenarioError(f"scenario field {exc}") from None
     pulses = []
     for k, ld in enumerate(sc.load):
-        disks = _disk_ids(ld.disks, assembly, f"load.{k}.disks")
+        disks = disk_ids(ld.disks, assembly, f"load.{k}.disks")
         try:
             kw = dict(direction=ld.direction, start=ld.start, rise=ld.rise)
             if ld.shape == "table":
@@ -258,7 +258,7 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
                 pulses.append(Pulse(disks, ld.peak, ld.duration, shape=ld.shape, **kw))
         except ValueError as exc:
             raise ScenarioError(f"scenario field load.{k}: {exc}") from None
-    static = [StaticLoad(_disk_ids(s.disks, assembly, f"static_load.{k}.disks"), s.force)
+    static = [StaticLoad(disk_ids(s.disks, assembly, f"static_load.{k}.disks"), s.force)
               for k, s in enumerate(sc.static_load)]
     try:
         walls = [Wall(w.a, w.b, w.material) for w in sc.wall]
@@ -270,7 +270,7 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
         if w.material not in _materials(sc):
             raise ScenarioError(f"scenario field wall.material: unknown material {w.material!r}")
     loading = Loading(pulses=pulses, static=static, walls=walls, gravity=sc.supports.gravity,
-                      fixed=_disk_ids(sc.supports.fixed, assembly, "supports.fixed"))
+                      fixed=disk_ids(sc.supports.fixed, assembly, "supports.fixed"))
     if sc.run.threads:
         from granwave.dem import set_threads
         try:
