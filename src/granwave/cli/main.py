@@ -166,8 +166,11 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     if figures:
         from granwave.report.continuum import plot_figures
         from granwave.report.granular import figures as granular_figures
+        from granwave.report.transfer import figures as transfer_figures
         if "_figures" in rp.run.extras:
             figs += granular_figures(rp.run.extras, out / "figures")
+        if "_transfer_figures" in rp.run.extras:
+            figs += transfer_figures(rp.run.extras, out / "figures")
         if any(r.id.startswith("dbt.") for r in rows):
             figs += plot_figures(out / "figures")
     paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"))

@@ -8,6 +8,8 @@ DEM on the same packing and the same parameter set instead, and say so.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from granwave import assembly as asm
@@ -34,17 +36,17 @@ def packings(p: G.DemParameters) -> dict:
             "random": (rnd, frame_walls(rnd))}
 
 
-def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> float:
-    """Mean |hybrid - DEM| / DEM over the contacts the DEM loads above 5 % of the input, the charge's excluded.
+def input_scale(hybrid: predict.Prediction, dem, source: int) -> float:
+    """Paper D's input P_1 is the first contact's measured load, not the charge's: the factor that makes the
+    hybrid's loads on the charge disk's contacts those of the DEM (their mean ratio)."""
+    charge = [(int(x), int(y)) for x, y in dem.peak_pairs if source in (int(x), int(y))]
+    return float(np.mean([dem.peak(x, y)[0] / hybrid.peak(x, y) for x, y in charge if hybrid.peak(x, y) > 0]))
 
-    Paper D's input P_1 is the first contact's measured load, not the charge's:
-    the hybrid is scaled so the charge disk's contacts carry the DEM's peaks
-    (their mean ratio), and those contacts, being inputs, are left out.
-    """
-    charge = [(x, y) for x, y in dem.peak_pairs if source in (int(x), int(y))]
-    ratio = [dem.peak(int(x), int(y))[0] / hybrid.peak(int(x), int(y)) for x, y in charge
-             if hybrid.peak(int(x), int(y)) > 0]
-    scale = float(np.mean(ratio))
+
+def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> float:
+    """Mean |hybrid - DEM| / DEM over the contacts the DEM loads above 5 % of the input, the charge's excluded
+    (they are the inputs, see :func:`input_scale`)."""
+    scale = input_scale(hybrid, dem, source)
     errs = []
     for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
         if f >= LOADED * input_peak and source not in (int(x), int(y)):
@@ -96,6 +98,7 @@ def reproduce(progress=None) -> dict[str, dict]:
         "isolated Paper D model", measure_value=beside, reason="; ".join(notes))
     p = G.REPORT
     sets = packings(p)
+    drawn = {}
     for k, (name, (a, walls)) in enumerate(sets.items()):
         key = f"transfer.{name}_mean_error"
         if name == "random":
@@ -108,6 +111,8 @@ def reproduce(progress=None) -> dict[str, dict]:
         table = on_demand_table(p, a, src)
         hybrid = predict.predict(a, src, p.peak, rounded(table))
         err = mean_error(hybrid, dem, src, p.peak)
+        drawn[name] = (dem, SimpleNamespace(assembly=a, peak_pairs=hybrid.pairs,
+                                            peak_normal=input_scale(hybrid, dem, src) * hybrid.peaks))
         variants = {"report": err}
         try:
             stated = predict.predict(a, src, p.peak, tables.stated_table().coefficient)
@@ -123,4 +128,21 @@ def reproduce(progress=None) -> dict[str, dict]:
                                "the experiment, whose per-contact loads the text does not hold")
         if progress:
             progress(k + 1, len(sets))
+    out["_transfer_figures"] = drawn
     return out
+
+
+def figures(extras: dict, folder) -> list:
+    """Paper D, Figs. 12-15: the hybrid's and the DEM's peak at each contact, drawn on the assembly."""
+    from pathlib import Path
+
+    from granwave.analysis import figures as F
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, (dem, hybrid) in extras.get("_transfer_figures", {}).items():
+        for label, res in (("DEM", dem), ("hybrid", hybrid)):
+            paths.append(F.peaks_on_assembly(res, folder / f"transfer_{name}_{label.lower()}.png", G.REPORT.peak,
+                                             title=f"{name}: peak load / input, {label} (report set)"))
+    return paths
