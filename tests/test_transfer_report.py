@@ -43,10 +43,13 @@ def test_reproduce_gives_the_transfer_ids():
     out = T.reproduce()
     assert out["transfer.lagrange_example"]["computed"] == pytest.approx(0.2855, abs=1e-9)
     assert "0.273" in out["transfer.lagrange_example"]["reason"]        # the text's two readings are flagged
-    for name in ("chain", "hcp", "hhcp"):
+    for name in ("chain", "hcp", "hhcp", "random"):
         row = out[f"transfer.{name}_mean_error"]
         assert 0 <= row["computed"] < 1 and "not against the experiment" in row["reason"]
-    assert out["transfer.random_mean_error"]["computed"] is None
+    # the chain has no superposition: every disk has one input, and the split says so
+    split = out["transfer.chain_mean_error"]["measure_value"]
+    assert split["contacts, several inputs"] == 0 and split["one input"] == out["transfer.chain_mean_error"]["computed"]
+    assert out["transfer.hcp_mean_error"]["measure_value"]["contacts, several inputs"] > 0
 
 
 def test_transfer_commands_build_a_table_and_predict_a_chain(tmp_path):

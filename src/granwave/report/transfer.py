@@ -27,20 +27,33 @@ def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
 
 
 def packings(p: G.DemParameters) -> dict:
-    """The packings of Paper D, Figs. 12-15: chain, HCP, HHCP, random; each with its supports."""
+    """The packings of Paper D, Figs. 12-15: chain, HCP, HHCP, random; each with its supports.
+
+    The random packing is a deposit of equal one-inch disks (Paper D's discs): its
+    contacts then meet at the angles its isolated models can be built at.
+    """
     chain = asm.chain(16)
     hcp = asm.hcp(10, 11)
     hhcp = asm.hhcp(9, 11)
-    rnd = random_packing(120, width=10 * G.D, polydispersity=0.2, seed=0)
+    rnd = random_packing(120, width=10 * G.D, polydispersity=0.0, seed=0)
     return {"chain": (chain, []), "hcp": (hcp, frame_walls(hcp)), "hhcp": (hhcp, frame_walls(hhcp)),
             "random": (rnd, frame_walls(rnd))}
+
+
+def hybrid_peak(hybrid: predict.Prediction, a: int, b: int) -> float:
+    """The hybrid's peak of a contact; 0 for disks that only meet in the DEM (a gap that closes under the wave)."""
+    try:
+        return hybrid.peak(a, b)
+    except KeyError:
+        return 0.0
 
 
 def input_scale(hybrid: predict.Prediction, dem, source: int) -> float:
     """Paper D's input P_1 is the first contact's measured load, not the charge's: the factor that makes the
     hybrid's loads on the charge disk's contacts those of the DEM (their mean ratio)."""
     charge = [(int(x), int(y)) for x, y in dem.peak_pairs if source in (int(x), int(y))]
-    return float(np.mean([dem.peak(x, y)[0] / hybrid.peak(x, y) for x, y in charge if hybrid.peak(x, y) > 0]))
+    return float(np.mean([dem.peak(x, y)[0] / hybrid_peak(hybrid, x, y) for x, y in charge
+                          if hybrid_peak(hybrid, x, y) > 0]))
 
 
 def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> float:
@@ -50,8 +63,39 @@ def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) 
     errs = []
     for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
         if f >= LOADED * input_peak and source not in (int(x), int(y)):
-            errs.append(abs(scale * hybrid.peak(int(x), int(y)) - f) / f)
+            errs.append(abs(scale * hybrid_peak(hybrid, int(x), int(y)) - f) / f)
     return float(np.mean(errs))
+
+
+def error_by_inputs(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> dict[str, float]:
+    """Where the hybrid departs from the DEM: the mean error of the contacts leaving a disk with one input
+    (a transfer coefficient alone) and with several (superposition, Fig. 7), and of contacts the DEM alone
+    closes (arrival order and geometry the hybrid cannot see)."""
+    arrival = dict(zip(map(int, hybrid.disk_ids), hybrid.arrival))
+    tol = 1e-9 * max(t for t in arrival.values() if np.isfinite(t))
+    inputs = {d: 0 for d in arrival}
+    for x, y in hybrid.pairs:
+        x, y = int(x), int(y)
+        if arrival[x] < arrival[y] - tol:
+            inputs[y] += 1
+        elif arrival[y] < arrival[x] - tol:
+            inputs[x] += 1
+    scale = input_scale(hybrid, dem, source)
+    groups: dict[str, list] = {"one input": [], "several inputs": [], "closed in the DEM only": []}
+    for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
+        x, y = int(x), int(y)
+        if f < LOADED * input_peak or source in (x, y):
+            continue
+        h = hybrid_peak(hybrid, x, y)
+        try:
+            hybrid.peak(x, y)
+        except KeyError:
+            groups["closed in the DEM only"].append(1.0)
+            continue
+        feeder = x if arrival[x] <= arrival[y] else y
+        groups["one input" if inputs[feeder] <= 1 else "several inputs"].append(abs(scale * h - f) / f)
+    return {k: (float(np.mean(v)) if v else None) for k, v in groups.items()} | \
+        {f"contacts, {k}": len(v) for k, v in groups.items()}
 
 
 def needed_angles(a, source: int) -> list[tuple[float, float, float]]:
@@ -82,6 +126,10 @@ def rounded(table: tables.CoefficientTable):
     return lambda j, t1, t2, t3: table.coefficient(j, *(np.round(np.asarray(t, float), 0) for t in (t1, t2, t3)))
 
 
+def _share(x) -> str:
+    return "—" if x is None else f"{x:.0%}"
+
+
 def reproduce(progress=None) -> dict[str, dict]:
     """The `transfer.` figures: the worked example, and the hybrid against the full DEM (report set)."""
     out: dict[str, dict] = {}
@@ -101,11 +149,6 @@ def reproduce(progress=None) -> dict[str, dict]:
     drawn = {}
     for k, (name, (a, walls)) in enumerate(sets.items()):
         key = f"transfer.{name}_mean_error"
-        if name == "random":
-            out[key] = dict(computed=None, reason="the polydisperse deposit's contacts meet at angles Paper D's "
-                            "models of equal disks cannot be built at (< 60 degrees apart); the hybrid needs "
-                            "coefficients for them that neither the report's series nor granwave's have yet")
-            continue
         src = a.tags["charge"][0]
         dem = G.run(a, p, walls=walls)
         table = on_demand_table(p, a, src)
@@ -119,13 +162,16 @@ def reproduce(progress=None) -> dict[str, dict]:
             variants["stated coefficients"] = mean_error(stated, dem, src, p.peak)
         except ValueError:
             variants["stated coefficients"] = None     # the text states too few coefficients for this packing
-        out[key] = dict(computed=err, variants=variants,
+        split = error_by_inputs(hybrid, dem, src, p.peak)
+        out[key] = dict(computed=err, variants=variants, measure_value=split,
                         measure="mean |hybrid - DEM| / DEM over the contacts the DEM loads above "
                                 f"{LOADED:.0%} of the input, the hybrid started from the DEM's loads on the charge "
                                 "disk's contacts (Paper D's P_1); its coefficients come from the DEM itself, each "
                                 "angle triple run as an isolated Paper D model",
                         reason="against granwave's full DEM on the same packing and parameter set, not against "
-                               "the experiment, whose per-contact loads the text does not hold")
+                               "the experiment, whose per-contact loads the text does not hold. Out of disks with "
+                               "one input the hybrid errs by " + _share(split["one input"]) + ", out of disks "
+                               "with several (superposition of peaks) by " + _share(split["several inputs"]))
         if progress:
             progress(k + 1, len(sets))
     out["_transfer_figures"] = drawn
