@@ -26,7 +26,7 @@ def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
     return calibration.VirtualTest(p.contact_law(), p.peak, p.pulse_duration, p.pulse_shape, p.dt)
 
 
-def packings(p: G.DemParameters) -> dict:
+def packings() -> dict:
     """The packings of Paper D, Figs. 12-15: chain, HCP, HHCP, random; each with its supports.
 
     The random packing is a deposit of equal one-inch disks (Paper D's discs): its
@@ -86,10 +86,9 @@ def error_by_inputs(hybrid: predict.Prediction, dem, source: int, input_peak: fl
         x, y = int(x), int(y)
         if f < LOADED * input_peak or source in (x, y):
             continue
-        h = hybrid_peak(hybrid, x, y)
         try:
-            hybrid.peak(x, y)
-        except KeyError:
+            h = hybrid.peak(x, y)
+        except KeyError:                   # the hybrid predicts nothing there: an error of 100 %
             groups["closed in the DEM only"].append(1.0)
             continue
         feeder = x if arrival[x] <= arrival[y] else y
@@ -145,7 +144,7 @@ def reproduce(progress=None) -> dict[str, dict]:
         f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the report set's DEM on the "
         "isolated Paper D model", measure_value=beside, reason="; ".join(notes))
     p = G.REPORT
-    sets = packings(p)
+    sets = packings()
     drawn = {}
     for k, (name, (a, walls)) in enumerate(sets.items()):
         key = f"transfer.{name}_mean_error"
