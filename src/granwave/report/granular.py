@@ -135,23 +135,24 @@ def chain_drops(res: SimulationResult, chain: list[int]) -> dict[str, float]:
     return {"entry of disc 2": float(1 - pk[5] / pk[0]), "exit of disc 2": float(1 - pk[6] / pk[1])}
 
 
-def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters, fringe: bool = True) -> dict:
+def steady_speed(res: SimulationResult, chain: list[int]) -> float:
+    """The chain's fringe-front speed beyond the first four inches (Paper E), two disks short of its end."""
+    return fringe_speed(res, window=(4 * INCH, len(chain) * D - 2 * D))
+
+
+def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters) -> dict:
     """Speeds (first four inches and after), pulse duration, wavelength, 5D drop, transfer coefficient, supports."""
     pairs = waves.chain_contacts(chain)
     peaks = waves.peaks_of(res, pairs)
     mid = pairs[len(pairs) // 2]
     duration = waves.pulse_duration(res.contact_time, res.history(*mid))
-    length = len(chain) * D
-    out = {"peak arrival": waves.path_speed(res, chain, skip=1, stop=2),
-           "pulse_duration": duration, "drop_5D": chain_drops(res, chain)["exit of disc 2"],
-           "drops": chain_drops(res, chain), "support_ratio": support_ratio(res, p.peak),
-           "transfer_coefficient": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean()))}
-    if fringe:
-        out["speed"] = fringe_speed(res, window=(4 * INCH, length - 2 * D))
-        out["initial_speed"] = fringe_speed(res, window=(0.0, 4 * INCH))
-        out["speeds"] = speed_measures(res, out["speed"], chain)
-        out["wavelength"] = out["speed"] * duration
-    return out
+    drops = chain_drops(res, chain)
+    speed = steady_speed(res, chain)
+    return {"peak arrival": waves.path_speed(res, chain, skip=1, stop=2), "pulse_duration": duration,
+            "drop_5D": drops["exit of disc 2"], "drops": drops, "support_ratio": support_ratio(res, p.peak),
+            "transfer_coefficient": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean())),
+            "speed": speed, "initial_speed": fringe_speed(res, window=(0.0, 4 * INCH)),
+            "speeds": speed_measures(res, speed, chain), "wavelength": speed * duration}
 
 
 def calibrated(target_speed: float, target_drop: float, n: int = 16):
@@ -162,9 +163,8 @@ def calibrated(target_speed: float, target_drop: float, n: int = 16):
     enough to average over them.
     """
     def measure(kn, cn):
-        m = chain_measures(*chain_run(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn,
-                                              normal_damping=cn), n), REPORT)
-        return m["speed"], m["drop_5D"]
+        res, chain = chain_run(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn, normal_damping=cn), n)
+        return steady_speed(res, chain), chain_drops(res, chain)["exit of disc 2"]
 
     cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0),
                                 diff_step=0.02)
@@ -308,7 +308,7 @@ def acute_ratio(res: SimulationResult, chain: list[int]) -> float:
     return float(max(res.peak(disk, o)[0] for o in back) / res.peak(prev, disk)[0])
 
 
-def hcp_measures(res: SimulationResult, p: DemParameters) -> dict:
+def hcp_measures(res: SimulationResult) -> dict:
     a = res.assembly
     chains = [primary_chain(a, s) for s in (-1.0, 1.0)]
     depth = -a.positions[:, 1].min()
@@ -580,7 +580,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         tick()
 
     if want("hcp"):
-        h = hcp_measures(hcp_run(p), p)
+        h = hcp_measures(hcp_run(p))
         out["hcp.wave_speed_vertical"] = dict(computed=h["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
                                               speeds=h["speeds"])
         out["hcp.wave_speed_leading_front"] = dict(computed=h["speed_leading_front"],

@@ -62,7 +62,10 @@ GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "
 
 def _handlers():
     from granwave.report import continuum, granular, transfer
-    return [(("dbt.",), continuum.reproduce), (GRANULAR, granular.reproduce), (("transfer.",), transfer.reproduce)]
+    # each called with the progress callback, the report's figures and the granular families asked for
+    return [(("dbt.",), lambda progress, reference, families: continuum.reproduce()),
+            (GRANULAR, granular.reproduce),
+            (("transfer.",), lambda progress, reference, families: transfer.reproduce(progress))]
 
 
 PENDING = {
@@ -97,13 +100,8 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
     families = None
     if only:
         families = {v["id"].split(".")[0] for v in values if v["id"].startswith(GRANULAR)}
-    for pre, fn in handlers:
-        if pre == GRANULAR:
-            got = fn(progress=progress, reference=measured, families=families)
-        elif pre == ("transfer.",):
-            got = fn(progress=progress)
-        else:
-            got = fn()
+    for _, fn in handlers:
+        got = fn(progress=progress, reference=measured, families=families)
         extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
         computed.update(got)
     run.extras = extras     # what the figures need (calibration, branch grid), kept beside the rows
