@@ -178,3 +178,17 @@ def test_more_than_three_outputs_is_an_error():
                                              for q in np.radians([-75, -25, 25, 75])], [R] + [0.1 * R] * 4)
     with pytest.raises(ValueError, match="more than 3"):
         predict(small, 0, 1.0, constant(0.5))
+
+
+def test_straight_line_arrival_is_a_circular_front_and_breaks_equal_path_ties():
+    """In HCP a disk two hops to the side of the charge is as far along branch vectors as the disk below-side of
+    it; their contact then carries nothing (a tie).  Straight-line distance tells them apart."""
+    a = asm.hcp(6, 7)
+    src = int(a.tags["charge"][0])
+    path = predict(a, src, 1.0, label_free)
+    line = predict(a, src, 1.0, label_free, arrival="straight")
+    np.testing.assert_allclose(line.arrival, np.hypot(*(a.positions - a.positions[a.index_of([src])[0]]).T) / 1000.0,
+                               rtol=1e-12)
+    assert (path.peaks == 0).sum() > (line.peaks == 0).sum()
+    with pytest.raises(ValueError, match="arrival"):
+        predict(a, src, 1.0, label_free, arrival="euclid")

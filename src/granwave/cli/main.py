@@ -288,13 +288,10 @@ def transfer_table(out: Path = typer.Option(..., "--out", help="folder for point
                    scheduler: Optional[str] = typer.Option(None, help="address of a dask scheduler (default: "
                                                            "a local cluster of two workers)")):
     """Run Paper D's calibration series in the DEM; a rerun keeps the finished points."""
-    from dataclasses import replace
-
-    from granwave.report import granular as G
     from granwave.report import transfer as T
     from granwave.transfer import calibration
 
-    sets = {"report": G.REPORT, "frictional": replace(G.REPORT, tangential_loading=True)}
+    sets = T.SETS
     if parameters not in sets:
         _fail(f"--set {parameters!r}: use report or frictional")
     if not 0 < step <= 45:
@@ -322,14 +319,24 @@ def transfer_table(out: Path = typer.Option(..., "--out", help="folder for point
 def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (its assembly and first load)"),
                      table: Path = typer.Option(..., "--table", help="coefficient CSV (granwave transfer table)"),
                      out: Path = typer.Option(..., "--out", help="folder for peaks.csv"),
-                     speed: str = typer.Option("1000 m/s", help="constant wave speed for the arrival times")):
+                     speed: Optional[str] = typer.Option(None, help="constant wave speed for the arrival times "
+                                                         "(default 1000 m/s; with --superpose time, the DEM's)"),
+                     superpose: str = typer.Option("space", help="space (Paper D: peaks add) or time (pulses add; "
+                                                   "durations behind each branch angle from the DEM)"),
+                     parameters: str = typer.Option("report", "--set", help="parameter set of the DEM durations "
+                                                    "for --superpose time: report or frictional")):
     """Predict the peak load at every contact from the scenario's charge (Paper D, eqs. 3-4, Fig. 7)."""
     import numpy as np
 
     from granwave.io import scenario as scn
-    from granwave.transfer import predict, read_csv
+    from granwave.report import transfer as T
+    from granwave.transfer import calibration, predict, read_csv
     from granwave.units import to_si
 
+    if superpose not in ("space", "time"):
+        _fail(f"--superpose {superpose!r}: use space (Paper D) or time")
+    if parameters not in T.SETS:
+        _fail(f"--set {parameters!r}: use report or frictional")
     try:
         sc, base = scn.load(scenario)
         a = scn.build_assembly(sc, base)
@@ -338,8 +345,10 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
         ld = sc.load[0]
         source = scn.disk_ids(ld.disks, a, "load.0.disks")[0]
         coeff = read_csv(table)
-        pred = predict.predict(a, source, ld.peak, coeff.coefficient, speed=to_si(speed, "m/s", "--speed"),
-                               source_direction=ld.direction)
+        c = to_si(speed, "m/s", "--speed") if speed else None
+        curve = calibration.pulse_curve(T.virtual_test(T.SETS[parameters])) if superpose == "time" else None
+        pred = predict.predict(a, source, ld.peak, coeff.coefficient, speed=c or (curve and curve.speed),
+                               source_direction=ld.direction, superpose=superpose, duration=curve)
     except ValueError as exc:
         _fail(str(exc))
     _out_folder(out)

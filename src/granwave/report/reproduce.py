@@ -192,22 +192,31 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
             "agrees" if r.agrees else ("**disagrees**" if r.agrees is False else "—"))
         unit = "" if r.unit in UNITLESS else f" {r.unit}"
         lines.append(f"| `{r.id}` | {r.what} | {_fmt(r.measured)}{unit} | {_fmt(r.computed)} | {diff} | {r.status} |")
-    varied = [r for r in rows if r.variants]
-    if varied:
-        sets = list(varied[0].variants)
-        choices = list(varied[0].sensitivity)
-        lines += ["", "## Sensitivity: each modelling choice the text leaves open", "",
-                  "Every value beside the report's, with its difference (✗: the claim fails). `report` and "
-                  "`calibrated` are the two parameter sets; the other columns flip one choice of the report set "
-                  "(— : that choice does not touch this experiment). For speeds, the force-history measures "
-                  "stand beside the fringe front.", "",
-                  "| id | measured | " + " | ".join(sets + choices) + " | half-peak front | peak arrival |",
-                  "|---" * (4 + len(sets) + len(choices)) + "|"]
+    groups: dict[tuple, list[Row]] = {}
+    for r in rows:
+        if r.variants:
+            groups.setdefault((tuple(r.variants), tuple(r.sensitivity)), []).append(r)
+    for (sets, choices), varied in groups.items():
+        speeds = any("speeds" in r.extra for r in varied)
+        head = ["half-peak front", "peak arrival"] if speeds else []
+        if choices:
+            lines += ["", "## Sensitivity: each modelling choice the text leaves open", "",
+                      "Every value beside the report's, with its difference (✗: the claim fails). `report` and "
+                      "`calibrated` are the two parameter sets; the other columns flip one choice of the report "
+                      "set (— : that choice does not touch this experiment). For speeds, the force-history "
+                      "measures stand beside the fringe front.", ""]
+        else:
+            lines += ["", f"## Variants of {', '.join(sorted({r.id.split('.')[0] for r in varied}))}", "",
+                      "Each figure beside its variants, with its difference from the report's value; how each "
+                      "variant differs is told under its figure below.", ""]
+        lines += ["| id | measured | " + " | ".join(list(sets) + list(choices) + head) + " |",
+                  "|---" * (2 + len(sets) + len(choices) + len(head)) + "|"]
         for r in varied:
             cells = [_verdict(r, r.variants.get(s)) for s in sets]
             cells += [_verdict(r, r.sensitivity.get(c)) for c in choices]
-            sp = r.extra.get("speeds", {})
-            cells += [_verdict(r, sp.get("half-peak front")), _verdict(r, sp.get("peak arrival"))]
+            if speeds:
+                sp = r.extra.get("speeds", {})
+                cells += [_verdict(r, sp.get("half-peak front")), _verdict(r, sp.get("peak arrival"))]
             lines.append(f"| `{r.id}` | {_fmt(r.measured)} | " + " | ".join(cells) + " |")
     lines += ["", "## How each figure was decided", ""]
     for r in rows:

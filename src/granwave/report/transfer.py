@@ -13,13 +13,17 @@ from types import SimpleNamespace
 import numpy as np
 
 from granwave import assembly as asm
+from granwave.analysis import waves
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.report import granular as G
+from granwave.report.reproduce import measured_values
 from granwave.transfer import calibration, predict, tables
 
 EXAMPLE_AT = 65.0       # the worked example (Paper D, "NUMERICAL METHOD") interpolates C1 to theta1 = 65
 LOADED = 0.05           # contacts below 5 % of the input peak are left out of the mean errors
+FRICTIONAL = G.SENSITIVITY["tangential on"]   # granwave's frictional set: the report's, tangential loading on
+SETS = {"report": G.REPORT, "frictional": FRICTIONAL}
 
 
 def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
@@ -67,10 +71,30 @@ def mean_error(hybrid: predict.Prediction, dem, source: int, input_peak: float) 
     return float(np.mean(errs))
 
 
-def error_by_inputs(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> dict[str, float]:
-    """Where the hybrid departs from the DEM: the mean error of the contacts leaving a disk with one input
-    (a transfer coefficient alone) and with several (superposition, Fig. 7), and of contacts the DEM alone
-    closes (arrival order and geometry the hybrid cannot see)."""
+def dem_arrival(dem, input_peak: float) -> dict[int, float]:
+    """Each disk's arrival in the DEM: the first time one of its contacts reaches 5 % of the input peak."""
+    out: dict[int, float] = {}
+    level = LOADED * input_peak
+    for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
+        if f < level:
+            continue
+        t = waves.arrival_time(dem.contact_time, dem.history(int(x), int(y)), level / f)
+        for d in (int(x), int(y)):
+            out[d] = min(out.get(d, np.inf), t)
+    return out
+
+
+def error_by_cause(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> dict[str, float]:
+    """Where the hybrid departs from the DEM, contact by contact, each in one group:
+
+    * ``closed in the DEM only`` -- the hybrid has no such contact (a gap the wave closes);
+    * ``arrival order differs`` -- the DEM loads the contact's two disks in the other order (or the hybrid
+      reaches them together), so the hybrid feeds it from the wrong side: the constant-speed assumption;
+    * ``one input`` -- the feeding disk has one input: a transfer coefficient alone;
+    * ``several inputs`` -- superposition of peaks (Paper D, Fig. 7).
+
+    Each group's mean |hybrid - DEM| / DEM and its number of contacts.
+    """
     arrival = dict(zip(map(int, hybrid.disk_ids), hybrid.arrival))
     tol = 1e-9 * max(t for t in arrival.values() if np.isfinite(t))
     inputs = {d: 0 for d in arrival}
@@ -80,8 +104,10 @@ def error_by_inputs(hybrid: predict.Prediction, dem, source: int, input_peak: fl
             inputs[y] += 1
         elif arrival[y] < arrival[x] - tol:
             inputs[x] += 1
+    seen = dem_arrival(dem, input_peak)
     scale = input_scale(hybrid, dem, source)
-    groups: dict[str, list] = {"one input": [], "several inputs": [], "closed in the DEM only": []}
+    groups: dict[str, list] = {"closed in the DEM only": [], "arrival order differs": [], "one input": [],
+                               "several inputs": []}
     for (x, y), f in zip(dem.peak_pairs, dem.peak_normal):
         x, y = int(x), int(y)
         if f < LOADED * input_peak or source in (x, y):
@@ -91,13 +117,35 @@ def error_by_inputs(hybrid: predict.Prediction, dem, source: int, input_peak: fl
         except KeyError:                   # the hybrid predicts nothing there: an error of 100 %
             groups["closed in the DEM only"].append(1.0)
             continue
-        feeder = x if arrival[x] <= arrival[y] else y
-        groups["one input" if inputs[feeder] <= 1 else "several inputs"].append(abs(scale * h - f) / f)
+        err = abs(scale * h - f) / f
+        if abs(arrival[x] - arrival[y]) <= tol or (arrival[x] < arrival[y]) != (seen[x] < seen[y]):
+            groups["arrival order differs"].append(err)
+            continue
+        feeder = x if arrival[x] < arrival[y] else y
+        groups["one input" if inputs[feeder] <= 1 else "several inputs"].append(err)
     return {k: (float(np.mean(v)) if v else None) for k, v in groups.items()} | \
         {f"contacts, {k}": len(v) for k, v in groups.items()}
 
 
-def needed_angles(a, source: int) -> list[tuple[float, float, float]]:
+def bias(hybrid: predict.Prediction, dem, source: int, input_peak: float) -> float:
+    """Mean (hybrid - DEM) / DEM over the contacts of :func:`mean_error`: > 0 where the hybrid overpredicts."""
+    scale = input_scale(hybrid, dem, source)
+    return float(np.mean([(scale * hybrid_peak(hybrid, int(x), int(y)) - f) / f
+                          for (x, y), f in zip(dem.peak_pairs, dem.peak_normal)
+                          if f >= LOADED * input_peak and source not in (int(x), int(y))]))
+
+
+def stated_pulse_curve(speed: float) -> calibration.PulseCurve:
+    """Paper F's durations: Paper E's 110 us at a chain contact (theta = 0 to 15), twice that at 75 degrees
+    (Paper F: "the wavelength almost doubles as the contact angle increases from 15 to 75 degrees"), linear
+    between; the text gives no more of Fig. 12."""
+    m = measured_values()
+    d0 = m["chain.pulse_duration"]
+    return calibration.PulseCurve(np.array([0.0, 15.0, 75.0]),
+                                  np.array([d0, d0, d0 * m["branch.duration_ratio_15_to_75"]]), speed)
+
+
+def needed_angles(a, source: int, arrival: str = "path") -> list[tuple[float, float, float]]:
     """The distinct (theta1, theta2, theta3) of every disk and input contact the wave meets, to 1 degree."""
     seen = set()
 
@@ -105,15 +153,15 @@ def needed_angles(a, source: int) -> list[tuple[float, float, float]]:
         t = np.broadcast_arrays(np.asarray(j), np.asarray(t1, float), np.asarray(t2, float), np.asarray(t3, float))
         seen.update(zip(*(np.round(x.ravel(), 0) for x in t[1:])))
         return np.zeros(t[0].shape)
-    predict.predict(a, source, 1.0, probe)
+    predict.predict(a, source, 1.0, probe, arrival=arrival)
     return sorted(seen)
 
 
-def on_demand_table(p: G.DemParameters, a, source: int) -> tables.CoefficientTable:
+def on_demand_table(p: G.DemParameters, a, source: int, arrival: str = "path") -> tables.CoefficientTable:
     """A virtual calibration of exactly the angle triples this packing needs, each run as its own Paper D model."""
     test = virtual_test(p)
     rows = []
-    for t in needed_angles(a, source):
+    for t in needed_angles(a, source, arrival):
         for j, c in calibration.measure(test, *t).items():
             rows.append((j, *t, c))
     return tables.CoefficientTable(rows, source="granwave DEM, Paper D models at this packing's angles",
@@ -130,28 +178,40 @@ def _share(x) -> str:
 
 
 def reproduce(progress=None) -> dict[str, dict]:
-    """The `transfer.` figures: the worked example, and the hybrid against the full DEM (report set)."""
+    """The `transfer.` figures: the worked example, and the hybrid against the full DEM.
+
+    Each packing's mean error is the report set's, with Paper D's superposition
+    of peaks; its variants are the same hybrid with the stated coefficients, with
+    superposition in time (durations from the DEM's own two-contact models, or
+    Paper F's), arrival by straight-line distance instead of path length, and the
+    frictional set's hybrid against the frictional DEM.
+    """
     out: dict[str, dict] = {}
     points = [c for c in tables.STATED if "interpolation point" in c.source]
     v = tables.lagrange(EXAMPLE_AT, [c.theta1 for c in points], [c.value for c in points])
     notes = tables.consistency_check(tables.stated_table())
-    test = virtual_test(G.REPORT)
-    beside = {f"C{c.j}({c.theta1:g}, {c.theta2:g}, {c.theta3:g})": {
-        "stated": c.value, "DEM": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]}
-        for c in tables.STATED}
+    tests = {name: virtual_test(q) for name, q in SETS.items()}
+    beside = {f"C{c.j}({c.theta1:g}, {c.theta2:g}, {c.theta3:g})": {"stated": c.value} | {
+        f"DEM, {name} set": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]
+        for name, test in tests.items()} for c in tables.STATED}
     out["transfer.lagrange_example"] = dict(
         computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at "
-        f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the report set's DEM on the "
-        "isolated Paper D model", measure_value=beside, reason="; ".join(notes))
-    p = G.REPORT
+        f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the DEM's on the isolated "
+        "Paper D model, report and frictional sets", measure_value=beside, reason="; ".join(notes))
+    curve = calibration.pulse_curve(tests["report"])
+    timing = {"time superposition, DEM durations": curve, "time superposition, Paper F durations":
+              stated_pulse_curve(curve.speed)}
     sets = packings()
     drawn = {}
     for k, (name, (a, walls)) in enumerate(sets.items()):
-        key = f"transfer.{name}_mean_error"
         src = a.tags["charge"][0]
-        dem = G.run(a, p, walls=walls)
-        table = on_demand_table(p, a, src)
-        hybrid = predict.predict(a, src, p.peak, rounded(table))
+        runs = {}
+        for set_name, q in SETS.items():
+            dem = G.run(a, q, walls=walls)
+            table = rounded(on_demand_table(q, a, src))
+            runs[set_name] = (dem, predict.predict(a, src, q.peak, table), table)
+        dem, hybrid, table = runs["report"]
+        p = G.REPORT
         err = mean_error(hybrid, dem, src, p.peak)
         drawn[name] = (dem, SimpleNamespace(assembly=a, peak_pairs=hybrid.pairs,
                                             peak_normal=input_scale(hybrid, dem, src) * hybrid.peaks))
@@ -161,20 +221,37 @@ def reproduce(progress=None) -> dict[str, dict]:
             variants["stated coefficients"] = mean_error(stated, dem, src, p.peak)
         except ValueError:
             variants["stated coefficients"] = None     # the text states too few coefficients for this packing
-        split = error_by_inputs(hybrid, dem, src, p.peak)
-        out[key] = dict(computed=err, variants=variants, measure_value=split,
-                        measure="mean |hybrid - DEM| / DEM over the contacts the DEM loads above "
-                                f"{LOADED:.0%} of the input, the hybrid started from the DEM's loads on the charge "
-                                "disk's contacts (Paper D's P_1); its coefficients come from the DEM itself, each "
-                                "angle triple run as an isolated Paper D model",
-                        reason="against granwave's full DEM on the same packing and parameter set, not against "
-                               "the experiment, whose per-contact loads the text does not hold. Out of disks with "
-                               "one input the hybrid errs by " + _share(split["one input"]) + ", out of disks "
-                               "with several (superposition of peaks) by " + _share(split["several inputs"]))
+        for label, c in timing.items():
+            timed = predict.predict(a, src, p.peak, table, speed=c.speed, superpose="time", duration=c)
+            variants[label] = mean_error(timed, dem, src, p.peak)
+        straight = rounded(on_demand_table(p, a, src, arrival="straight"))
+        variants["straight-line arrival"] = mean_error(
+            predict.predict(a, src, p.peak, straight, arrival="straight"), dem, src, p.peak)
+        f_dem, f_hybrid, _ = runs["frictional"]
+        variants["frictional set"] = mean_error(f_hybrid, f_dem, src, p.peak)
+        split = error_by_cause(hybrid, dem, src, p.peak)
+        f_split = error_by_cause(f_hybrid, f_dem, src, p.peak)
+        out[f"transfer.{name}_mean_error"] = dict(
+            computed=err, variants=variants,
+            measure_value=split | {"bias (hybrid - DEM) / DEM": bias(hybrid, dem, src, p.peak),
+                                   "frictional set": f_split},
+            measure="mean |hybrid - DEM| / DEM over the contacts the DEM loads above "
+                    f"{LOADED:.0%} of the input, the hybrid started from the DEM's loads on the charge "
+                    "disk's contacts (Paper D's P_1); its coefficients come from the DEM itself, each "
+                    "angle triple run as an isolated Paper D model",
+            reason="against granwave's full DEM on the same packing and parameter set, not against the "
+                   "experiment, whose per-contact loads the text does not hold. By cause: " + _causes(split) +
+                   f"; superposition in time gives {variants['time superposition, DEM durations']:.0%}, "
+                   f"tangential loading on (frictional set) {variants['frictional set']:.0%}")
         if progress:
             progress(k + 1, len(sets))
     out["_transfer_figures"] = drawn
     return out
+
+
+def _causes(split: dict) -> str:
+    return ", ".join(f"{k} {_share(split[k])} ({split['contacts, ' + k]} contacts)"
+                     for k in ("one input", "several inputs", "arrival order differs", "closed in the DEM only"))
 
 
 def figures(extras: dict, folder) -> list:

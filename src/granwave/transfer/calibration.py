@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwave.analysis import waves
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation
 from granwave.transfer import geometry
 from granwave.transfer.tables import CoefficientTable, write_csv
@@ -60,17 +61,56 @@ def model(theta1: float, theta2: float, theta3: float, n_in: int = 4, n_out: int
         return build(-1)
 
 
-def measure(test: VirtualTest, theta1: float, theta2: float, theta3: float) -> dict[int, float]:
-    """C_j = peak at output contact j / peak at the input contact (Paper D, eq. 2) of one DEM run."""
-    a = model(theta1, theta2, theta3, test.n_in, test.n_out)
+def _run(test: VirtualTest, a):
+    """One model run: the charge's pulse down the input chain, every contact recorded."""
     loading = Loading(pulses=[Pulse(list(a.tags["charge"]), test.peak, test.pulse_duration,
                                     shape=test.pulse_shape)])
     sim = Simulation(a, test.law, loading, dt=test.dt)
     sim.record_contacts(stride=1)
     sim.run(duration=(test.n_in + test.n_out + 2) * D / 700.0 + 3 * test.pulse_duration)
-    res = sim.result()
+    return sim.result()
+
+
+def measure(test: VirtualTest, theta1: float, theta2: float, theta3: float) -> dict[int, float]:
+    """C_j = peak at output contact j / peak at the input contact (Paper D, eq. 2) of one DEM run."""
+    a = model(theta1, theta2, theta3, test.n_in, test.n_out)
+    res = _run(test, a)
     p_in = res.peak(*a.tags["input"])[0]
     return {j: res.peak(*a.tags[f"output{j}"])[0] / p_in for j in (1, 2, 3) if f"output{j}" in a.tags}
+
+
+@dataclass(frozen=True)
+class PulseCurve:
+    """How long the contact load lasts behind a branch angle (Paper F, Fig. 12), and the chain's speed.
+
+    Measured on two-contact models: ``duration[k]`` (s) is the time the first
+    output contact behind angle ``theta[k]`` (degrees) stays above 5 % of its
+    peak; ``speed`` (m/s) the peak's speed down the straight (theta = 0) model.
+    These are what ``predict(superpose="time")`` needs.
+    """
+
+    theta: np.ndarray
+    duration: np.ndarray
+    speed: float
+
+    def __call__(self, theta) -> np.ndarray:
+        """The duration behind each branch angle, interpolated linearly (held beyond the last measured angle)."""
+        return np.interp(np.asarray(theta, float), self.theta, self.duration)
+
+
+def pulse_curve(test: VirtualTest, thetas=(0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 85.0)) -> PulseCurve:
+    """Run a two-contact model at each branch angle and measure the output pulse's duration (Paper F, Fig. 12)."""
+    durations, speed = [], None
+    for theta in thetas:
+        a = geometry.two_contact_model(theta, n_in=test.n_in, n_out=test.n_out)
+        res = _run(test, a)
+        durations.append(waves.pulse_duration(res.contact_time, res.history(*a.tags["output2"])))
+        if theta == 0:
+            chain = list(a.tags["input_disks"]) + list(a.tags["output2_disks"])[1:]
+            speed = waves.path_speed(res, chain)
+    if speed is None:
+        raise ValueError("pulse_curve: thetas must include 0 (the straight chain gives the speed)")
+    return PulseCurve(np.asarray(thetas, float), np.asarray(durations), float(speed))
 
 
 def series(which: str, step: float = 5.0) -> list[tuple[float, float, float]]:

@@ -78,7 +78,8 @@ class Prediction:
 
 def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Callable, speed: float | None = None,
             superpose: str = "space", source_direction=(0.0, -1.0), duration: Callable | None = None,
-            tangential: Callable | None = None, touch_tol: float = 1e-6, tie_tol: float = 1e-6) -> Prediction:
+            tangential: Callable | None = None, touch_tol: float = 1e-6, tie_tol: float = 1e-6,
+            arrival: str = "path") -> Prediction:
     """Peak load at every contact from the charge's ``input_peak`` on disk ``source`` (Paper D, eqs. 3-4, Fig. 7).
 
     ``coefficient(j, theta1, theta2, theta3)`` returns C_j (eq. 2), vectorised
@@ -89,8 +90,12 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
     scheme) or ``"time"`` (pulses of ``duration(theta)`` seconds, see the module
     docstring).  ``touch_tol`` is fabric's gap tolerance for contacts;
     ``tie_tol`` the fraction of the mean branch length within which two disks
-    count as reached together.
+    count as reached together.  ``arrival`` is ``"path"`` (shortest path along
+    branch vectors, the default) or ``"straight"`` (straight-line distance from
+    the charge disk: a circular front, which breaks the ties of equal paths).
     """
+    if arrival not in ("path", "straight"):
+        raise ValueError(f"predict: arrival = {arrival!r}; give 'path' (along branch vectors) or 'straight'")
     if superpose not in ("space", "time"):
         raise ValueError(f"predict: superpose = {superpose!r}; give 'space' (Paper D) or 'time'")
     if superpose == "time" and duration is None:
@@ -114,6 +119,8 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
     length = np.hypot(*(pos[pairs[:, 1]] - pos[pairs[:, 0]]).T)
     graph = csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     dist = dijkstra(graph, directed=False, indices=src)
+    if arrival == "straight":           # the same reach (a disk no path gets to stays unreached)
+        dist = np.where(np.isfinite(dist), np.hypot(*(pos - pos[src]).T), np.inf)
     tol = tie_tol * (length.mean() if m else 1.0)
     rank = np.empty(n, np.int64)
     rank[np.argsort(dist, kind="stable")] = np.arange(n)
