@@ -1,0 +1,15 @@
+"""Porous plates (Paper G): Homalite 100 plates with arrays of holes, dry or water-filled, under an explosive pulse.
+
+* ``geometry``: hole arrays A (square) and B (hexagonal), porosity, the plate, the report's Tables 1-4 and
+  their data check;
+* ``mesh``: gmsh meshes of the half plate with truly circular holes;
+* ``solver``: scikit-fem assembly, lumped-mass central-difference time stepping, the charge;
+* ``measure``: isochromatic frames, fringe-front speeds, hole fringe orders and the attenuation k.
+
+See docs/porous.md.
+"""
+
+from granwave.porous.geometry import HoleArray, Plate, data_check, homalite_plate, porosity
+from granwave.porous.solver import Charge, assemble, run
+
+__all__ = ["HoleArray", "Plate", "data_check", "homalite_plate", "porosity", "Charge", "assemble", "run"]

@@ -1,0 +1,324 @@
+"""The report's porous plates (Paper G): speeds and attenuation read off simulated isochromatics.
+
+Each plate of Tables 1-4 that a reference figure needs is run once on the
+report's 254 x 305 x 6.4 mm plate (half model, 2 mm elements grading to half
+the ligament at the holes, the 20 camera frames of Paper G), then measured as
+the report did: the half-order fringe front's speed along theta = 0, 15 and 30
+degrees over the porous zone, normalised by the unflawed plate's speed read the
+same way, and k of Table 4 from the peak fringe order around each hole below
+the charge.  23 plates; two worker processes (the runs are independent).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from granwave.analysis.waves import arrival_time, wave_speed
+from granwave.porous import geometry as G
+from granwave.porous import measure as Me
+from granwave.porous import mesh as M
+from granwave.porous import solver as S
+
+MESH_SIZE = 2e-3          # ~10 elements per P wavelength of the 10 us pulse; docs/porous.md compares 1.5 and 1 mm
+ANGLES = (0.0, 15.0, 30.0)
+FIGURE_FRAMES = (7, 10, 15)      # Fig. 5's frames
+WORKERS = 2
+# the B hole (mm) as porous as A's 6.3 mm holes at 12.7 mm pitch, by each array's own formula
+B_SAME_POROSITY = round(G.diameter_for("B", 12.7e-3, G.porosity("A", 12.7e-3, 6.3e-3)) * 1e3, 2)
+
+
+@dataclass(frozen=True)
+class Spec:
+    geometry: str | None          # None: the unflawed plate
+    pitch_mm: float = 0.0
+    diameter_mm: float = 0.0
+    saturated: bool = False
+
+    @property
+    def name(self) -> str:
+        if self.geometry is None:
+            return "unflawed"
+        return f"{self.geometry}_{self.pitch_mm:g}_{self.diameter_mm:g}{'_wet' if self.saturated else ''}"
+
+    def plate(self) -> G.Plate:
+        if self.geometry is None:
+            return G.Plate()
+        return G.Plate(holes=G.HoleArray(self.geometry, self.pitch_mm * 1e-3, self.diameter_mm * 1e-3),
+                       saturated=self.saturated)
+
+
+def table4_spec(g, pitch, sat, eta) -> Spec:
+    """The plate of a Table 4 row: the Tables 1-3 row of that porosity, or the diameter that gives it."""
+    row = G.table_row(g, pitch, eta, sat)
+    if row is not None and abs(row[3] - eta) <= G.ROUNDING:
+        d = row[2]
+    else:
+        d = round(G.diameter_for("A", pitch * 1e-3, eta / 100) * 1e3, 2)   # Table 4 quotes the A formula
+    return Spec(g, pitch, d, sat)
+
+
+def specs() -> list[Spec]:
+    """The plates the reference figures need (Tables 1-4; Table 1 row 4 left out, see the data check)."""
+    a127 = [Spec("A", 12.7, d) for d in (3.2, 6.3, 9.5, 11.1, 11.9)]          # Table 1, the five 12.7 mm models
+    pitch = [Spec("A", 6.4, 4.8), Spec("A", 25.4, 19.8)]                       # ~44-48 % at the other pitches
+    geom_b = [Spec("B", 12.7, 6.3), Spec("B", 12.7, 9.5), Spec("B", 12.7, B_SAME_POROSITY)]
+    wet = [Spec("A", 12.7, d, True) for d in (6.3, 9.5, 11.9)]
+    t4 = [table4_spec(g, p, sat, eta) for g, p, sat, eta, _ in G.TABLE4]
+    out = [Spec(None)]
+    for s in a127 + pitch + geom_b + wet + t4:
+        if s not in out:
+            out.append(s)
+    return out
+
+
+def simulate(spec: Spec, keep_frames: bool = False, size: float = MESH_SIZE) -> dict:
+    """One plate: its speeds at ANGLES, its hole attenuation, and (``keep_frames``) its 20 frames."""
+    plate = spec.plate()
+    pm = M.build(plate, size)
+    model = S.assemble(pm, plate)
+    times = Me.camera_times()
+    r = S.run(model, S.Charge(), times[-1] + 1e-7, frame_times=times)
+    frames = Me.frame_images(r)
+    out = dict(spec=spec, porosity=plate.porosity, nodes=pm.mesh.p.shape[1], dt=r.dt,
+               speeds={th: Me.front_speed(r, frames, th) for th in ANGLES})
+    if plate.holes is not None:
+        a = Me.hole_attenuation(r)
+        out["attenuation"] = dict(y=a.y, n_max=a.n_max, k=a.k)
+    else:
+        y = -G.Plate(holes=G.HoleArray("A", 12.7e-3, 6.3e-3)).hole_centres()[:, 1]
+        y = np.unique(y)
+        n = Me.peak_along(r, y)
+        out["attenuation"] = dict(y=y, n_max=n, k=Me.fit_attenuation(y, n)[0])
+    if keep_frames:
+        for f in frames:
+            f.fringe_order = f.fringe_order.astype(np.float32)
+        out["frames"] = frames
+    return out
+
+
+def shear_speed(size: float = MESH_SIZE) -> float:
+    """S speed of the unflawed plate: peak arrival of u_x below a tangential edge load (no P wave goes straight
+    down from it), the half plate held antisymmetric (u_y = 0 on x = 0)."""
+    plate = G.Plate()
+    pm = M.build(plate, size)
+    free = S.assemble(pm, plate, symmetric=False)
+    model = S.assemble(pm, plate, symmetric=False, fixed=free.ydofs[np.abs(pm.mesh.p[0]) < 1e-9])
+    depths = np.arange(40e-3, 201e-3, 20e-3)
+    nodes = [int(np.argmin(pm.mesh.p[0] ** 2 + (pm.mesh.p[1] + d) ** 2)) for d in depths]
+    r = S.run(model, S.Charge(direction="tangential"), 180e-6, probes=model.xdofs[nodes])
+    arr = [arrival_time(r.probe_time, np.abs(r.probe_u[:, i])) for i in range(len(nodes))]
+    return wave_speed(-pm.mesh.p[1, nodes], np.array(arr)).speed
+
+
+FIGURE_PLATES = (Spec("A", 12.7, 9.5), Spec("A", 6.4, 4.8), Spec("A", 25.4, 19.8), Spec("B", 12.7, 9.5),
+                 Spec("A", 12.7, 9.5, True))
+
+
+def _job(spec: Spec) -> dict:
+    return simulate(spec, keep_frames=spec in FIGURE_PLATES)
+
+
+def run_all(progress=None, workers: int = WORKERS) -> tuple[dict[str, dict], float]:
+    """Every plate of :func:`specs` and the shear-speed run, the slowest (finest hole meshes) first."""
+    todo = sorted(specs(), key=lambda s: M.hole_element_size(s.plate(), MESH_SIZE))
+    done = {}
+    # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        shear = pool.submit(shear_speed)
+        for k, res in enumerate(pool.map(_job, todo)):
+            done[res["spec"].name] = res
+            if progress:
+                progress(k + 1, len(todo) + 1)
+        cs = shear.result()
+    if progress:
+        progress(len(todo) + 1, len(todo) + 1)
+    return done, cs
+
+
+def _ratio(runs, spec: Spec, theta: float = 0.0) -> float:
+    return float(runs[spec.name]["speeds"][theta] / runs["unflawed"]["speeds"][theta])
+
+
+def _k_mm(runs, spec: Spec) -> float:
+    return float(runs[spec.name]["attenuation"]["k"] * 1e-3)
+
+
+def reproduce(progress=None) -> dict[str, dict]:
+    """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates."""
+    runs, cs = run_all(progress)
+    unf = runs["unflawed"]
+    out: dict[str, dict] = {}
+    fringe = ("half-order fringe front along theta = 0 over the zone's stretch (Paper G, Fig. 3), "
+              "least-squares line of its position in the 20 camera frames")
+    out["homalite.plate_p_wave_speed"] = dict(
+        computed=float(unf["speeds"][0.0]), status="calibration_target",
+        measure="speed of the " + fringe + " in the unflawed 254 x 305 mm plate",
+        measure_value={f"theta {th:g}": float(v) for th, v in unf["speeds"].items()},
+        reason="the plate's E and nu are derived from 2140 and 1220 m/s (with Dally & Riley's density), so "
+               "agreement checks the solver and the fringe reading, not a prediction")
+    out["homalite.plate_s_wave_speed"] = dict(
+        computed=float(cs), status="calibration_target",
+        measure="peak arrival of u_x below a tangential edge pulse, least-squares line over 40-200 mm depth",
+        reason="as for the P speed: the moduli were derived from these speeds")
+    a127 = {d: _ratio(runs, Spec("A", 12.7, d)) for d in (3.2, 6.3, 9.5, 11.1, 11.9)}
+    curve = {f"{100 * G.porosity('A', 12.7e-3, d * 1e-3):.0f} % ({d} mm)": v for d, v in a127.items()}
+    out["porous.geomA_speed_drop_0_to_20"] = dict(
+        computed=1.0 - a127[6.3], measure="1 - v(20 %)/v(0): " + fringe + ", 12.7 mm pitch, 6.3 mm holes, "
+        "normalised by the unflawed plate read the same way", measure_value=curve,
+        reason="a linear-elastic plate with holes; the leading front runs down the solid ligaments between the "
+               "hole columns, so the drop is smaller than measured")
+    out["porous.geomA_speed_at_70"] = dict(
+        computed=a127[11.9], measure="v/v0 at 12.7 mm pitch, 11.9 mm holes (69 %), same reading",
+        measure_value=curve, reason="no material damping, no cracking at the ligaments; see the curve")
+    ang = {d: 1.0 - _ratio(runs, Spec("A", 12.7, d), 30.0) / _ratio(runs, Spec("A", 12.7, d), 0.0)
+           for d in (9.5, 11.1, 11.9)}
+    out["porous.geomA_angle30_drop_9_6mm"] = dict(
+        computed=ang[9.5], measure="1 - v(30 deg)/v(0 deg), each normalised by the unflawed plate's speed along "
+        "its own ray, 12.7 mm pitch, 9.5 mm holes (the text's 9.6 mm; Table 1)",
+        variants={"11.1 mm (text 10.9, report 10 %)": ang[11.1], "11.9 mm (text 11.7, report 16 %)": ang[11.9]},
+        reason="the drop grows with the hole size, as in Fig. 8")
+    pitch = {p: _ratio(runs, Spec("A", p, d)) for p, d in ((6.4, 4.8), (12.7, 9.5), (25.4, 19.8))}
+    out["porous.speed_rises_with_pitch"] = dict(
+        computed=bool(pitch[6.4] < pitch[12.7] < pitch[25.4]),
+        measure="v/v0 at theta = 0 at 44-48 % porosity for 6.4, 12.7 and 25.4 mm pitch (Table 1 rows 2, 7, 12)",
+        measure_value={f"{p} mm": v for p, v in pitch.items()},
+        note_if_false="the simulated speeds do not rise monotonically with the pitch at this porosity")
+    d_same = B_SAME_POROSITY
+    geo = {"A 6.3 mm (19 %)": a127[6.3], "B 6.3 mm (22 %)": _ratio(runs, Spec("B", 12.7, 6.3)),
+           f"B {d_same} mm (19 %)": _ratio(runs, Spec("B", 12.7, d_same)),
+           "A 9.5 mm (44 %)": a127[9.5], "B 9.5 mm (51 %)": _ratio(runs, Spec("B", 12.7, 9.5))}
+    out["porous.geomB_slower_than_A"] = dict(
+        computed=bool(geo[f"B {d_same} mm (19 %)"] < geo["A 6.3 mm (19 %)"]),
+        measure=f"v/v0 at theta = 0, 12.7 mm pitch: A with 6.3 mm holes against B with {d_same} mm holes, the "
+                "same porosity by each array's own formula", measure_value=geo,
+        variants={"same drill (6.3 mm)": bool(geo["B 6.3 mm (22 %)"] < geo["A 6.3 mm (19 %)"]),
+                  "same drill (9.5 mm)": bool(geo["B 9.5 mm (51 %)"] < geo["A 9.5 mm (44 %)"])},
+        note_if_false="geometry B is not slower than A here")
+    bang = {d: {f"{th:g} deg": _ratio(runs, Spec("B", 12.7, d), th) for th in ANGLES} for d in (6.3, 9.5)}
+    out["porous.geomB_speed_rises_with_angle"] = dict(
+        computed=bool(all(v["30 deg"] > v["0 deg"] for v in bang.values())),
+        measure="v/v0 along theta = 0, 15, 30 deg in geometry B, 12.7 mm pitch, 6.3 and 9.5 mm holes",
+        measure_value=bang, note_if_false="the simulated B speeds do not rise from 0 to 30 deg")
+    wet = {d: (_ratio(runs, Spec("A", 12.7, d, True)), a127[d]) for d in (6.3, 9.5, 11.9)}
+    drop = {d: dry - w for d, (w, dry) in wet.items()}
+    out["porous.saturated_slower_above_20"] = dict(
+        computed=bool(abs(drop[6.3]) < 0.01 and drop[9.5] > 0.01 and drop[11.9] > 0.01),
+        measure="v/v0 wet against dry at theta = 0, 12.7 mm pitch, 20, 44 and 69 % (6.3, 9.5, 11.9 mm holes); "
+                "the claim holds if they differ by < 1 % at 20 % and wet is > 1 % slower above",
+        measure_value={f"{d} mm": {"wet": w, "dry": dry} for d, (w, dry) in wet.items()},
+        note_if_false="in the simulation the water makes the plate faster, not slower: its pressure stiffens "
+                      "the holes against the passing compression, while the leading front runs in the solid and "
+                      "never feels the composite density the report invokes; the plexiglass sandwich is left out")
+    t4 = {}
+    for g, p, sat, eta, k in G.TABLE4:
+        s = table4_spec(g, p, sat, eta)
+        t4[f"{g} {p} {'wet' if sat else 'dry'} {eta} %"] = {"report": k, "granwave": _k_mm(runs, s),
+                                                            "holes mm": s.diameter_mm}
+
+    def kk(g, p, w, eta):
+        return t4[f"{g} {p} {w} {eta} %"]
+
+    checks = {}
+    for label, pairs in {
+            "A < B": [(("A", 25.4, "dry", 11), ("B", 25.4, "dry", 11)), (("A", 25.4, "dry", 20), ("B", 25.4, "dry", 20)),
+                      (("A", 12.7, "dry", 20), ("B", 12.7, "dry", 20))],
+            "dry < wet": [(("A", p, "dry", e), ("A", p, "wet", e)) for p in (25.4, 12.7) for e in (11, 20)],
+            "falls with pitch": [(("A", 25.4, w, e), ("A", 12.7, w, e)) for w in ("dry", "wet") for e in (11, 20)]
+            + [(("B", 25.4, "dry", 20), ("B", 12.7, "dry", 20))],
+            "rises with porosity": [(("A", p, w, 11), ("A", p, w, 20)) for p in (25.4, 12.7) for w in ("dry", "wet")]
+            + [(("B", 25.4, "dry", 11), ("B", 25.4, "dry", 20)), (("B", 12.7, "dry", 20), ("B", 12.7, "dry", 46))]}.items():
+        checks[label] = {src: sum(kk(*lo)[src] < kk(*hi)[src] for lo, hi in pairs) for src in ("report", "granwave")}
+        checks[label]["of"] = len(pairs)
+    k0 = float(unf["attenuation"]["k"] * 1e-3)
+    common = dict(measure_value={"Table 4": t4, "ordering (pairs in order)": checks, "unflawed plate k": k0},
+                  reason="a linear-elastic plate attenuates only by scattering at the holes; Homalite's own "
+                         "(viscoelastic) loss is left out, and the unflawed plate's k (geometric spreading "
+                         f"removed) is {k0:.4f}/mm. The ordering checks count, for each of the report's orderings, "
+                         "how many Table 4 pairs obey it in the report and here")
+    meas = ("k of N_max = N0 exp(-k y)/sqrt(y) (Paper G, Table 4): least-squares line of ln(N_max sqrt(y)) against "
+            "y, N_max the peak fringe order on the rim of each hole below the charge over the whole run")
+    for rid, (g, p, w, e) in {"porous.attenuation_A_25_4_dry_11": ("A", 25.4, "dry", 11),
+                              "porous.attenuation_A_12_7_dry_20": ("A", 12.7, "dry", 20),
+                              "porous.attenuation_B_12_7_dry_46": ("B", 12.7, "dry", 46),
+                              "porous.attenuation_A_12_7_wet_20": ("A", 12.7, "wet", 20)}.items():
+        out[rid] = dict(computed=kk(g, p, w, e)["granwave"], measure=meas + f" ({kk(g, p, w, e)['holes mm']} mm "
+                        "holes)", **common)
+    out["_porous_figures"] = dict(runs=runs, checks=checks)
+    out["_porous_data_check"] = G.data_check()
+    return out
+
+
+def figures(extras: dict, folder) -> list[Path]:
+    """Paper G, Figs. 5, 9, 11, 16 (isochromatics), 7/10/13/18 (speed vs porosity), 8/14 (angle), 20-23 (k)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from granwave.photoelastic import camera
+
+    data = extras.get("_porous_figures")
+    if not data:
+        return []
+    runs = data["runs"]
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fig, spec, picks in (("fig05", Spec("A", 12.7, 9.5), FIGURE_FRAMES), ("fig11", Spec("B", 12.7, 9.5), FIGURE_FRAMES),
+                             ("fig16", Spec("A", 12.7, 9.5, True), (7, 10, 14))):
+        fr = runs[spec.name]["frames"]
+        f, axs = plt.subplots(1, len(picks), figsize=(4 * len(picks), 5))
+        for ax, k in zip(axs, picks):
+            ax.imshow(camera.to_rgb(fr[k - 1]), extent=np.array(fr[k - 1].extent) * 1e3)
+            ax.set_title(f"frame {k}, t = {fr[k - 1].time * 1e6:.1f} us")
+            ax.set_xlabel("x (mm)")
+        f.suptitle(f"Paper G {fig.replace('fig0', 'Fig. ').replace('fig', 'Fig. ')}: {spec.name}")
+        p = folder / f"porous_{fig}_{spec.name}.png"
+        f.savefig(p, dpi=90)
+        plt.close(f)
+        paths.append(p)
+    f, axs = plt.subplots(1, 3, figsize=(12, 5))
+    for ax, spec in zip(axs, (Spec("A", 6.4, 4.8), Spec("A", 12.7, 9.5), Spec("A", 25.4, 19.8))):
+        fr = runs[spec.name]["frames"][9]
+        ax.imshow(camera.to_rgb(fr), extent=np.array(fr.extent) * 1e3)
+        ax.set_title(f"pitch {spec.pitch_mm} mm, t = {fr.time * 1e6:.1f} us")
+    p = folder / "porous_fig09_pitches.png"
+    f.savefig(p, dpi=90)
+    plt.close(f)
+    paths.append(p)
+    paths += camera.save_sequence(runs[Spec("A", 12.7, 9.5).name]["frames"], folder / "porous_A_12.7_9.5_frames")
+    v0 = runs["unflawed"]["speeds"]
+    f, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.5))
+    groups = {}
+    for r in runs.values():
+        s = r["spec"]
+        if s.geometry is not None:
+            groups.setdefault(f"{s.geometry} {s.pitch_mm} mm{' wet' if s.saturated else ''}", []).append(r)
+    for label, rs in sorted(groups.items()):
+        rs = sorted(rs, key=lambda r: r["porosity"])
+        a1.plot([100 * r["porosity"] for r in rs], [r["speeds"][0.0] / v0[0.0] for r in rs], "o-", label=label)
+        for r in rs:
+            if label in ("A 12.7 mm", "B 12.7 mm"):
+                a2.plot(ANGLES, [r["speeds"][t] / v0[t] for t in ANGLES], "o-",
+                        label=f"{label}, {100 * r['porosity']:.0f} %")
+    a1.set(xlabel="porosity (%)", ylabel="v / v0 (theta = 0)", title="Figs. 7, 10, 13, 18")
+    a1.legend(fontsize=7)
+    a2.set(xlabel="theta (deg)", ylabel="v / v0", title="Figs. 8, 14")
+    a2.legend(fontsize=6)
+    for r in runs.values():
+        s = r["spec"]
+        if s in {table4_spec(g, p, sat, e) for g, p, sat, e, _ in G.TABLE4[4:8]}:
+            at = r["attenuation"]
+            a3.semilogy(at["y"] * 1e3, at["n_max"] * np.sqrt(at["y"]) / (at["n_max"][0] * np.sqrt(at["y"][0])),
+                        "o-", label=f"{s.name}: k = {at['k'] * 1e-3:.4f}/mm")
+    a3.set(xlabel="y (mm)", ylabel="N_max sqrt(y), normalised", title="Figs. 20, 22 (A, 12.7 mm)")
+    a3.legend(fontsize=7)
+    p = folder / "porous_speeds_attenuation.png"
+    f.tight_layout()
+    f.savefig(p, dpi=90)
+    plt.close(f)
+    paths.append(p)
+    return paths
