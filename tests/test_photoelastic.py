@@ -136,6 +136,33 @@ def test_image_inversion_round_trip_with_noise():
     assert all(np.allclose(m.normal, f.normal) for m in many)
 
 
+def test_dynamic_inversion_recovers_the_forces_of_an_accelerating_disk():
+    """Three unbalanced loads (a disk mid-pulse): the static fit cannot match the image, the dynamic one recovers
+    every force; given the acceleration it balances with m a and I alpha."""
+    ang = np.array([np.pi / 2, -np.pi / 6, -5 * np.pi / 6])
+    fn, ft = np.array([300.0, 120.0, 60.0]), np.array([10.0, -15.0, 5.0])
+    kw = dict(px_per_m=60 / R, thickness=T, fringe_value=H.fringe_value, youngs=H.youngs_modulus,
+              poisson=H.poisson_ratio)
+    d = inversion.synthetic_image(60, ang, fn, ft, noise=0.03, seed=5, accelerating=True, **kw)
+    with pytest.raises(ValueError, match="equilibrium"):
+        inversion.synthetic_image(60, ang, fn, ft, **kw)
+    free = inversion.fit_disk(d, dynamic=True, **kw)
+    err = max(np.abs(free.normal - fn).max(), np.abs(free.tangential - ft).max()) / fn.max()
+    assert err < 0.02 and free.residual_rms == pytest.approx(0.03, rel=0.15)
+    static = inversion.fit_disk(d, **kw)
+    assert static.residual_rms > 2 * free.residual_rms
+    pos, f = disk.forces_at_angles(R, ang, fn, ft)
+    mass = H.density * np.pi * R ** 2 * T
+    net, moment = f.sum(axis=0), np.sum(pos[:, 0] * f[:, 1] - pos[:, 1] * f[:, 0])
+    acc = (net[0] / mass, net[1] / mass, moment / (mass * R ** 2 / 2))
+    known = inversion.fit_disk(d, dynamic=True, acceleration=acc, density=H.density, **kw)
+    got_pos, got = disk.forces_at_angles(R, ang, known.normal, known.tangential)
+    assert np.allclose(got.sum(axis=0), net, rtol=1e-9)                    # balanced with the inertia exactly
+    assert np.abs(known.normal - fn).max() < 0.02 * fn.max()
+    with pytest.raises(ValueError, match="density"):
+        inversion.fit_disk(d, dynamic=True, acceleration=acc, **kw)
+
+
 def test_contacts_off_the_rim_are_refused():
     with pytest.raises(ValueError, match="not on the rim"):
         inversion.contact_angles_from_points((50, 50), 40, [(90, 50), (50, 60)])

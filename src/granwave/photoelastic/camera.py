@@ -123,6 +123,40 @@ def to_rgb(frame: Frame, field: str = "dark", white: bool = False) -> np.ndarray
     return rgb
 
 
+def photograph(frame: Frame, field: str = "dark", noise: float = 0.0, blur_px: float = 0.0,
+               illumination: float = 0.0, jpeg_quality: int | None = None, seed: int = 0) -> np.ndarray:
+    """The frame as a colour camera would record it (uint8 RGB), for testing the photograph pipeline.
+
+    Red: the disks under unpolarised light (bright disks on a dark ground), the
+    channel the particles are found in; green: the fringes through the
+    polariscope.  Then uneven lighting (brightness falling linearly by
+    ``illumination`` across the image), Gaussian blur of ``blur_px``, noise of std
+    ``noise`` (of full scale) and, if ``jpeg_quality`` is given, JPEG compression.
+    """
+    import io
+
+    from PIL import Image
+    from scipy.ndimage import gaussian_filter
+
+    inside = np.isfinite(frame.fringe_order)
+    fringes = optics.intensity(np.nan_to_num(frame.fringe_order), field)
+    rgb = np.zeros(inside.shape + (3,))
+    rgb[..., 0] = np.where(inside, 0.85, 0.1)
+    rgb[..., 1] = np.where(inside, fringes, 0.0)
+    cols = np.linspace(0.0, 1.0, inside.shape[1])
+    rgb *= (1.0 - illumination * cols)[None, :, None]
+    if blur_px > 0:
+        rgb = gaussian_filter(rgb, sigma=(blur_px, blur_px, 0))
+    if noise > 0:
+        rgb = rgb + np.random.default_rng(seed).normal(0.0, noise, rgb.shape)
+    out = np.round(np.clip(rgb, 0.0, 1.0) * 255).astype(np.uint8)
+    if jpeg_quality is not None:
+        buf = io.BytesIO()
+        Image.fromarray(out).save(buf, format="JPEG", quality=int(jpeg_quality))
+        out = np.asarray(Image.open(io.BytesIO(buf.getvalue())).convert("RGB"))
+    return out
+
+
 def save_sequence(fr: list[Frame], folder: Path, field: str = "dark", white: bool = False) -> list[Path]:
     """PNG per frame and an animated GIF of the sequence."""
     import matplotlib
