@@ -150,3 +150,37 @@ def test_disk_file_errors_name_the_line_and_column(tmp_path):
     p.write_text("x_px,y_px,r_px\n10,20,5\n30,20,6\n")
     got = detect.read_disks_csv(p)
     assert got.n == 2 and got.radii.tolist() == [5.0, 6.0]
+
+
+def test_solve_image_command_on_a_jpeg(frame, tmp_path):
+    from PIL import Image
+    from typer.testing import CliRunner
+
+    from granwave.cli.image import solve_image
+    import typer
+    app = typer.Typer()
+    app.command()(solve_image)
+    a, fr, _, forces = frame
+    Image.fromarray(camera.photograph(fr, noise=0.01)).save(tmp_path / "photo.jpg", quality=95)
+    r = a.radii * PPM
+    run = CliRunner().invoke(app, [str(tmp_path / "photo.jpg"), "--out", str(tmp_path / "out"), "--radius",
+                                   f"{0.85 * r.min():.1f},{1.15 * r.max():.1f}", "--pixel-size", f"{1e3 / PPM} mm",
+                                   "--dynamic", "--youngs", f"{H.youngs_modulus} Pa", "--poisson",
+                                   str(H.poisson_ratio), "--fringe-value", f"{H.fringe_value} N/m"])
+    assert run.exit_code == 0, run.output
+    rows = (tmp_path / "out" / "network.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    got = sorted(float(x.split(",")[head.index("normal_N")]) for x in rows[1:])
+    assert got[-1] == pytest.approx(max(forces.values()), rel=0.1)
+    for args, said in [(["--radius", "5"], "MIN,MAX"), (["--pixel-size", "3 kg", "--radius", "10,20"], "units"),
+                       (["--radius", "200,210"], "does not fit")]:
+        base = [str(tmp_path / "photo.jpg"), "--out", str(tmp_path / "o2"), "--pixel-size", "0.5 mm"]
+        if "--pixel-size" in args:
+            base = base[:-2]
+        bad = CliRunner().invoke(app, base + args)
+        assert bad.exit_code == 2 and said in bad.output and "Traceback" not in bad.output, bad.output
+    black = tmp_path / "black.png"
+    Image.fromarray(np.zeros((100, 100, 3), np.uint8)).save(black)
+    bad = CliRunner().invoke(app, [str(black), "--out", str(tmp_path / "o3"), "--radius", "10,20",
+                                   "--pixel-size", "0.5 mm"])
+    assert bad.exit_code == 2 and "uniform" in bad.output

@@ -32,16 +32,19 @@ class Disks:
 
 
 def channel(image: np.ndarray, which: str = "grey") -> np.ndarray:
-    """One channel of an image as floats in [0, 1]: ``grey`` (the mean of R, G, B), ``red``, ``green`` or ``blue``."""
+    """One channel of an image as floats in [0, 1]: ``grey`` (the mean of R, G, B), ``red``, ``green`` or ``blue``;
+    ``raw`` keeps every channel."""
     img = np.asarray(image)
     scale = 255.0 if img.dtype == np.uint8 else (65535.0 if img.dtype == np.uint16 else 1.0)
     img = img.astype(float) / scale
-    if img.ndim == 2:
+    if img.ndim == 2 or which == "raw":
         return img
     if which == "grey":
         return img[..., :3].mean(axis=2)
     if which not in CHANNELS:
         raise ValueError(f"channel {which!r}: use grey, red, green or blue")
+    if img.shape[2] <= CHANNELS[which]:
+        raise ValueError(f"channel {which!r}: the image has {img.shape[2]} channels")
     return img[..., CHANNELS[which]]
 
 

@@ -212,15 +212,22 @@ def fit_disk(d: DiskImage, px_per_m: float, thickness: float, fringe_value: floa
             units.append(target)
     if not dynamic and not any(np.linalg.norm(u) > 1e-9 for u in units):
         raise ValueError("fit_disk: these contact angles cannot carry balanced compressive loads")
-    scales = np.geomspace(max_force * 1e-4, max_force, 60)
-    best = (np.inf, None, None)
+    # the scan: every start on a coarse grid of scales, then the three best on a finer grid about their own
+    coarse = np.geomspace(max_force * 1e-4, max_force, 24)
+    ratio = coarse[1] / coarse[0]
+    tried = []
     for unit in units:
         if not unit[:k].max() > 1e-9:
             continue
         unit = unit / unit[:k].max()
-        for sc in scales:
+        for sc in coarse:
             q = m.basis.T @ (sc * unit - m.offset)
-            cost = np.sum(m.residual(q) ** 2)
+            tried.append((float(np.sum(m.residual(q) ** 2)), sc, unit))
+    best = (np.inf, None, None)
+    for _, sc0, unit in sorted(tried, key=lambda x: x[0])[:3]:
+        for sc in sc0 * ratio ** np.linspace(-1, 1, 9):
+            q = m.basis.T @ (sc * unit - m.offset)
+            cost = float(np.sum(m.residual(q) ** 2))
             if cost < best[0]:
                 best = (cost, q, sc)
     sol = least_squares(m.residual, best[1], x_scale=best[2], diff_step=1e-4, method="trf")

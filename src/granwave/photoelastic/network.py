@@ -259,8 +259,16 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
             progress(done[0], len(todo))
         return f
 
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        fits = dict(zip(todo, pool.map(fit, todo)))
+    pool = ThreadPoolExecutor(max_workers=threads)
+    try:
+        return _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, windows, kw,
+                      dict(zip(todo, pool.map(fit, todo))), pool)
+    finally:
+        pool.shutdown()
+
+
+def _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, windows, kw, fits, pool):
+    """The joint solve and the network, from the single-disk fits (see :func:`solve`)."""
     models = {d: _Cached(inversion.disk_model(windows[d], **kw)[0]) for d in todo}
     slot = {}                                 # (contact, disk) -> index of that contact among the disk's
     for d in todo:
@@ -287,7 +295,7 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
     weight = coupling * np.sqrt(np.mean([models[d].model.mask.sum() for d in todo])) / scale if todo else 0.0
 
     def residual(z):
-        parts = [models[d].residual(z[cols[d]]) for d in todo]
+        parts = list(pool.map(lambda d: models[d].residual(z[cols[d]]), todo))
         for c in shared:
             pa, _ = side(z, c, int(contacts.a[c]))
             pb, _ = side(z, c, int(contacts.b[c]))
