@@ -134,10 +134,12 @@ contacts = [[1, 4], [0, 1]]
     assert r.exit_code == 0, r.output
     import xarray as xr
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
+    # contacts come in the documented order, (disk_a, disk_b) ascending: (0, 1) then (1, 4)
+    assert ds.disk_a.values.tolist() == [0, 1] and ds.disk_b.values.tolist() == [1, 4]
     # at t = 0 the column carries the prestress, the row contact nothing
-    assert float(ds.normal_force[0, 0]) == pytest.approx(250.0, rel=5e-3)
-    assert float(ds.normal_force[0, 1]) == pytest.approx(0.0, abs=1e-3)
-    assert float(ds.normal_force[:, 0].max()) > 250.0 + 50.0
+    assert float(ds.normal_force[0, 1]) == pytest.approx(250.0, rel=5e-3)
+    assert float(ds.normal_force[0, 0]) == pytest.approx(0.0, abs=1e-3)
+    assert float(ds.normal_force[:, 1].max()) > 250.0 + 50.0
 
 
 def test_reproduce_refuses_a_file_as_its_folder_before_any_work(tmp_path, monkeypatch):

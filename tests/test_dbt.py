@@ -1,7 +1,5 @@
 """Distributed body theory (Paper A) against closed forms, convergence and limits."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -44,7 +42,7 @@ def test_rk4_matches_closed_form_bernoulli_solution(dist):
     c = PERIODIC if "periodic" in dist.name else EXPONENTIAL
     a0 = np.array([5e3, 1e4, 5e4]) * INCH
     x, a = dbt.amplitude_rk4(c, dist, a0, 2 * INCH, 4000)
-    ref = dbt.amplitude_closed_form(c, dist, a0, x, refine=256)
+    ref = dbt.amplitude_closed_form(c, dist, a0, x)
     assert np.max(np.abs(a - ref) / a0) < 1e-5
 
 
@@ -106,14 +104,58 @@ def test_average_speed_is_distance_over_travel_time():
     assert np.allclose(dbt.average_speed(EXPONENTIAL, d, x), x / np.interp(x, fine, t), rtol=1e-6)
 
 
-def test_profile_of_ten_thousand_points_is_fast():
-    d = dbt.periodic_exponential(0.992, 0.1 * INCH, 0.75, 2.16 / INCH)
-    c = dbt.Constitutive(7.3e6 * LB, 5e8 * LB, 3e5 * PSI, -750 * PSI)
-    x = np.linspace(1e-4, 5 * INCH, 10_000)
-    t0 = time.perf_counter()
-    dbt.average_speed(c, d, x)
-    dbt.amplitude_rk4(c, d, 1e4 * INCH, 5 * INCH, 10_000)
-    assert np.isfinite(time.perf_counter() - t0)  # timing is reported by benchmarks, not asserted
+def test_periodic_exponential_derivatives_are_those_of_v():
+    """Eq. 16's dv and d2v (product rule) against 4th-order differences of v itself."""
+    d = dbt.periodic_exponential(0.9, 0.1 * INCH, 0.65, 2.16 / INCH)
+    num = dbt.from_function(d.v, d.scale)
+    x = np.linspace(0.01 * INCH, 2 * INCH, 301)
+    assert np.allclose(d.dv(x), num.dv(x), rtol=0, atol=1e-7 * np.abs(d.dv(x)).max())
+    assert np.allclose(d.d2v(x), num.d2v(x), rtol=0, atol=1e-5 * np.abs(d.d2v(x)).max())
+
+
+def test_amplitude_without_nonlinearity_follows_the_energy_flux():
+    """kappa = 0 (Lambda_ee = alpha_ee = 0): eq. 10 is linear and eq. 11's mu integrates in closed form.
+
+    mu = v'/(2v) + alpha_e v' v'' / (4 (Lambda_e + alpha_e v'^2 / 2)) = [ln sqrt(v) + ln (gamma U^2)^(1/4)]',
+    so a / a0 = sqrt(v(0) U(0) / (v(X) U(X))): the flux v U a^2 is carried unchanged.  alpha_e moves U
+    by about a quarter here, so a lost alpha_e term or a flipped sign of mu shows.
+    """
+    c = dbt.Constitutive(-450 * LB, 0.0, 3e5 * PSI, 0.0)
+    d = dbt.periodic(0.7, 0.1 * INCH)
+    x = np.linspace(0.0, 0.35 * INCH, 57)
+    u = dbt.fast_speed(c, d, x)
+    assert np.ptp(u) / u.max() > 0.1
+    expect = np.sqrt(d.v(x[0]) * u[0] / (d.v(x) * u))
+    a0 = 1e4 * INCH
+    assert np.allclose(dbt.amplitude(c, d, a0, x) / a0, expect, rtol=1e-7)
+    assert np.allclose(dbt.amplitude_closed_form(c, d, a0, x) / a0, expect, rtol=1e-7)
+
+
+@pytest.mark.parametrize("dist, c", [
+    (dbt.periodic(0.7, 0.1 * INCH), PERIODIC),
+    (dbt.exponential(0.65, 0.72 / INCH), EXPONENTIAL),
+    (dbt.periodic_exponential(0.992, 0.1 * INCH, 0.65, 2.16 / INCH),
+     dbt.Constitutive(7.3e6 * LB, 5e8 * LB, 3e5 * PSI, -750 * PSI)),
+])
+def test_amplitude_does_not_depend_on_how_many_depths_are_asked_for(dist, c):
+    a0 = np.array([5e3, 1e4, 5e4]) * INCH
+    few = np.array([0.5, 1.0, 1.5, 2.0]) * INCH
+    many = np.linspace(0, 2 * INCH, 4001)
+    for solve in (dbt.amplitude, dbt.amplitude_closed_form):
+        assert np.allclose(solve(c, dist, a0, few), solve(c, dist, a0, many)[1000::1000], rtol=1e-8, atol=0)
+
+
+def test_dbt_cli_points_are_output_depths_not_solver_steps(tmp_path):
+    from typer.testing import CliRunner
+    from granwave.cli.main import app
+    ends = []
+    for points in (20, 4000):
+        r = CliRunner().invoke(app, ["dbt", "--kind", "periodic", "--v-a", "0.7", "--points", str(points),
+                                     "--out", str(tmp_path / str(points))])
+        assert r.exit_code == 0, r.output
+        ends.append(np.loadtxt(tmp_path / str(points) / "profile.csv", delimiter=",", skiprows=1)[-1, 3])
+    assert ends[0] / to_si("1e4 in/s^2", "m/s**2") == pytest.approx(0.1663, abs=5e-4)
+    assert ends[0] == pytest.approx(ends[1], rel=1e-8)
 
 
 def test_monte_carlo_is_reproducible_and_degenerates_to_deterministic():
@@ -126,8 +168,8 @@ def test_monte_carlo_is_reproducible_and_degenerates_to_deterministic():
     assert np.allclose(det.speed_std, 0, atol=1e-9)
     ref = dbt.average_speed(PERIODIC, dbt.periodic(0.8, 0.1 * INCH), det.depth)
     assert np.allclose(det.speed_mean, ref, rtol=2e-4)
-    _, a = dbt.amplitude_rk4(PERIODIC, dbt.periodic(0.8, 0.1 * INCH), 1e4 * INCH, 1 * INCH, 200)
-    assert np.allclose(det.amplitude_mean, a[1:], rtol=1e-10)
+    a = dbt.amplitude(PERIODIC, dbt.periodic(0.8, 0.1 * INCH), 1e4 * INCH, det.depth)
+    assert np.allclose(det.amplitude_mean, a, rtol=1e-7)
 
 
 def test_reproduce_computes_every_dbt_id(tmp_path):

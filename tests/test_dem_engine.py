@@ -13,8 +13,9 @@ LAW = ContactLaw(normal_stiffness=6.4e6, normal_damping=32.0, friction=0.4)
 def pulse_run(a, threads=1, steps=150):
     set_threads(threads)
     try:
+        floor = float((a.positions[:, 1] - a.radii).min())        # touching the bottom row
         load = Loading(pulses=[Pulse(a.tags.get("charge", [0]), 800.0, 60e-6, direction=(0.2, -1.0))],
-                       walls=[Wall((-0.3, -0.25), (0.3, -0.25))])
+                       walls=[Wall((-0.3, floor), (0.3, floor))])
         sim = Simulation(a, LAW, load, dt=2e-6)
         sim.record_contacts(stride=5)
         sim.record_disks(stride=5)
@@ -127,9 +128,9 @@ def test_checkpoint_resume_equals_uninterrupted_run(tmp_path):
 
     full = make().run(steps=120).result()
     part = make().run(steps=60)
-    part.save_checkpoint(tmp_path / "c.pkl")
+    part.save_checkpoint(tmp_path / "c.npz")
     again = make()
-    again.load_checkpoint(tmp_path / "c.pkl")
+    again.load_checkpoint(tmp_path / "c.npz")
     again.run(steps=60)
     res = again.result()
     assert np.array_equal(res.contact_normal, full.contact_normal)

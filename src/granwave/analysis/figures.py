@@ -17,11 +17,12 @@ def _plt():
 
 
 def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, label_above: float = 0.1,
-                      title: str = "") -> Path:
+                      title: str = "", max_labels: int = 12) -> Path:
     """Normalized peak contact loads drawn on the assembly (Paper B Figs. 4-5, Paper C Figs. 7-11, Paper E Fig. 12).
 
     Each contact is a bar between the disk centres, its width and colour the peak
-    load over the input; bars above ``label_above`` carry their value.
+    load over the input; the ``max_labels`` largest bars above ``label_above`` carry
+    their value, in a size that reads at a glance.
     """
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
@@ -39,10 +40,11 @@ def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, labe
         lc.set_array(val)
         ax.add_collection(lc)
         fig.colorbar(lc, ax=ax, shrink=0.7, label="peak contact load / input")
-        for s, v in zip(segs, val):
-            if v >= label_above:
-                mid = s.mean(axis=0)
-                ax.text(mid[0], mid[1], f"{v:.2f}", fontsize=5, ha="center", va="center", color="tab:blue")
+        top = [k for k in np.argsort(-val, kind="stable")[:max_labels] if val[k] >= label_above]
+        for k in top:
+            mid = segs[k].mean(axis=0)
+            ax.text(mid[0], mid[1], f"{val[k]:.2f}", fontsize=8, ha="center", va="center", color="tab:blue",
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
     pad = a.radii.max()
     ax.set_xlim(a.positions[:, 0].min() - pad, a.positions[:, 0].max() + pad)
     ax.set_ylim(a.positions[:, 1].min() - pad, a.positions[:, 1].max() + pad)

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from granwave.dem.simulation import parabolic_peak_time
+
 if TYPE_CHECKING:
     from granwave.assembly.core import Assembly
     from granwave.dem.simulation import SimulationResult
@@ -33,12 +35,7 @@ def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float | None = None
     if not peak > 0:
         return float("nan")
     if fraction is None:
-        k = int(np.argmax(f))
-        if 0 < k < f.size - 1:
-            den = f[k - 1] - 2 * f[k] + f[k + 1]
-            if den < 0:
-                return float(t[k] + 0.5 * (f[k - 1] - f[k + 1]) / den * (t[k + 1] - t[k]))
-        return float(t[k])
+        return parabolic_peak_time(t, f)
     level = fraction * peak
     k = int(np.argmax(f >= level))
     if k == 0:
@@ -66,6 +63,7 @@ class SpeedFit:
     intercept: float
     residual_rms: float
     n: int
+    speed_std: float = float("nan")   # standard error of the speed (nan with two points)
 
 
 def wave_speed(distance: np.ndarray, arrival: np.ndarray) -> SpeedFit:
@@ -78,7 +76,12 @@ def wave_speed(distance: np.ndarray, arrival: np.ndarray) -> SpeedFit:
     A = np.stack([t[ok], np.ones(ok.sum())], axis=1)
     coef, *_ = np.linalg.lstsq(A, d[ok], rcond=None)
     res = d[ok] - A @ coef
-    return SpeedFit(float(coef[0]), float(coef[1]), float(np.sqrt(np.mean(res ** 2))), int(ok.sum()))
+    n = int(ok.sum())
+    spread = np.sum((t[ok] - t[ok].mean()) ** 2)
+    if not spread > 0:
+        raise ValueError("wave_speed: the arrival times are all equal; no speed can be fitted")
+    std = float(np.sqrt(np.sum(res ** 2) / (n - 2) / spread)) if n > 2 else float("nan")
+    return SpeedFit(float(coef[0]), float(coef[1]), float(np.sqrt(np.mean(res ** 2))), n, std)
 
 
 def peak_attenuation(distance: np.ndarray, peaks: np.ndarray, over: float) -> float:
@@ -181,18 +184,31 @@ def contact_point(a: Assembly, i: int, j: int) -> np.ndarray:
     return pi + (pj - pi) * ri / (ri + rj)
 
 
-def path_speed(res: SimulationResult, chain: list[int], fraction=None, skip: int = 1, stop: int = 1) -> float:
-    """Wave speed along a chain of disk ids: least-squares line of contact distance vs arrival."""
+def path_fit(res: SimulationResult, chain: list[int], fraction=None, skip: int = 1, stop: int = 1) -> SpeedFit:
+    """Wave speed along a chain of disk ids: least-squares line of contact distance vs arrival, with its error."""
     a = res.assembly
     pairs = chain_contacts(chain)[skip:len(chain) - 1 - stop]
+    if not pairs:
+        raise ValueError(f"path_fit: the chain {chain} has too few contacts after skipping {skip} and {stop}")
     p0 = contact_point(a, *pairs[0])
     dist = [float(np.hypot(*(contact_point(a, x, y) - p0))) for x, y in pairs]
     arr = [arrival_time(res.contact_time, res.history(x, y), fraction) for x, y in pairs]
-    return wave_speed(dist, arr).speed
+    return wave_speed(dist, arr)
+
+
+def path_speed(res: SimulationResult, chain: list[int], fraction=None, skip: int = 1, stop: int = 1) -> float:
+    """Wave speed along a chain of disk ids (the speed of :func:`path_fit`)."""
+    return path_fit(res, chain, fraction, skip, stop).speed
 
 
 def front_speed(res: SimulationResult, direction=(0.0, -1.0), min_peak: float = 0.02, bin_width: float | None = None,
                 fraction=0.5, origin=None, max_distance: float | None = None) -> float:
+    """The speed of :func:`front_fit`."""
+    return front_fit(res, direction, min_peak, bin_width, fraction, origin, max_distance).speed
+
+
+def front_fit(res: SimulationResult, direction=(0.0, -1.0), min_peak: float = 0.02, bin_width: float | None = None,
+              fraction=0.5, origin=None, max_distance: float | None = None) -> SpeedFit:
     """Speed of the wave front along a direction (the report's "average velocity in the vertical direction").
 
     Contacts loaded above ``min_peak`` of the largest peak are binned by the
@@ -224,7 +240,52 @@ def front_speed(res: SimulationResult, direction=(0.0, -1.0), min_peak: float = 
     dist, arr = np.array(dist), np.array(arr)
     later = np.minimum.accumulate(arr[::-1])[::-1]
     front = arr <= later + 1e-12
-    return wave_speed(dist[front], arr[front]).speed
+    return wave_speed(dist[front], arr[front])
+
+
+def _fit_dict(fit: SpeedFit) -> dict:
+    """A fit for JSON: an error that cannot be estimated (two points) is null, not NaN."""
+    std = fit.speed_std if np.isfinite(fit.speed_std) else None
+    return {"speed_m_per_s": fit.speed, "speed_std_m_per_s": std, "points": fit.n, "residual_rms_m": fit.residual_rms}
+
+
+def run_waves(res: SimulationResult) -> dict:
+    """Wave speeds of a run along its loaded paths, for `granwave run` (waves.json).
+
+    For each pulse: the primary load paths from its first disk (:func:`load_paths`,
+    contacts loaded to 10 % of the pulse's peak, turning by less than 15 degrees), each
+    with the speed by peak arrival and by the half-peak front over all its contacts
+    (least squares, with the standard error of the slope); and the half-peak front
+    along the pulse's direction over the whole assembly (:func:`front_fit`).  A path
+    with fewer than three recorded contacts gets no speed.
+    """
+    out = []
+    for k, pulse in enumerate([] if res.loading is None else res.loading.pulses):
+        charge = int(pulse.disks[0])
+        entry = {"load": k, "disk": charge, "direction": [float(v) for v in pulse.direction], "paths": []}
+        for chain in load_paths(res, charge, pulse.max_force)["primary"]:
+            path = {"disks": chain}
+            if len(chain) >= 4 and all(_recorded(res, p) for p in chain_contacts(chain)):
+                for name, fraction in (("peak_arrival", None), ("half_peak_front", 0.5)):
+                    try:
+                        path[name] = _fit_dict(path_fit(res, chain, fraction, skip=0, stop=0))
+                    except ValueError as exc:
+                        path[name] = {"error": str(exc)}
+            else:
+                path["note"] = "fewer than three recorded contacts: no speed"
+            entry["paths"].append(path)
+        if res.contact_pairs.shape[0] and res.contact_time.size:
+            try:
+                entry["front"] = _fit_dict(front_fit(res, pulse.direction))
+            except ValueError as exc:
+                entry["front"] = {"error": str(exc)}
+        out.append(entry)
+    return {"method": "least-squares line of contact distance vs arrival; peak arrival refined by a parabola, "
+                      "front at half the contact's own peak", "loads": out}
+
+
+def _recorded(res: SimulationResult, pair) -> bool:
+    return any({int(a), int(b)} == {int(pair[0]), int(pair[1])} for a, b in res.contact_pairs)
 
 
 def drop_over(res: SimulationResult, chain: list[int], start: int, contacts: int) -> float:

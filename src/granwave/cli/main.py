@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -13,22 +14,40 @@ from rich.table import Table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="granwave: stress waves in granular, rock and porous media.")
-console = Console()
+console = Console(soft_wrap=True)   # long lines are not broken mid-phrase
 
 
-def _fail(msg: str):
-    console.print(f"[bold red]error:[/] {msg}")
-    raise typer.Exit(2)
+def _fail(msg: str, code: int = 2):
+    """The error on stderr, on one line, as written (no markup, no wrapping); exit with ``code``."""
+    typer.echo("error: " + " ".join(str(msg).split()), err=True)
+    raise typer.Exit(code)
 
 
 def _out_folder(out: Path) -> None:
     """Make the output folder before any work, or fail naming it (an existing file, no permission)."""
+    import tempfile
+
     try:
         out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
     except (FileExistsError, NotADirectoryError):
         _fail(f"--out {str(out)!r} is a file, not a folder: name a folder to write into")
     except OSError as exc:
-        _fail(f"--out {str(out)!r} cannot be made: {exc.strerror}")
+        _fail(f"--out {str(out)!r} cannot be written: {exc.strerror}; name a folder you can write into")
+
+
+def _out_file(path: Path, option: str) -> None:
+    """Check before any work that a file can be written at ``path`` (its folder exists and takes files)."""
+    if path.is_dir():
+        _fail(f"{option} {str(path)!r} is a folder: name a file to write, e.g. bench.json")
+    _out_folder(path.parent if str(path.parent) else Path("."))
+
+
+def _at_least_one(**options) -> None:
+    for name, value in options.items():
+        if value < 1:
+            _fail(f"--{name} {value}: give a whole number >= 1")
 
 
 def _progress(label: str):
@@ -41,40 +60,117 @@ def _progress(label: str):
     return prog, update
 
 
+class _Stopped(Exception):
+    """SIGINT or SIGTERM arrived; raised between steps, where the state is whole."""
+
+
 @app.command()
 def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/scenario.md)"),
         out: Path = typer.Option(..., "--out", help="folder for the results"),
-        resume: bool = typer.Option(False, help="continue from OUT/checkpoint.pkl")):
-    """Run a DEM scenario and write results.nc, summary.json, vtk/ and contact_forces.png into OUT."""
-    from granwave.io import scenario as scn
-    from granwave.io.results import write_outputs
+        resume: bool = typer.Option(False, help="continue from OUT/checkpoint.npz (the same scenario only)")):
+    """Run a DEM scenario; write results.nc, summary.json, waves.json, vtk/ and contact_forces.png into OUT."""
+    import signal
 
+    from granwave.analysis.waves import run_waves
+    from granwave.dem.simulation import read_checkpoint
+    from granwave.io import scenario as scn
+    from granwave.io.results import atomic_write, write_outputs
+
+    _out_folder(out)
     try:
         sc, base = scn.load(scenario)
         sim = scn.build_simulation(sc, base)
         if sc.run.settle:
             sim.settle()
         scn.attach_recorders(sim, sc)
-    except ValueError as exc:
+        meta = scn.fingerprint(sc, base)
+    except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
-    out.mkdir(parents=True, exist_ok=True)
-    ckpt = out / "checkpoint.pkl"
+    meta["dt_s"] = sim.dt
+    ckpt = out / "checkpoint.npz"
+    total = scn.n_steps(sim, sc)
     if resume:
         if not ckpt.exists():
             _fail(f"--resume: no checkpoint at {ckpt}; run without --resume first")
-        sim.load_checkpoint(ckpt)
-    total = scn.n_steps(sim, sc)
+        try:
+            diff = scn.differences(read_checkpoint(ckpt)["metadata"], meta)
+            if diff:
+                raise ValueError(f"--resume: {scenario} is not the scenario that wrote {ckpt}; it differs in "
+                                 + "; ".join(diff) + ". Resume with the same scenario, or run without --resume "
+                                 "to start again")
+            sim.load_checkpoint(ckpt)
+        except ValueError as exc:
+            _fail(str(exc))
     every = sc.run.checkpoint_every or max(total // 10, 1)
+    stop = []
+
+    def on_signal(signum, frame):
+        stop.append(signal.Signals(signum).name)
+
+    handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     prog, update = _progress("DEM")
-    with prog:
-        while sim.step_count < total:
-            n = min(every, total - sim.step_count)
-            start = sim.step_count
-            sim.run(steps=n, progress=lambda d, t: update(start + d, total))
-            sim.save_checkpoint(ckpt)
-    paths = write_outputs(sim.result(), out)
-    console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.3g} s "
-                  f"(critical {sim.dt_critical:.3g} s); wrote " + ", ".join(str(p) for p in paths.values()))
+    try:
+        with prog:
+            while sim.step_count < total:
+                n = min(every, total - sim.step_count)
+                start = sim.step_count
+
+                def tick(done, _n, start=start):
+                    update(start + done, total)
+                    if stop:
+                        raise _Stopped
+                sim.run(steps=n, progress=tick, every=20)
+                sim.save_checkpoint(ckpt, meta)
+    except _Stopped:
+        sim.save_checkpoint(ckpt, meta)
+        _fail(f"stopped by {stop[0]} at step {sim.step_count} of {total} (t = {sim.time * 1e6:.6g} us); "
+              f"{ckpt} holds step {sim.step_count}; resume with: granwave run {scenario} --out {out} --resume", 130)
+    finally:
+        for sig, h in handlers.items():
+            signal.signal(sig, h)
+    res = sim.result()
+    waves = run_waves(res)
+    paths = write_outputs(res, out, extra={"waves": waves})
+    paths["waves"] = out / "waves.json"
+    atomic_write(paths["waves"], lambda p: p.write_text(json.dumps(waves, indent=1)))
+    console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.4g} s to t = {sim.time:.4g} s "
+                  f"(critical step {sim.dt_critical:.3g} s)")
+    _print_peaks(res)
+    _print_waves(waves)
+    console.print("wrote " + ", ".join(str(p) for p in paths.values()), markup=False)
+
+
+def _print_peaks(res, n: int = 10) -> None:
+    order = np.argsort(-res.peak_normal, kind="stable")[:n]
+    if not order.size:
+        console.print("no contact closed during the run")
+        return
+    ref = max([p.max_force for p in res.loading.pulses], default=0.0) if res.loading else 0.0
+    table = Table(title=f"the {order.size} largest contact peaks" + (f" (input {ref:.4g} N)" if ref else ""))
+    for col in ("disk_a", "disk_b", "peak (N)", "peak / input", "time of peak (us)"):
+        table.add_column(col, justify="right")
+    for k in order:
+        a, b = res.peak_pairs[k]
+        table.add_row(str(a), str(b), f"{res.peak_normal[k]:.4g}",
+                      f"{res.peak_normal[k] / ref:.3f}" if ref else "—", f"{res.peak_time[k] * 1e6:.2f}")
+    console.print(table)
+
+
+def _print_waves(waves: dict) -> None:
+    def fmt(f):
+        if "speed_m_per_s" not in f:
+            return f.get("error", "—")
+        std = f["speed_std_m_per_s"]
+        return f"{f['speed_m_per_s']:.0f}" + ("" if std is None else f" +- {std:.0f}") + " m/s"
+    for load in waves["loads"]:
+        for path in load["paths"]:
+            if "peak_arrival" in path:
+                console.print(f"wave speed from disk {load['disk']} along {'-'.join(map(str, path['disks']))}: "
+                              f"peak arrival {fmt(path['peak_arrival'])}, half-peak front "
+                              f"{fmt(path['half_peak_front'])}")
+        if "front" in load:
+            direction = ", ".join(f"{v:.3g}" for v in load["direction"])
+            console.print(f"front speed along the load's direction ({direction}): {fmt(load['front'])}")
 
 
 @app.command()
@@ -82,6 +178,7 @@ def demo(out: Path = typer.Option(Path("granwave-demo"), "--out", help="folder f
     """An explosive pulse down an HCP block of Homalite disks with the report's parameters."""
     from granwave.cli.demo import run_demo
 
+    _out_folder(out)
     console.print("HCP block of Homalite 100 disks (25.4 mm, 6.35 mm thick), Kn = Kt = 6.4e6 N/m, "
                   "Cn = 32 N s/m, triangular 60 us pulse of 1 kN on the top-centre disk, dt = 2 us")
     prog, update = _progress("demo")
@@ -117,8 +214,11 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
         counts = [int(t) for t in threads.split(",")]
     except ValueError:
         _fail(f"--threads {threads!r}: give thread counts like 1,2")
-    if disks < 2 or steps < 1:
-        _fail(f"--disks {disks} --steps {steps}: the benchmark needs at least 2 disks and 1 step")
+    _at_least_one(disks=disks, steps=steps)
+    if disks < 2:
+        _fail(f"--disks {disks}: the benchmark needs at least 2 disks")
+    if json_out:
+        _out_file(json_out, "--json")
     results = []
     for th in counts:
         try:
@@ -145,7 +245,8 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
         summary["ratio_vs_lammps_1core"] = ours[1] / lam[0]["particle_steps_per_s"]
         console.print(f"ratio granwave/LAMMPS on one core: {summary['ratio_vs_lammps_1core']:.2f}")
     if json_out:
-        json_out.write_text(json.dumps(summary, indent=1))
+        from granwave.io.results import atomic_write
+        atomic_write(json_out, lambda p: p.write_text(json.dumps(summary, indent=1)))
 
 
 @app.command()
@@ -166,23 +267,32 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     if figures:
         from granwave.report.continuum import plot_figures
         from granwave.report.granular import figures as granular_figures
+        from granwave.report.porous import figures as porous_figures
+        from granwave.report.rock import figures as rock_figures
         from granwave.report.transfer import figures as transfer_figures
         if "_figures" in rp.run.extras:
             figs += granular_figures(rp.run.extras, out / "figures")
         if "_transfer_figures" in rp.run.extras:
             figs += transfer_figures(rp.run.extras, out / "figures")
+        if "_porous_figures" in rp.run.extras:
+            figs += porous_figures(rp.run.extras, out / "figures")
+        if "_rock_figures" in rp.run.extras:
+            figs += rock_figures(rp.run.extras, out / "figures")
         if any(r.id.startswith("dbt.") for r in rows):
             figs += plot_figures(out / "figures")
     paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"))
     table = Table(title="report vs granwave")
-    for col in ("id", "measured", "computed", "status"):
-        table.add_column(col)
+    table.add_column("id", no_wrap=True)
+    for col in ("measured", "computed", "relative difference", "verdict"):
+        table.add_column(col, no_wrap=col == "verdict")
     for r in rows:
-        table.add_row(r.id, rp._fmt(r.measured), rp._fmt(r.computed), r.status)
-    console.print(table)
-    counts = rp.summary(rows)
-    console.print(", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + f" of {len(rows)} figures; "
-                  f"wrote {paths['json']} and {paths['report']}")
+        table.add_row(r.id, rp.with_unit(r.measured, r.unit), rp.with_unit(r.computed, r.unit),
+                      rp.relative(r.difference), r.verdict, style="bold red" if r.verdict == "disagrees" else None)
+    console.print(table, markup=False)
+    counts = rp.verdict_counts(rows)
+    console.print(", ".join(f"{v} {k}" for k, v in counts.items()) + f" of {len(rows)} figures (a number agrees "
+                  f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
+                  markup=False)
 
 
 @app.command()
@@ -203,11 +313,14 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         accel_unit: str = typer.Option("m/s^2", help="unit of the amplitudes written, e.g. in/s^2"),
         out: Path = typer.Option(Path("granwave-dbt"), "--out")):
     """Wave speed and amplitude vs depth in a distributed body (Paper A), with the report's constitutive sets."""
-    import numpy as np
     from granwave.continuum import dbt as D
     from granwave.report import continuum
     from granwave.units import from_si, to_si
 
+    _at_least_one(points=points)
+    if samples < 0:
+        _fail(f"--samples {samples}: give 0 (no Monte Carlo) or a number of samples >= 1")
+    _out_folder(out)
     try:
         if kind not in continuum.CONSTITUTIVE:
             raise ValueError(f"--kind {kind!r}: use one of {', '.join(continuum.CONSTITUTIVE)}")
@@ -217,7 +330,7 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         c = continuum.constitutive(kind)
         x = np.linspace(X / points, X, points)
         avg, local = D.average_speed(c, d, x), D.fast_speed(c, d, x)
-        xa, amp = D.amplitude_rk4(c, d, A0, X, points)
+        amp = D.amplitude(c, d, A0, x)
     except ValueError as exc:
         _fail(str(exc))
     try:
@@ -227,10 +340,11 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         ul, us, ua = from_si(1.0, length_unit), from_si(1.0, speed_unit), from_si(1.0, accel_unit)
     except ValueError as exc:
         _fail(str(exc))
-    out.mkdir(parents=True, exist_ok=True)
-    np.savetxt(out / "profile.csv", np.column_stack([x * ul, local * us, avg * us, amp[1:] * ua]), delimiter=",",
-               header=f"depth [{length_unit}],local_speed [{speed_unit}],average_speed [{speed_unit}],"
-                      f"amplitude [{accel_unit}]", comments="")
+    from granwave.io.results import atomic_write
+    atomic_write(out / "profile.csv", lambda p: np.savetxt(
+        p, np.column_stack([x * ul, local * us, avg * us, amp * ua]), delimiter=",", comments="",
+        header=f"depth [{length_unit}],local_speed [{speed_unit}],average_speed [{speed_unit}],"
+               f"amplitude [{accel_unit}]"))
     console.print(f"{d.name}: average speed at {depth} = {avg[-1] * us:.4g} {speed_unit}, amplitude a/a0 = "
                   f"{amp[-1] / A0:.3f}; wrote {out / 'profile.csv'}")
     if samples:
@@ -260,9 +374,11 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
            field: str = typer.Option("dark", help="dark or light field circular polariscope"),
            white: bool = typer.Option(False, help="white light instead of monochromatic")):
     """Synthetic high-speed camera: the run's isochromatics as PNG frames and an animation."""
-    from granwave.io.results import load
+    from granwave.io.results import atomic_write, load
     from granwave.photoelastic import camera
 
+    _at_least_one(frames=frames)
+    _out_folder(out)
     try:
         res = load(result)
         if field not in ("dark", "light"):
@@ -271,8 +387,12 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
     except ValueError as exc:
         _fail(str(exc))
     paths = camera.save_sequence(fr, out, field, white)
+    times = [(k + 1, float(f.time)) for k, f in enumerate(fr)]
+    atomic_write(out / "frames.csv", lambda p: p.write_text(
+        "frame,time_s\n" + "".join(f"{k},{t:.9g}\n" for k, t in times)))
     console.print(f"{len(fr)} frames of {fr[0].fringe_order.shape[1]} x {fr[0].fringe_order.shape[0]} px; "
-                  f"wrote {out}/frame_01.png .. and {paths[-1].name}")
+                  f"wrote {out}/frame_01.png .. and {paths[-1].name}; frames.csv gives each frame's time",
+                  soft_wrap=True)
 
 
 transfer_app = typer.Typer(no_args_is_help=True, help="Load transfer coefficients and the hybrid predictor (Paper D).")
@@ -291,6 +411,7 @@ def transfer_table(out: Path = typer.Option(..., "--out", help="folder for point
     from granwave.report import transfer as T
     from granwave.transfer import calibration
 
+    _out_folder(out)
     sets = T.SETS
     if parameters not in sets:
         _fail(f"--set {parameters!r}: use report or frictional")
@@ -300,7 +421,6 @@ def transfer_table(out: Path = typer.Option(..., "--out", help="folder for point
         points = [q for which in series.split(",") for q in calibration.series(which.strip(), step)]
     except ValueError as exc:
         _fail(f"--series: {exc}")
-    _out_folder(out)
     client = None
     if scheduler:
         from dask.distributed import Client
@@ -326,13 +446,13 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
                      parameters: str = typer.Option("report", "--set", help="parameter set of the DEM durations "
                                                     "for --superpose time: report or frictional")):
     """Predict the peak load at every contact from the scenario's charge (Paper D, eqs. 3-4, Fig. 7)."""
-    import numpy as np
 
     from granwave.io import scenario as scn
     from granwave.report import transfer as T
     from granwave.transfer import calibration, predict, read_csv
     from granwave.units import to_si
 
+    _out_folder(out)
     if superpose not in ("space", "time"):
         _fail(f"--superpose {superpose!r}: use space (Paper D) or time")
     if parameters not in T.SETS:
@@ -351,7 +471,6 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
                                source_direction=ld.direction, superpose=superpose, duration=curve)
     except ValueError as exc:
         _fail(str(exc))
-    _out_folder(out)
     np.savetxt(out / "peaks.csv", np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
                header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"])
     console.print(f"{a.n} disks, {len(pred.peaks)} contacts; largest predicted peak {pred.peaks.max():.4g} N; "
@@ -365,7 +484,6 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
                     material: str = typer.Option("homalite100"),
                     geometry: bool = typer.Option(False, help="also fit the contact's position and orientation")):
     """Shukla-Nigam over-determined fit of fringe data to the contact's normal and tangential loads."""
-    import numpy as np
     from granwave.materials import get
     from granwave.photoelastic import contact, fit
     from granwave.units import to_si
@@ -375,10 +493,14 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
         if m.fringe_value is None:
             raise ValueError(f"--material {material!r} has no fringe value")
         try:
-            d = np.genfromtxt(data, delimiter=",", names=True)
+            d = np.genfromtxt(data, delimiter=",", names=True, invalid_raise=True, ndmin=1)
             x, z, n = d["x_m"], d["z_m"], d["N"]
         except (OSError, ValueError, KeyError) as exc:
             raise ValueError(f"{data}: cannot read a CSV with columns x_m,z_m,N ({exc})") from None
+        bad = np.nonzero(~(np.isfinite(x) & np.isfinite(z) & np.isfinite(n)))[0]
+        if bad.size:
+            raise ValueError(f"{data}: line {bad[0] + 2} is not three numbers x_m,z_m,N ({bad.size} such rows); "
+                             "fix or delete it")
         r, h = to_si(radius, "m", "--radius"), to_si(thickness, "m", "--thickness")
         dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
         f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
@@ -399,7 +521,6 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
                   material: str = typer.Option("homalite100"),
                   field: str = typer.Option("dark")):
     """Contact forces of a disk from its fringe image, with force and moment balance enforced."""
-    import numpy as np
     from matplotlib import image as mpimg
     from granwave.materials import get
     from granwave.photoelastic import inversion
@@ -426,6 +547,16 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
     for k in range(len(f.normal)):
         table.add_row(str(k + 1), f"{np.degrees(f.angles[k]):.1f}", f"{f.normal[k]:.4g}", f"{f.tangential[k]:.4g}")
     console.print(table)
+
+
+from granwave.cli.image import solve_image  # noqa: E402  (their options only; heavy imports stay inside)
+from granwave.cli.porous import porous  # noqa: E402
+from granwave.cli.rock import brazil, gauges  # noqa: E402
+
+app.command("solve-image")(solve_image)
+app.command("porous")(porous)
+app.command("gauges")(gauges)
+app.command("brazil")(brazil)
 
 
 def main():  # pragma: no cover

@@ -20,12 +20,18 @@ from scipy.special import roots_legendre
 
 @dataclass(frozen=True)
 class VolumeDistribution:
-    """v0(X) with its first two derivatives, vectorised over X (m)."""
+    """v0(X) with its first two derivatives, vectorised over X (m).
+
+    ``scale`` (m) is the shortest length over which v changes (the period l, the
+    decay length 1/B, a table's spacing): the solvers set their steps from it, not
+    from the depths asked for.
+    """
 
     name: str
     v: Callable[[np.ndarray], np.ndarray]
     dv: Callable[[np.ndarray], np.ndarray]
     d2v: Callable[[np.ndarray], np.ndarray]
+    scale: float
 
     def porosity(self, x):
         """n = 1 - v (eq. 2)."""
@@ -53,6 +59,7 @@ def periodic(v_a: float, l: float) -> VolumeDistribution:
         lambda x: v_a + (1 - v_a) * np.cos(k * x),
         lambda x: -(1 - v_a) * k * np.sin(k * x),
         lambda x: -(1 - v_a) * k * k * np.cos(k * x),
+        float(np.min(l)),
     )
 
 
@@ -65,6 +72,7 @@ def exponential(v_b: float, b: float) -> VolumeDistribution:
         lambda x: 1 - (1 - v_b) * np.exp(-b * x),
         lambda x: (1 - v_b) * b * np.exp(-b * x),
         lambda x: -(1 - v_b) * b * b * np.exp(-b * x),
+        float(1.0 / np.max(b)),
     )
 
 
@@ -76,6 +84,7 @@ def periodic_exponential(v_a: float, l: float, v_b: float, b: float) -> VolumeDi
         lambda x: p.v(x) * e.v(x),
         lambda x: p.dv(x) * e.v(x) + p.v(x) * e.dv(x),
         lambda x: p.d2v(x) * e.v(x) + 2 * p.dv(x) * e.dv(x) + p.v(x) * e.d2v(x),
+        min(p.scale, e.scale),
     )
 
 
@@ -106,7 +115,8 @@ def from_table(x, v, smoothing: float | None = None) -> VolumeDistribution:
                 raise ValueError(f"from_table: depth outside the table's range [{lo:.4g}, {hi:.4g}] m")
             return f((xx - lo) / span) * scale
         return g
-    return VolumeDistribution("table", inside(spl, 1.0), inside(d1, 1 / span), inside(d2, 1 / span ** 2))
+    return VolumeDistribution("table", inside(spl, 1.0), inside(d1, 1 / span), inside(d2, 1 / span ** 2),
+                              span / (x.size - 1))
 
 
 def from_function(f: Callable[[np.ndarray], np.ndarray], scale: float) -> VolumeDistribution:
@@ -125,7 +135,7 @@ def from_function(f: Callable[[np.ndarray], np.ndarray], scale: float) -> Volume
     def d2(x):
         x = np.asarray(x, float)
         return (-f(x + 2 * h) + 16 * f(x + h) - 30 * f(x) + 16 * f(x - h) - f(x - 2 * h)) / (12 * h * h)
-    return VolumeDistribution("function", lambda x: f(np.asarray(x, float)), d1, d2)
+    return VolumeDistribution("function", lambda x: f(np.asarray(x, float)), d1, d2, float(scale))
 
 
 def _check_fraction(name, value):
@@ -256,65 +266,131 @@ def coefficients(c: Constitutive, d: VolumeDistribution, x):
 
 
 def amplitude_rk4(c: Constitutive, d: VolumeDistribution, a0, x_end: float, n: int):
-    """a(X) on n+1 equal steps of [0, x_end] by classical RK4 on eq. 10.
+    """a(X) on n+1 equal steps of [0, x_end] by classical RK4 on eq. 10 (n is the solver's resolution).
 
     Vectorised: ``a0`` may be an array, and the distribution's parameters may be
     arrays of shape (S, 1) (one distribution per sample); ``a`` has the depth first.
+    :func:`amplitude` chooses the steps itself.
     """
     if n < 1:
         raise ValueError("amplitude_rk4: n >= 1 steps")
     x = np.linspace(0.0, x_end, n + 1)
-    h = x_end / n
-    mu_n, ka_n = (np.moveaxis(np.atleast_1d(q), -1, 0) for q in coefficients(c, d, x))
-    mu_m, ka_m = (np.moveaxis(np.atleast_1d(q), -1, 0) for q in coefficients(c, d, x[:-1] + 0.5 * h))
-    a = np.empty((n + 1,) + np.broadcast_shapes(mu_n.shape[1:], np.shape(a0)))
-    a[0] = a0
-    for i in range(n):
-        ai = a[i]
-        k1 = ka_n[i] * ai * ai - mu_n[i] * ai
-        y = ai + 0.5 * h * k1
-        k2 = ka_m[i] * y * y - mu_m[i] * y
-        y = ai + 0.5 * h * k2
-        k3 = ka_m[i] * y * y - mu_m[i] * y
-        y = ai + h * k3
-        k4 = ka_n[i + 1] * y * y - mu_n[i + 1] * y
-        a[i + 1] = ai + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x, a
+    return x, _rk4(c, d, a0, x)
 
 
-def _cumulative(x, f):
-    """Cumulative trapezoid integral of f over x (the caller supplies a fine grid)."""
-    out = np.zeros_like(f)
-    out[1:] = np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(x))
-    return out
+STEPS_PER_SCALE = 32      # the solvers' coarsest step: the distribution's scale / 32, then halved
+MAX_REFINEMENTS = 12
 
 
-def amplitude_closed_form(c: Constitutive, d: VolumeDistribution, a0, x, refine: int = 64):
-    """a(X) = a0 e^{-M} / (1 - a0 int_0^X kappa e^{-M} ds), M = int_0^X mu (the Bernoulli solution).
+def _converged(new, old, rtol) -> bool:
+    """Every finite value within rtol of the previous resolution's (and the same values infinite)."""
+    fin = np.isfinite(new)
+    if not np.array_equal(fin, np.isfinite(old)):
+        return False
+    return bool(np.all(np.abs(new[fin] - old[fin]) <= rtol * np.abs(new[fin])))
 
-    Integrals on a grid ``refine`` times finer than ``x`` (trapezoid, 2nd order).
+
+def _refine(solve, what: str, rtol: float):
+    """solve(split) with every step split in 1, 2, 4, ... until two successive results agree within rtol."""
+    split = 1
+    prev = solve(split)
+    for _ in range(MAX_REFINEMENTS):
+        split *= 2
+        cur = solve(split)
+        if _converged(cur, prev, rtol):
+            return cur
+        prev = cur
+    raise ValueError(f"{what}: no convergence to rtol = {rtol:g} with steps of 1/{split * STEPS_PER_SCALE} of the "
+                     "distribution's scale; loosen rtol")
+
+
+def _nodes(x, h, split: int = 1):
+    """A grid from 0 through every depth of x (each depth a node), steps <= h, each then split in ``split``.
+
+    Returns (grid, index of each x in it).
+    """
+    knots = np.unique(np.concatenate([[0.0], x]))
+    n = split * np.maximum(1, np.ceil(np.diff(knots) / h - 1e-9).astype(int))
+    start = np.repeat(knots[:-1], n)
+    frac = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    grid = np.concatenate([start + frac * np.repeat(np.diff(knots) / n, n), knots[-1:]])
+    return grid, np.searchsorted(grid, x)
+
+
+def amplitude(c: Constitutive, d: VolumeDistribution, a0, x, rtol: float = 1e-8):
+    """a(X) at the depths x by RK4 on eq. 10, with steps set by the distribution and a tolerance.
+
+    The steps start at d.scale / STEPS_PER_SCALE and halve until two resolutions agree
+    within ``rtol`` at every depth; every depth asked for is a node of the steps, so
+    how many depths are asked for does not change the values.  Shape: x first, then a0's.
     """
     x = np.asarray(x, float)
-    fine = np.linspace(0.0, x.max(), refine * max(x.size, 2))
-    mu, kappa = coefficients(c, d, fine)
-    m = _cumulative(fine, mu)
-    q = _cumulative(fine, kappa * np.exp(-m))
-    mx = np.interp(x, fine, m)
-    qx = np.interp(x, fine, q)
-    a0 = np.asarray(a0, float)
-    den = 1.0 - np.multiply.outer(qx, a0) if a0.ndim else 1.0 - a0 * qx
-    num = np.multiply.outer(np.exp(-mx), a0) if a0.ndim else a0 * np.exp(-mx)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(den > 0, num / den, np.inf)
+    if x.ndim != 1 or np.any(x < 0):
+        raise ValueError("amplitude: give depths X >= 0 as a 1D array")
+
+    def solve(split):
+        grid, idx = _nodes(x, d.scale / STEPS_PER_SCALE, split)
+        return _rk4(c, d, a0, grid)[idx]
+    return _refine(solve, "amplitude", rtol)
+
+
+def _rk4(c: Constitutive, d: VolumeDistribution, a0, grid):
+    """Classical RK4 on eq. 10 over the nodes of ``grid`` (any steps); a at every node, depth first."""
+    h = np.diff(grid)
+    mu_n, ka_n = (np.moveaxis(np.atleast_1d(q), -1, 0) for q in coefficients(c, d, grid))
+    mu_m, ka_m = (np.moveaxis(np.atleast_1d(q), -1, 0) for q in coefficients(c, d, grid[:-1] + 0.5 * h))
+    a = np.empty((grid.size,) + np.broadcast_shapes(mu_n.shape[1:], np.shape(a0)))
+    a[0] = a0
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i in range(h.size):
+            ai, hi = a[i], h[i]
+            k1 = ka_n[i] * ai * ai - mu_n[i] * ai
+            y = ai + 0.5 * hi * k1
+            k2 = ka_m[i] * y * y - mu_m[i] * y
+            y = ai + 0.5 * hi * k2
+            k3 = ka_m[i] * y * y - mu_m[i] * y
+            y = ai + hi * k3
+            k4 = ka_n[i + 1] * y * y - mu_n[i + 1] * y
+            a[i + 1] = ai + hi / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return a
 
 
-def shock_distance(c: Constitutive, d: VolumeDistribution, a0: float, x_max: float, n: int = 20000) -> float:
-    """Depth where the amplitude blows up (a shock forms): a0 int_0^X kappa e^{-M} = 1; inf if not within x_max."""
-    fine = np.linspace(0.0, x_max, n)
+def amplitude_closed_form(c: Constitutive, d: VolumeDistribution, a0, x, rtol: float = 1e-10):
+    """a(X) = a0 e^{-M} / (1 - a0 int_0^X kappa e^{-M} ds), M = int_0^X mu (the Bernoulli solution).
+
+    The integrals by cumulative Simpson on steps set by the distribution's scale,
+    halved until two resolutions agree within ``rtol`` at every depth (each depth a
+    node), so the values do not depend on how many depths are asked for.
+    """
+    from scipy.integrate import cumulative_simpson
+
+    x = np.asarray(x, float)
+    a0 = np.asarray(a0, float)
+
+    def solve(split):
+        grid, idx = _nodes(x, d.scale / STEPS_PER_SCALE, split)
+        mu, kappa = coefficients(c, d, grid)
+        m = cumulative_simpson(mu, x=grid, initial=0.0)
+        q = cumulative_simpson(kappa * np.exp(-m), x=grid, initial=0.0)
+        mx, qx = m[idx], q[idx]
+        den = 1.0 - np.multiply.outer(qx, a0) if a0.ndim else 1.0 - a0 * qx
+        num = np.multiply.outer(np.exp(-mx), a0) if a0.ndim else a0 * np.exp(-mx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(den > 0, num / den, np.inf)
+    return _refine(solve, "amplitude_closed_form", rtol)
+
+
+def shock_distance(c: Constitutive, d: VolumeDistribution, a0: float, x_max: float, per_scale: int = 256) -> float:
+    """Depth where the amplitude blows up (a shock forms): a0 int_0^X kappa e^{-M} = 1; inf if not within x_max.
+
+    Simpson's rule on ``per_scale`` steps per scale of the distribution.
+    """
+    from scipy.integrate import cumulative_simpson
+
+    fine, _ = _nodes(np.array([x_max]), d.scale / per_scale)
     mu, kappa = coefficients(c, d, fine)
-    m = _cumulative(fine, mu)
-    q = a0 * _cumulative(fine, kappa * np.exp(-m))
+    m = cumulative_simpson(mu, x=fine, initial=0.0)
+    q = a0 * cumulative_simpson(kappa * np.exp(-m), x=fine, initial=0.0)
     hit = np.nonzero(q >= 1.0)[0]
     if not hit.size:
         return float("inf")

@@ -30,6 +30,9 @@ class MonteCarloResult:
     seed: int
 
 
+RK4_STEPS_PER_PERIOD = 64
+
+
 def sample(mean_va, std_va, mean_l, std_l, n, seed):
     """Truncated-normal samples of v_a in (0, 1] and l in (0, inf)."""
     rng = np.random.default_rng(seed)
@@ -49,9 +52,11 @@ def _chunk(c: Constitutive, va, l, a0, x_end, n_depth):
     slow = 1.0 / fast_speed(c, d, fine[None, :])
     t = np.concatenate([np.zeros((va.size, 1)), np.cumsum(0.5 * (slow[:, 1:] + slow[:, :-1]) * np.diff(fine), 1)], 1)
     avg = x[None, 1:] / t[:, ::8][:, 1:]
-    # RK4 on eq. 10, vectorised over the samples (one distribution per sample)
-    _, a = amplitude_rk4(c, d, a0, x_end, n_depth)
-    a = a.T
+    # RK4 on eq. 10, vectorised over the samples (one distribution per sample), on steps of at most the
+    # shortest period / 64 whatever the output depths; a at the n_depth + 1 depths
+    sub = max(1, int(np.ceil(x_end / n_depth / (d.scale / RK4_STEPS_PER_PERIOD))))
+    _, a = amplitude_rk4(c, d, a0, x_end, n_depth * sub)
+    a = a[::sub].T
     return avg.sum(0), (avg ** 2).sum(0), a.sum(0), (a ** 2).sum(0)
 
 

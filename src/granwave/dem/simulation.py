@@ -18,6 +18,10 @@ class UnstableTimeStep(ValueError):
     """The requested time step exceeds the critical one."""
 
 
+MAX_INITIAL_OVERLAP = 0.01      # initial overlap allowed, as a fraction of the smaller radius
+CHECKPOINT_FORMAT = 1           # version of the npz checkpoint layout
+
+
 def set_threads(n: int) -> None:
     """Number of threads the kernels use (results do not depend on it)."""
     if n < 1 or n > numba.config.NUMBA_NUM_THREADS:
@@ -74,6 +78,22 @@ class SimulationResult:
             if {int(a), int(b)} == {disk_a, disk_b}:
                 return float(self.peak_normal[k]), float(self.peak_time[k])
         return 0.0, float("nan")
+
+
+def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
+    """Time of the maximum of sampled f, refined by a parabola through the three samples around it.
+
+    On equal steps the vertex lies within half a step of the largest sample; at the ends
+    of the record, or on a flat top, the sample's own time.
+    """
+    t = np.asarray(t, float)
+    f = np.asarray(f, float)
+    k = int(np.argmax(f))
+    if 0 < k < f.size - 1:
+        den = f[k - 1] - 2 * f[k] + f[k + 1]
+        if den < 0:
+            return float(t[k] + 0.5 * (f[k - 1] - f[k + 1]) / den * (t[k + 1] - t[k]))
+    return float(t[k])
 
 
 def _keep_max(table: dict, key, peak) -> None:
@@ -178,6 +198,7 @@ class Simulation:
         self.retired: dict[tuple[int, int], np.ndarray] = {}       # (disk id, disk id) -> peak, time
         self.wall_retired: dict[tuple[int, int], np.ndarray] = {}  # (disk id, wall index) -> peak, time
         self._rebuild()
+        self._check_physics()
         self.dissipated = {"local_damping": 0.0, "friction": 0.0, "global_damping": 0.0}
         self.work_loads = 0.0
         self.dt_critical = self.critical_time_step()
@@ -190,6 +211,7 @@ class Simulation:
                 f"dt = {dt:.4g} s is unstable: the critical time step of this assembly is "
                 f"{self.dt_critical:.4g} s (stiffest contact, lightest disk); use dt <= {self.dt_critical:.4g} s")
         self.dt = float(dt)
+        self._check_pulses()
         self._first = True
         self._contact_rec: ContactRecord | None = None
         self._contact_stride = 0
@@ -246,6 +268,59 @@ class Simulation:
         self.wtorque = np.zeros(cand_d.size)
         self.wall_force_disk = np.zeros_like(self.pos)
         self.wall_torque_disk = np.zeros(self.pos.shape[0])
+
+    def _check_physics(self):
+        """Refuse what no run can mean: disks overlapping at the start, walls through disks, K_n = 0."""
+        ids = self.ids
+        if self.ci.size:
+            d = self.pos[self.cj] - self.pos[self.ci]
+            ri, rj = self.radius[self.ci], self.radius[self.cj]
+            rel = (ri + rj - np.hypot(d[:, 0], d[:, 1])) / np.minimum(ri, rj)
+            k = int(np.argmax(rel))
+            if rel[k] > MAX_INITIAL_OVERLAP:
+                ov = rel[k] * min(ri[k], rj[k])
+                raise ValueError(
+                    f"assembly: disks {ids[self.ci[k]]} and {ids[self.cj[k]]} overlap by {ov * 1e3:.4g} mm "
+                    f"({rel[k]:.1%} of the smaller radius) at the start, the worst pair of "
+                    f"{int(np.sum(rel > MAX_INITIAL_OVERLAP))}; the engine allows {MAX_INITIAL_OVERLAP:.0%}: "
+                    "move the disks apart or make them smaller")
+        cand_d, cand_w = self.wall_state
+        if cand_d.size:
+            a, b = self.wall_a[cand_w], self.wall_b[cand_w]
+            c = self.pos[cand_d]
+            ab = b - a
+            s = np.clip(np.sum((c - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+            gap = np.hypot(*(c - a - s[:, None] * ab).T)
+            r = self.radius[cand_d]
+            rel = (r - gap) / r
+            k = int(np.argmax(rel))
+            if rel[k] > MAX_INITIAL_OVERLAP:
+                w = int(cand_w[k])
+                raise ValueError(
+                    f"wall {w} (from {self.wall_a[w].tolist()} to {self.wall_b[w].tolist()} m) cuts through disk "
+                    f"{ids[cand_d[k]]} by {(r[k] - gap[k]) * 1e3:.4g} mm ({rel[k]:.1%} of its radius; the engine "
+                    f"allows {MAX_INITIAL_OVERLAP:.0%}): move the wall out to touch the disks, not cross them")
+        if self.law == K.LAW_LINEAR and (self.ci.size or cand_d.size):
+            kn = self.pair_params[..., K.P_KN][self._pair_mask()]
+            if not np.all(kn > 0):
+                raise ValueError(f"contact.normal_stiffness = {kn.min():.4g} N/m: contacts need K_n > 0 (the disks "
+                                 "would pass through each other); give a positive stiffness, e.g. '6.4e6 N/m', "
+                                 "or alpha > 0")
+
+    def _check_pulses(self):
+        """A pulse shorter than two time steps is never applied as written: refuse it."""
+        for k, p in enumerate(self.loading.pulses):
+            if p.duration < 2 * self.dt:
+                raise ValueError(f"load.{k}.duration = {p.duration:.4g} s spans fewer than two time steps of "
+                                 f"dt = {self.dt:.4g} s, so the run would miss the pulse; give a longer pulse "
+                                 f"or run.dt <= {p.duration / 10:.3g} s")
+
+    def set_time_step(self, dt: float) -> None:
+        """Change the time step (e.g. so that a whole number of steps ends at a duration); refused above critical."""
+        if not (np.isfinite(dt) and 0 < dt <= self.dt_critical * (1 + 1e-12)):
+            raise UnstableTimeStep(f"dt = {dt!r} s: give 0 < dt <= {self.dt_critical:.4g} s (critical)")
+        self.dt = float(dt)
+        self._check_pulses()
 
     def _pair_key(self, i, j) -> tuple[int, int]:
         return tuple(sorted((int(self.ids[i]), int(self.ids[j]))))
@@ -465,16 +540,20 @@ class Simulation:
             a = self.rank[self.assembly.index_of(p[:, 0])]
             b = self.rank[self.assembly.index_of(p[:, 1])]
             internal = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
+        pairs_ids = np.sort(np.stack([self.ids[internal[:, 0]], self.ids[internal[:, 1]]], 1), axis=1)
+        order = np.lexsort((pairs_ids[:, 1], pairs_ids[:, 0]))    # one order everywhere: (disk_a, disk_b) ascending
+        internal = internal[order]
         self._rec_internal = (internal[:, 0].copy(), internal[:, 1].copy())
-        self._contact_rec = ContactRecord(pairs=np.sort(np.stack([self.ids[internal[:, 0]], self.ids[internal[:, 1]]], 1), axis=1))
+        self._contact_rec = ContactRecord(pairs=pairs_ids[order])
         self._contact_stride = stride
         self._record(force=True, only="contacts")
         return self
 
     def record_disks(self, disks=None, stride: int = 1):
-        """Record position, velocity, spin and rotation of chosen disks (ids; None = all)."""
+        """Record position, velocity, spin and rotation of chosen disks (ids; None = all), in the assembly's order."""
         self._check_stride(stride)
-        idx = np.arange(self.pos.shape[0]) if disks is None else self.rank[self.assembly.index_of(disks)]
+        user = np.arange(self.pos.shape[0]) if disks is None else np.sort(self.assembly.index_of(disks))
+        idx = self.rank[user]
         self._disk_rec = {"idx": idx, "stride": stride, "time": [], "pos": [], "vel": [], "omega": [], "theta": []}
         self._record(force=True, only="disks")
         return self
@@ -561,6 +640,8 @@ class Simulation:
         dr = self._disk_rec
         er = self._energy_rec
         pairs, vals = self.peaks()
+        if rec is not None and self._contact_stride == 1 and len(rec.time) >= 3:
+            vals = self._refine_peak_times(pairs, vals)
         wpairs, wvals = self.wall_peaks()
         nd = 0 if dr is None else dr["idx"].size
         return SimulationResult(
@@ -583,6 +664,26 @@ class Simulation:
             loading=self.loading,
         )
 
+    def _refine_peak_times(self, pairs, vals):
+        """Peak times between steps: a parabola through the three recorded samples around each maximum.
+
+        Only for contacts recorded at every step whose recorded maximum is the peak the
+        kernel kept; the peak force stays the largest force the run reached.
+        """
+        rec = self._contact_rec
+        t = np.asarray(rec.time)
+        fn = np.asarray(rec.normal).reshape(t.size, -1)
+        where = {(int(a), int(b)): k for k, (a, b) in enumerate(rec.pairs)}
+        out = vals.copy()
+        for n, (a, b) in enumerate(pairs):
+            k = where.get((int(a), int(b)))
+            if k is None:
+                continue
+            j = int(np.argmax(fn[:, k]))
+            if fn[j, k] == vals[n, 0] and abs(t[j] - vals[n, 1]) <= 0.5 * self.dt:
+                out[n, 1] = parabolic_peak_time(t, fn[:, k])
+        return out
+
     def parameters(self) -> dict:
         c = self.contact
         return {
@@ -598,50 +699,120 @@ class Simulation:
 
     _STATE = ("state", "theta", "ft_spring", "peak", "ft_wall", "wall_peak", "fext")
 
-    def save_checkpoint(self, path) -> None:
-        """Write the whole state and the recorders so a run can resume after a crash."""
-        import pickle
+    def save_checkpoint(self, path, metadata: dict | None = None) -> None:
+        """Write the whole state and the recorders to an npz file (data only, no pickle), atomically.
+
+        ``metadata`` (JSON-serialisable, e.g. the scenario) is stored beside the state and
+        returned by :func:`checkpoint_metadata`.  The file is written under a temporary name
+        and renamed, so a crash never leaves a half-written checkpoint under ``path``.
+        """
+        import json
         import os
+
         data = {k: getattr(self, k) for k in self._STATE}
-        data.update(time=self.time, step_count=self.step_count, first=self._first, retired=self.retired,
-                    wall_retired=self.wall_retired,
-                    dissipated=self.dissipated, work_loads=self.work_loads, row_ptr=self.row_ptr, ci=self.ci,
-                    cj=self.cj, wall_state=self.wall_state, contact_rec=self._contact_rec,
-                    disk_rec=self._disk_rec, energy_rec=self._energy_rec,
-                    contact_stride=self._contact_stride, rec_internal=getattr(self, "_rec_internal", None))
+        data.update(granwave_checkpoint=np.array(CHECKPOINT_FORMAT), metadata=np.array(json.dumps(metadata or {})),
+                    time=np.array(self.time), step_count=np.array(self.step_count), first=np.array(self._first),
+                    work_loads=np.array(self.work_loads), row_ptr=self.row_ptr, ci=self.ci, cj=self.cj,
+                    wall_d=self.wall_state[0], wall_w=self.wall_state[1])
+        for k, v in self.dissipated.items():
+            data[f"dissipated_{k}"] = np.array(v)
+        for name, table in (("retired", self.retired), ("wall_retired", self.wall_retired)):
+            keys = sorted(table)
+            data[f"{name}_keys"] = np.array(keys, np.int64).reshape(-1, 2)
+            data[f"{name}_values"] = np.array([table[k] for k in keys], float).reshape(-1, 2)
+        rec = self._contact_rec
+        if rec is not None:
+            c = rec.pairs.shape[0]
+            data.update(contact_pairs=rec.pairs, contact_time=np.array(rec.time), contact_stride=np.array(
+                self._contact_stride), contact_i=self._rec_internal[0], contact_j=self._rec_internal[1],
+                contact_normal=np.array(rec.normal, float).reshape(len(rec.time), c),
+                contact_tangential=np.array(rec.tangential, float).reshape(len(rec.time), c))
+        dr = self._disk_rec
+        if dr is not None:
+            nd, nt = dr["idx"].size, len(dr["time"])
+            data.update(disk_idx=dr["idx"], disk_stride=np.array(dr["stride"]), disk_time=np.array(dr["time"]),
+                        disk_pos=np.array(dr["pos"], float).reshape(nt, nd, 2),
+                        disk_vel=np.array(dr["vel"], float).reshape(nt, nd, 2),
+                        disk_omega=np.array(dr["omega"], float).reshape(nt, nd),
+                        disk_theta=np.array(dr["theta"], float).reshape(nt, nd))
+        er = self._energy_rec
+        if er is not None:
+            data.update({f"energy_{k}": np.array(v) for k, v in er.items()})
+        path = os.fspath(path)
         tmp = f"{path}.tmp"
         with open(tmp, "wb") as fh:
-            pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            np.savez(fh, **data)
         os.replace(tmp, path)
 
-    def load_checkpoint(self, path) -> None:
-        """Restore a state written by :meth:`save_checkpoint` for the same scenario."""
-        import pickle
-        with open(path, "rb") as fh:
-            data = pickle.load(fh)
+    def load_checkpoint(self, path) -> dict:
+        """Restore a state written by :meth:`save_checkpoint` for the same scenario; returns its metadata."""
+        data = read_checkpoint(path)
         if data["state"].shape != self.state.shape:
             raise ValueError(f"checkpoint {path}: it holds {data['state'].shape[0]} disks, the scenario "
                              f"{self.pos.shape[0]}; resume with the scenario that wrote it")
         self.row_ptr, self.ci, self.cj = data["row_ptr"], data["ci"], data["cj"]
-        self.wall_state = data["wall_state"]
+        self.wall_state = (data["wall_d"], data["wall_w"])
         m = self.ci.size
         self.pair_keys = self.ci.astype(np.int64) * self.pos.shape[0] + self.cj
         self.stripe = int((self.cj - self.ci).max()) + 1 if m else max(1, self.pos.shape[0])
         nwc = self.wall_state[0].size
         self.wforce, self.wtorque = np.zeros((nwc, 2)), np.zeros(nwc)
         self.state[:] = data["state"]      # in place: pos, vel and omega are views of it
-        for k in self._STATE[1:]:
-            setattr(self, k, data[k])
+        self.theta, self.ft_spring, self.ft_wall = data["theta"], data["ft_spring"], data["ft_wall"]
+        self.fext, self.wall_peak = data["fext"], data["wall_peak"]
+        self.peak = _peak_table(m)          # by column, as the kernel reads it
+        self.peak[:] = data["peak"]
+        self.force = np.zeros((self.pos.shape[0], 4))
         self.travel = 0.0
-        self.time, self.step_count, self._first = data["time"], data["step_count"], data["first"]
-        self.retired, self.dissipated, self.work_loads = data["retired"], data["dissipated"], data["work_loads"]
-        self.wall_retired = data.get("wall_retired", {})
-        self._contact_rec, self._disk_rec, self._energy_rec = data["contact_rec"], data["disk_rec"], data["energy_rec"]
-        self._contact_stride = data["contact_stride"]
-        if data["rec_internal"] is not None:
-            self._rec_internal = data["rec_internal"]
+        self.time, self.step_count = float(data["time"]), int(data["step_count"])
+        self._first, self.work_loads = bool(data["first"]), float(data["work_loads"])
+        self.dissipated = {k: float(data[f"dissipated_{k}"]) for k in self.dissipated}
+        self.retired = {tuple(map(int, k)): v.copy() for k, v in zip(data["retired_keys"], data["retired_values"])}
+        self.wall_retired = {tuple(map(int, k)): v.copy()
+                             for k, v in zip(data["wall_retired_keys"], data["wall_retired_values"])}
+        if "contact_pairs" in data:
+            rec = ContactRecord(pairs=data["contact_pairs"], time=list(data["contact_time"]),
+                                normal=list(data["contact_normal"]), tangential=list(data["contact_tangential"]))
+            self._contact_rec, self._contact_stride = rec, int(data["contact_stride"])
+            self._rec_internal = (data["contact_i"], data["contact_j"])
+        if "disk_idx" in data:
+            self._disk_rec = {"idx": data["disk_idx"], "stride": int(data["disk_stride"]),
+                              "time": list(data["disk_time"]), "pos": list(data["disk_pos"]),
+                              "vel": list(data["disk_vel"]), "omega": list(data["disk_omega"]),
+                              "theta": list(data["disk_theta"])}
+        if "energy_stride" in data:
+            self._energy_rec = {"stride": int(data["energy_stride"])} | {
+                k: list(data[f"energy_{k}"]) for k in ("time", "kinetic", "elastic", "work_of_loads",
+                                                       "local_damping", "friction", "global_damping")}
         # forces at the restored state without a tangential increment (they were stored before the save)
         saved_ft = self.ft_spring.copy()
         saved_peak = self.peak.copy()
         self._evaluate(0.0)
         self.ft_spring[:], self.peak[:] = saved_ft, saved_peak
+        return data["metadata"]
+
+
+def read_checkpoint(path) -> dict:
+    """The arrays of a granwave checkpoint (npz, loaded without pickle), or a ValueError saying what the file is not."""
+    import json
+    import zipfile
+
+    data = None
+    try:
+        z = np.load(path, allow_pickle=False)
+        if isinstance(z, np.lib.npyio.NpzFile):
+            with z:
+                data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise ValueError(f"checkpoint {path}: no such file") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise ValueError(f"checkpoint {path}: not a granwave checkpoint (an npz file written by granwave run): "
+                         f"{exc}; delete it and run again without --resume") from None
+    if data is None or "granwave_checkpoint" not in data:
+        raise ValueError(f"checkpoint {path}: not a granwave checkpoint (no granwave_checkpoint entry); delete it "
+                         "and run again without --resume")
+    if int(data["granwave_checkpoint"]) != CHECKPOINT_FORMAT:
+        raise ValueError(f"checkpoint {path}: format {int(data['granwave_checkpoint'])}, this granwave reads "
+                         f"{CHECKPOINT_FORMAT}; run again without --resume")
+    data["metadata"] = json.loads(str(data["metadata"]))
+    return data

@@ -20,9 +20,12 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
     ds = xr.Dataset(
         coords={
             "disk": ("disk", a.ids, {"long_name": "disk id from the assembly"}),
-            "contact": ("contact", np.arange(res.contact_pairs.shape[0]), {"long_name": "recorded contact"}),
+            "contact": ("contact", np.arange(res.contact_pairs.shape[0]),
+                        {"long_name": "recorded contact, ordered by (disk_a, disk_b) ascending, disk_a < disk_b"}),
             "time": ("time", res.contact_time, {"units": "s", "long_name": "time of contact record"}),
-            "peak_contact": ("peak_contact", np.arange(res.peak_pairs.shape[0])),
+            "peak_contact": ("peak_contact", np.arange(res.peak_pairs.shape[0]),
+                             {"long_name": "contact that closed, ordered by (disk_a, disk_b) ascending as in "
+                                           "summary.json"}),
             "wall_contact": ("wall_contact", np.arange(res.wall_peak_pairs.shape[0]),
                              {"long_name": "disk-wall contact that closed"}),
         },
@@ -116,10 +119,16 @@ def load(path: str | Path) -> SimulationResult:
         assembly=a, parameters=json.loads(ds.attrs["parameters"]), loading=Loading(pulses=pulses))
 
 
-def _atomic_write(path: Path, writer):
-    tmp = path.with_name(path.name + ".tmp")
-    writer(tmp)
-    os.replace(tmp, path)
+def atomic_write(path: Path, writer):
+    """``writer(tmp)`` writes a temporary file beside ``path`` (same suffix), then it is renamed onto ``path``,
+    so no half-written file ever carries the final name."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def summary(res: SimulationResult) -> dict:
@@ -143,12 +152,12 @@ def write_outputs(res: SimulationResult, out: str | Path, extra: dict | None = N
     paths = {}
     ds = to_dataset(res)
     paths["results"] = out / "results.nc"
-    _atomic_write(paths["results"], lambda p: ds.to_netcdf(p, engine="h5netcdf"))
+    atomic_write(paths["results"], lambda p: ds.to_netcdf(p, engine="h5netcdf"))
     summ = summary(res)
     if extra:
         summ.update(extra)
     paths["summary"] = out / "summary.json"
-    _atomic_write(paths["summary"], lambda p: p.write_text(json.dumps(summ, indent=1)))
+    atomic_write(paths["summary"], lambda p: p.write_text(json.dumps(summ, indent=1)))
     paths["vtk"] = write_vtk(res, out / "vtk")
     paths["plot"] = out / "contact_forces.png"
     plot_histories(res, paths["plot"], pairs=plot_pairs)
@@ -191,6 +200,16 @@ def write_vtk(res: SimulationResult, folder: Path) -> Path:
     return folder
 
 
+def active_until(t: np.ndarray, forces: np.ndarray, level: float = 0.01) -> float:
+    """End of the activity: the last time any force is above ``level`` of the largest, plus a tenth (for axes)."""
+    f = np.asarray(forces, float).reshape(t.size, -1)
+    top = f.max(initial=0.0)
+    if not top > 0:
+        return float(t[-1])
+    last = t[np.nonzero((f > level * top).any(axis=1))[0][-1]]
+    return float(min(t[-1], last + 0.1 * (last - t[0]) + (t[1] - t[0] if t.size > 1 else 0.0)))
+
+
 def plot_histories(res: SimulationResult, path: Path, pairs=None, n_max: int = 8):
     """Contact normal force vs time for the chosen pairs (default: the highest peaks)."""
     import matplotlib
@@ -208,9 +227,12 @@ def plot_histories(res: SimulationResult, path: Path, pairs=None, n_max: int = 8
             a, b = res.contact_pairs[k]
             ax.plot(res.contact_time * 1e6, res.contact_normal[:, k], label=f"{a}-{b}")
         ax.legend(fontsize=7, ncol=2, title="contact (disk ids)")
+        end = active_until(res.contact_time, res.contact_normal[:, order])
+        if end > 0:
+            ax.set_xlim(0.0, end * 1e6)
     ax.set_xlabel("time (us)")
     ax.set_ylabel("contact normal force (N)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda p: fig.savefig(p, dpi=120))
     plt.close(fig)

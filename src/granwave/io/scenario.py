@@ -6,6 +6,8 @@ See docs/scenario.md for the format.  Every mistake is reported as one
 
 from __future__ import annotations
 
+import hashlib
+import json
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
@@ -19,6 +21,9 @@ from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wal
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.units import to_si
+
+
+MAX_STEPS = 1e9      # a run longer than this is a typo (seconds for microseconds), not a plan
 
 
 class ScenarioError(ValueError):
@@ -119,11 +124,11 @@ class SupportSpec(Strict):
 
 
 class RunSpec(Strict):
-    duration: Time = 300e-6
+    duration: Time = Field(300e-6, gt=0, description="the run ends exactly here")
     dt: Time | None = None
     threads: int | None = Field(None, ge=1)
     settle: bool = Field(False, description="reach static equilibrium under static loads first (prestress)")
-    checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: none)")
+    checkpoint_every: int = Field(0, ge=0, description="steps between checkpoints (0: a tenth of the run)")
 
 
 class RecordSpec(Strict):
@@ -279,9 +284,15 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
             raise ScenarioError(f"scenario field run.threads: {exc}") from None
     try:
         sim = Simulation(assembly, law, loading, dt=sc.run.dt)
+        steps = np.ceil(sc.run.duration / sim.dt - 1e-9)
+        if not steps <= MAX_STEPS:
+            raise ValueError(f"run.duration = {sc.run.duration:.4g} s takes {steps:.3g} steps of {sim.dt:.3g} s, "
+                             f"more than {MAX_STEPS:.0e}: shorten the run or soften the stiffest contact")
+        # a whole number of steps ends at the duration: the step is the largest such one <= the stable dt
+        sim.set_time_step(sc.run.duration / int(steps))
     except ValueError as exc:
-        field = "run.dt" if "dt" in str(exc) else "scenario"
-        raise ScenarioError(f"scenario field {field}: {exc}") from None
+        field = "run.dt: " if str(exc).startswith("dt ") else ""     # the engine's other messages name their field
+        raise ScenarioError(f"scenario field {field}{exc}") from None
     return sim
 
 
@@ -297,4 +308,46 @@ def attach_recorders(sim: Simulation, sc: Scenario) -> None:
 
 
 def n_steps(sim: Simulation, sc: Scenario) -> int:
-    return int(np.ceil(sc.run.duration / sim.dt - 1e-9))
+    """Steps of the run: the time step divides the duration (see build_simulation)."""
+    return int(round(sc.run.duration / sim.dt))
+
+
+# fields that may change between a run and its --resume: they do not change the results
+RESUMABLE = ("run.threads", "run.checkpoint_every")
+
+
+def _flatten(value, prefix: str, out: dict) -> dict:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(v, f"{prefix}.{k}" if prefix else str(k), out)
+    elif isinstance(value, list) and any(isinstance(v, dict) for v in value):
+        for k, v in enumerate(value):
+            _flatten(v, f"{prefix}.{k}", out)
+    else:
+        out[prefix] = json.dumps(value)
+    return out
+
+
+def fingerprint(sc: Scenario, base: Path = Path(".")) -> dict:
+    """The scenario as field -> value (SI, JSON text), the files it reads by content, and one hash of it all.
+
+    Stored in a checkpoint so that ``--resume`` refuses a scenario that changed; the
+    fields in RESUMABLE are left out.
+    """
+    fields = {k: v for k, v in _flatten(sc.model_dump(mode="json"), "", {}).items() if k not in RESUMABLE}
+    files = [("assembly.file", sc.assembly.file)] + [(f"load.{k}.table", ld.table) for k, ld in enumerate(sc.load)]
+    for key, name in files:
+        if name:
+            try:
+                fields[f"{key} (contents)"] = hashlib.sha256((base / name).read_bytes()).hexdigest()
+            except OSError as exc:
+                raise ScenarioError(f"scenario field {key}: {name!r} cannot be read: {exc.strerror}") from None
+    digest = hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()
+    return {"scenario_sha256": digest, "fields": fields}
+
+
+def differences(old: dict, new: dict) -> list[str]:
+    """The fields in which two fingerprints differ, as 'field: old -> new'."""
+    a, b = old.get("fields", {}), new.get("fields", {})
+    return [f"{k}: {a.get(k, '(absent)')} -> {b.get(k, '(absent)')}" for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)]

@@ -71,9 +71,11 @@ def speed_profile(kind, depth=DEPTH, n=2000, **params):
 
 
 def amplitude_profile(kind, a0, depth=DEPTH, n=4000, **params):
+    """a at n + 1 equal depths of [0, depth]; the solver's steps follow the distribution (dbt.amplitude)."""
     d = distribution(kind, **params)
     c = constitutive(kind)
-    return dbt.amplitude_rk4(c, d, np.asarray(a0, float), depth, n)
+    x = np.linspace(0.0, depth, n + 1)
+    return x, dbt.amplitude(c, d, np.asarray(a0, float), x)
 
 
 def plot_figures(folder):

@@ -730,9 +730,11 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
     modelling choice flipped from the report's (``variants``, ``sensitivity``).
 
     ``families``: only these experiments (id prefixes such as "chain", "hcp"); the
-    calibration on the chain runs whatever is asked, since the calibrated set needs it.
+    calibration on the chain runs when any DEM experiment is asked, since its rows carry
+    the calibrated set's value, and not otherwise (e.g. for "homalite" alone).
     """
-    total = 1 + 2 * _steps(families) + sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
+    dem = families is None or any(set(g) & set(families) for g in GROUPS)
+    total = int(dem) + 2 * _steps(families) + sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
     done = [0]
 
     def tick():
@@ -742,9 +744,12 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
 
     reference = reference or measured_values()
     base = figures_of(REPORT, families, tick=tick, reference=reference)
-    cal_p, cal = calibrated(reference["chain.wave_speed_steady"], reference["chain.peak_drop_5D"])
-    tick()
-    sets = {"calibrated": figures_of(cal_p, families, tick=tick, reference=reference)}
+    cal_p = cal = None
+    sets = {"calibrated": {}}
+    if dem:
+        cal_p, cal = calibrated(reference["chain.wave_speed_steady"], reference["chain.peak_drop_5D"])
+        tick()
+        sets["calibrated"] = figures_of(cal_p, families, tick=tick, reference=reference)
     for name, q in SENSITIVITY.items():
         sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference)
     e = HOMALITE_100.youngs_modulus
@@ -753,6 +758,8 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
                                               f"E = {e / 1e9:.3g} "
                                               f"GPa, h = {asm.lattices.THICKNESS * 1e3:.3g} mm")
     hz = sets["Hertz contacts"]
+    if not dem:                 # no DEM experiment asked: no variants, no figures
+        return base
     if "chain.wave_speed_initial" in hz:
         base["chain.wave_speed_initial"]["reason"] += (
             f". With Hertz contacts the front goes from {hz['chain.wave_speed_initial']['computed']:.0f} to "
@@ -768,7 +775,7 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
     base["_parameter_sets"] = {"report": parameter_table(REPORT), "calibrated": parameter_table(cal_p)}
     base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid", None),
                             random=base.pop("_random_result", None),
-                            calibrated_branch_grid=sets["calibrated"].get("_branch_grid"))
+                            calibrated_branch_grid=sets["calibrated"].get("_branch_grid"), families=families)
     return base
 
 
@@ -782,19 +789,26 @@ def figures(extras: dict, folder) -> list:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     info = extras["_figures"]
-    res, chain = chain_run(info["parameters"])
-    pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
-    paths = [folder / "calibration.png"]
-    calibration.plot(info["calibration"], paths[0], peaks=pk)
-    res, chain = chain_run(REPORT)
-    paths.append(folder / "chain_contact_loads.png")
-    plot_histories(res, paths[-1], pairs=list(zip(chain[:6], chain[1:7])))
-    paths.append(F.peaks_on_assembly(hcp_run(REPORT), folder / "hcp_peaks.png", REPORT.peak,
-                                     title="HCP: peak load / input (DEM, report set)"))
+    families = info.get("families")
+    want = (lambda f: families is None or f in families)     # only the figures of the experiments asked
+    paths = []
+    if want("chain"):
+        res, chain = chain_run(info["parameters"])
+        pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
+        paths.append(folder / "calibration.png")
+        calibration.plot(info["calibration"], paths[-1], peaks=pk)
+        res, chain = chain_run(REPORT)
+        paths.append(folder / "chain_contact_loads.png")
+        plot_histories(res, paths[-1], pairs=list(zip(chain[:6], chain[1:7])))
+    if want("hcp"):
+        paths.append(F.peaks_on_assembly(hcp_run(REPORT), folder / "hcp_peaks.png", REPORT.peak,
+                                         title="HCP: peak load / input (DEM, report set)"))
     base = hcp_block(REPORT)
     for count in (1, 3):
         sites = asm.centreline(base, below=1, count=count)
         for name, a in (("void", asm.with_voids(base, sites)), ("inclusion", asm.with_inclusions(base, sites))):
+            if not want("voids" if name == "void" else "inclusion"):
+                continue
             paths.append(F.peaks_on_assembly(hcp_run(REPORT, a), folder / f"hcp_{count}_{name}_peaks.png",
                                              REPORT.peak, title=f"HCP with {count} centreline {name}"
                                              f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))

@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 
 STATUSES = ("computed", "calibration_target", "input", "not_reproduced")
+VERDICTS = ("agrees", "disagrees", "calibration target", "input", "not reproduced")
+AGREE_WITHIN = 0.10     # a computed number agrees within 10 % of the report's: the report's own test of its DEM
 
 
 @dataclass
@@ -37,6 +39,7 @@ class Row:
     measure: str = ""
     measure_value: object = None
     agrees: bool | None = None
+    verdict: str = ""
     extra: dict = field(default_factory=dict)
     variants: dict = field(default_factory=dict)
     sensitivity: dict = field(default_factory=dict)
@@ -61,25 +64,38 @@ GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "
 
 
 def _handlers():
-    from granwave.report import continuum, granular, transfer
+    from granwave.report import continuum, granular, porous, rock, transfer
     # each called with the progress callback, the report's figures and the granular families asked for
     return [(("dbt.",), lambda progress, reference, families: continuum.reproduce()),
             (GRANULAR, granular.reproduce),
-            (("transfer.",), lambda progress, reference, families: transfer.reproduce(progress))]
+            (("transfer.",), lambda progress, reference, families: transfer.reproduce(progress)),
+            (("porous.", "homalite.plate"), lambda progress, reference, families: porous.reproduce(progress)),
+            (("rock.", "contact."), lambda progress, reference, families: rock.reproduce(progress))]
 
 
-PENDING = {
-    "porous.": "porous plates (Paper G) are not in granwave yet",
-    "contact.": "the dynamic contact of large bodies (Paper H) is not in granwave yet",
-    "rock.": "rock media (Paper I) are not in granwave yet",
-    "homalite.plate": "plate wave speeds belong to the porous-plate pillar (Paper G), not in granwave yet",
-}
 
 
 def _difference(measured, computed):
+    """Relative difference (computed - measured) / measured; None for claims, missing values or a zero measured."""
     if isinstance(measured, bool) or computed is None or isinstance(computed, bool):
         return None
     return float((computed - measured) / measured) if measured else None
+
+
+def _agrees(measured, computed, status) -> bool | None:
+    """A claim agrees when it holds as the report says; a computed number within AGREE_WITHIN of the report's."""
+    if status != "computed" or computed is None:
+        return None
+    if isinstance(measured, bool):
+        return bool(computed == measured)
+    d = _difference(measured, computed)
+    return None if d is None else bool(abs(d) <= AGREE_WITHIN)
+
+
+def verdict(status: str, agrees: bool | None) -> str:
+    if status == "computed":
+        return "agrees" if agrees else "disagrees" if agrees is False else "not reproduced"
+    return status.replace("_", " ")
 
 
 def _select(values, only):
@@ -109,20 +125,22 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
     for v in values:
         c = computed.get(v["id"])
         if c is None:
-            reason = next((r for p, r in PENDING.items() if v["id"].startswith(p)),
-                          "no computation for this figure yet")
-            rows.append(Row(v["id"], v["what"], v["measured"], None, v["unit"], None, "not_reproduced", reason))
+            rows.append(Row(v["id"], v["what"], v["measured"], None, v["unit"], None, "not_reproduced",
+                            "no computation for this figure yet",
+                            verdict="not reproduced"))
             continue
         val = c.get("computed")
         status = c.get("status", "computed" if val is not None else "not_reproduced")
-        agrees = (val == v["measured"]) if isinstance(v["measured"], bool) and val is not None else None
-        reason = c.get("note_if_false", "") if agrees is False else c.get("reason", "")
+        agrees = _agrees(v["measured"], val, status)
+        reason = c.get("note_if_false", "") or c.get("reason", "") if agrees is False else c.get("reason", "")
+        if status == "not_reproduced" and not reason:
+            reason = "no value was computed for this figure"
         extra = {k: c[k] for k in ("speeds", "same_figure_as") if k in c}
         if v["added_by_granwave"]:
             extra["source"] = v["note"]
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
-                        status, reason, c.get("measure", ""), c.get("measure_value"), agrees, extra,
-                        c.get("variants", {}), c.get("sensitivity", {})))
+                        status, reason, c.get("measure", ""), c.get("measure_value"), agrees,
+                        verdict(status, agrees), extra, c.get("variants", {}), c.get("sensitivity", {})))
     return rows
 
 
@@ -141,6 +159,15 @@ def _fmt(x):
     if isinstance(x, (bool, np.bool_)):
         return "true" if x else "false"
     return f"{x:.4g}"
+
+
+def with_unit(x, unit: str) -> str:
+    """A value and its unit as a reader writes them: no unit for a ratio ("1") or a claim ("bool")."""
+    return _fmt(x) + ("" if unit in UNITLESS or x is None else f" {unit}")
+
+
+def relative(d) -> str:
+    return "—" if d is None else f"{d:+.1%}"
 
 
 def _verdict(r: Row, value) -> str:
@@ -163,6 +190,11 @@ def summary(rows: list[Row]) -> dict[str, int]:
     return out
 
 
+def verdict_counts(rows: list[Row]) -> dict[str, int]:
+    """How many rows have each verdict."""
+    return {v: sum(r.verdict == v for r in rows) for v in VERDICTS}
+
+
 def _sentence(text: str) -> str:
     return f" {text[0].upper()}{text[1:]}." if text else ""
 
@@ -170,15 +202,21 @@ def _sentence(text: str) -> str:
 def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
           parameter_sets: dict[str, dict] | None = None) -> dict[str, Path]:
     """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided)."""
+    from granwave.io.results import atomic_write
+
     out.mkdir(parents=True, exist_ok=True)
     js = out / "reproduce.json"
-    js.write_text(json.dumps([asdict(r) for r in rows], indent=1, default=float))
+    atomic_write(js, lambda p: p.write_text(json.dumps([asdict(r) for r in rows], indent=1, default=float)))
     md = out / "reproduce.md"
     counts = summary(rows)
     lines = ["# granwave reproduces the report", "",
              "`computed` is granwave under the report's own printed parameter set. " +
              ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + " (a figure that repeats "
-             "another, marked 'the same figure as', is not independent).", ""]
+             "another, marked 'the same figure as', is not independent).", "",
+             "Verdicts: " + ", ".join(f"{v} {k}" for k, v in verdict_counts(rows).items()) +
+             f". A computed number agrees when it lies within {AGREE_WITHIN:.0%} of the report's (the report's own "
+             "test of its DEM against its experiments), a claim when it holds as the report states it. "
+             "`relative difference` is (computed - measured) / measured.", ""]
     lines += [f"- `{k}`: {t}." for k, t in STATUS_TEXT.items()] + [""]
     if parameter_sets:
         keys = list(next(iter(parameter_sets.values())))
@@ -186,12 +224,12 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
         lines += [f"| {name} | " + " | ".join(_fmt(v) if isinstance(v, (int, float)) else str(v)
                                                for v in ps.values()) + " |" for name, ps in parameter_sets.items()]
         lines += ["", "SI units (N/m, N s/m, s, N).", ""]
-    lines += ["| id | what | measured | computed | difference | status |", "|---|---|---|---|---|---|"]
+    lines += ["| id | what | measured | computed | relative difference | verdict | status |",
+              "|---|---|---|---|---|---|---|"]
     for r in rows:
-        diff = _fmt(r.difference) if r.difference is not None else (
-            "agrees" if r.agrees else ("**disagrees**" if r.agrees is False else "—"))
-        unit = "" if r.unit in UNITLESS else f" {r.unit}"
-        lines.append(f"| `{r.id}` | {r.what} | {_fmt(r.measured)}{unit} | {_fmt(r.computed)} | {diff} | {r.status} |")
+        mark = f"**{r.verdict}**" if r.verdict == "disagrees" else r.verdict
+        lines.append(f"| `{r.id}` | {r.what} | {with_unit(r.measured, r.unit)} | {with_unit(r.computed, r.unit)} | "
+                     f"{relative(r.difference)} | {mark} | {r.status} |")
     groups: dict[tuple, list[Row]] = {}
     for r in rows:
         if r.variants:
@@ -232,5 +270,5 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
             lines.append(f"- `{r.id}`: not reproduced — {r.reason}." + source)
     if figures:
         lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.relative_to(out)})" for p in figures]
-    md.write_text("\n".join(lines) + "\n")
+    atomic_write(md, lambda p: p.write_text("\n".join(lines) + "\n"))
     return {"json": js, "report": md}

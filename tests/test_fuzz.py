@@ -1,0 +1,164 @@
+"""Property-based fuzzing of scenario files and CLI options (hypothesis).
+
+Whatever the input: exit 0 with finite outputs and a possible result, or exit 2 with one line
+on stderr.  Never a traceback, another exit code, a NaN in an output, or an impossible peak.
+GRANWAVE_FUZZ_EXAMPLES sets the examples per property (CI: the default below;
+benchmarks/fuzz.py runs 10,000 and more).
+"""
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from typer.testing import CliRunner  # noqa: E402
+
+from granwave.cli.main import app  # noqa: E402
+
+EXAMPLES = int(os.environ.get("GRANWAVE_FUZZ_EXAMPLES", "20"))
+FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize="GRANWAVE_FUZZ_SEED" not in os.environ,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+runner = CliRunner()
+
+
+def number(lo, hi):
+    """Mostly sensible, sometimes zero, negative, huge or not finite."""
+    return st.one_of(st.floats(lo, hi), st.sampled_from([0.0, -1.0, 1e300, float("nan"), float("inf")]))
+
+
+def quantity(lo, hi, unit, wrong="kg"):
+    return st.one_of(number(lo, hi), st.builds(lambda v: f"{v:g} {unit}", st.floats(lo, hi)),
+                     st.just(f"3 {wrong}"), st.just("lots"))
+
+
+def toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    return str(v)
+
+
+def to_toml(sc: dict) -> str:
+    lines = []
+    for section, body in sc.items():
+        items = body if isinstance(body, list) else [body]
+        for item in items:
+            lines.append(f"[[{section}]]" if isinstance(body, list) else f"[{section}]")
+            lines += [f"{k} = {toml_value(v)}" for k, v in item.items()]
+    return "\n".join(lines) + "\n"
+
+
+assembly = st.one_of(
+    st.fixed_dictionaries({"kind": st.just("chain"), "n": st.integers(-1, 8)}),
+    st.fixed_dictionaries({"kind": st.sampled_from(["square", "hcp", "hhcp"]), "rows": st.integers(0, 3),
+                           "cols": st.integers(0, 4)}),
+    st.fixed_dictionaries({"kind": st.just("hcp"), "rows": st.just(3), "cols": st.just(3),
+                           "diameter": quantity(1e-3, 0.1, "mm"), "voids": st.lists(st.integers(-1, 12), max_size=2)}),
+)
+contact = st.fixed_dictionaries({}, optional={
+    "kind": st.sampled_from(["linear", "hertz", "cubic"]),
+    "normal_stiffness": quantity(1e3, 1e10, "N/m", "N"),
+    "tangential_stiffness_ratio": number(0, 3),
+    "friction": number(0, 2),
+    "cohesion": quantity(0, 50, "N"),
+    "normal_damping": quantity(0, 100, "N*s/m"),
+    "global_damping": quantity(0, 5, "N*s/m"),
+})
+load = st.fixed_dictionaries({}, optional={
+    "disks": st.one_of(st.just(["charge"]), st.lists(st.integers(-2, 12), min_size=0, max_size=2)),
+    "peak": quantity(-1e3, 1e4, "N"),
+    "duration": quantity(0, 2e-4, "s", "m"),
+    "rise": quantity(0, 1e-4, "s"),
+    "start": quantity(0, 5e-5, "s"),
+    "shape": st.sampled_from(["triangular", "half-sine", "square"]),
+    "direction": st.lists(st.floats(-1, 1, allow_nan=False), min_size=1, max_size=3),
+})
+run = st.fixed_dictionaries({"duration": quantity(1e-6, 4e-5, "s", "m")}, optional={
+    "dt": quantity(1e-8, 1e-5, "s"),
+    "checkpoint_every": st.integers(-1, 30),
+})
+wall = st.fixed_dictionaries({"a": st.tuples(st.floats(-0.1, 0.1), st.floats(-0.15, 0.05)),
+                              "b": st.tuples(st.floats(-0.1, 0.1), st.floats(-0.15, 0.05))})
+scenario = st.fixed_dictionaries({"assembly": assembly, "run": run}, optional={
+    "contact": contact, "load": st.lists(load, max_size=2), "wall": st.lists(wall, max_size=1),
+    "supports": st.fixed_dictionaries({"frame": st.booleans()}),
+    "record": st.fixed_dictionaries({}, optional={"contact_stride": st.integers(-1, 5),
+                                                  "disks": st.sampled_from(["all", "none", "some"])}),
+    "typo": st.fixed_dictionaries({"x": st.just(1)}),
+})
+
+
+def check(r):
+    """The CLI's contract: exit 0, or exit 2 with one error line on stderr; never a traceback."""
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    assert "Traceback" not in r.output
+    assert r.exit_code in (0, 2), (r.exit_code, r.output)
+    if r.exit_code == 2:
+        err = r.stderr.strip()
+        assert err.startswith("error: ") and "\n" not in err, r.stderr
+
+
+def finite_json(path: Path):
+    def bad(token):
+        raise AssertionError(f"{path.name} holds {token}")
+    return json.loads(path.read_text(), parse_constant=bad)
+
+
+@FUZZ
+@given(sc=scenario)
+def test_any_scenario_runs_cleanly_or_is_refused_in_one_line(sc):
+    import xarray as xr
+
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        (d / "s.toml").write_text(to_toml(sc))
+        r = runner.invoke(app, ["run", str(d / "s.toml"), "--out", str(d / "out")])
+        check(r)
+        hypothesis.event("refused" if r.exit_code else "ran")
+        if r.exit_code:
+            return
+        summ = finite_json(d / "out" / "summary.json")
+        finite_json(d / "out" / "waves.json")
+        ds = xr.load_dataset(d / "out" / "results.nc", engine="h5netcdf")
+        for name, v in ds.data_vars.items():
+            if v.dtype.kind == "f":
+                assert np.all(np.isfinite(v.values)), name
+        pulses = sum(abs(p["peak"]) for p in json.loads(ds.attrs["pulses"]))
+        top = max((c["peak_normal_force_N"] for c in summ["contacts"]), default=0.0)
+        assert top <= 10 * pulses + 1e-6, (top, pulses)        # no force from nowhere (beyond round-off)
+        assert summ["parameters"]["time_s"] == pytest.approx(sc_duration(ds), rel=1e-9)
+
+
+def sc_duration(ds):
+    p = json.loads(ds.attrs["parameters"])
+    return p["steps"] * p["dt_s"]
+
+
+text = st.one_of(st.text(max_size=12), st.sampled_from(["0.1 in", "-1 in", "0 in", "3 s", "1e9 in", "nan in",
+                                                         "0.72 1/in", "1e4 in/s^2", "in"]))
+
+
+@FUZZ
+@given(kind=st.sampled_from(["periodic", "exponential", "periodic-exponential", "cubic"]),
+       v_a=number(0.0, 1.2), v_b=number(0.0, 1.2), l=text, b=text, a0=text, depth=text,
+       points=st.integers(-2, 60), unit=st.sampled_from(["m", "in", "s", "furlong", ""]))
+def test_dbt_options_are_answered_or_refused_in_one_line(kind, v_a, v_b, l, b, a0, depth, points, unit):
+    with tempfile.TemporaryDirectory() as d:
+        r = runner.invoke(app, ["dbt", "--kind", kind, "--v-a", repr(v_a), "--v-b", repr(v_b), "--l", l, "--b", b,
+                                "--a0", a0, "--depth", depth, "--points", str(points), "--length-unit", unit,
+                                "--out", str(Path(d) / "o")])
+        check(r)
+        if r.exit_code == 0:
+            data = np.loadtxt(Path(d) / "o" / "profile.csv", delimiter=",", skiprows=1, ndmin=2)
+            assert data.shape == (points, 4) and np.all(np.isfinite(data[:, :3]))
