@@ -197,6 +197,26 @@ def test_camera_frames_of_a_dem_run(tmp_path):
     assert paths[-1].name == "sequence.gif" and all(p.stat().st_size > 0 for p in paths)
 
 
+def test_frames_are_upright_the_charge_lights_first_and_frames_say_their_time(tmp_path):
+    """A vertical chain charged on top: the top rows of the image light before the bottom rows (a frame
+    flipped upside down fails), each PNG is stamped with its time, and no frames is an error."""
+    from granwave import assembly as asm
+    from matplotlib import pyplot as plt
+    a = asm.chain(8)
+    res = dem_run(a, 250e-6)
+    fr = camera.frames(res, camera.cranz_schardin_times(res, 12), px_per_m=1000)
+    rows = fr[0].fringe_order.shape[0]
+
+    def first_lit(band):
+        return next(k for k, f in enumerate(fr) if np.nanmax(np.nan_to_num(f.fringe_order[band])) > 0.3)
+    assert first_lit(slice(0, rows // 4)) < first_lit(slice(3 * rows // 4, rows))
+    paths = camera.save_sequence(fr[:2], tmp_path)
+    stamped, plain = plt.imread(paths[0])[:12, :], camera.to_rgb(fr[0])[:12, :]
+    assert np.abs(stamped[..., :3] - plain).max() > 0.3          # the time is written on the frame
+    with pytest.raises(ValueError, match="1 or more"):
+        camera.cranz_schardin_times(res, 0)
+
+
 # ---------------------------------------------------------------- the camera's accelerating disks
 
 RHO = H.density

@@ -108,8 +108,12 @@ def frames(res: SimulationResult, times, px_per_m: float = 4000.0) -> list[Frame
 
 def cranz_schardin_times(res: SimulationResult, n: int = 20, start: float | None = None, stop: float | None = None):
     """``n`` equally spaced frame times over the run (the report's camera took 20)."""
+    if int(n) < 1:
+        raise ValueError(f"camera: {n} frames; take 1 or more")
     t = res.contact_time
-    return np.linspace(t[1] if start is None else start, t[-1] if stop is None else stop, n)
+    if t.size < 2:
+        raise ValueError("camera: the run recorded no contact history; record contacts to render frames")
+    return np.linspace(t[1] if start is None else start, t[-1] if stop is None else stop, int(n))
 
 
 def to_rgb(frame: Frame, field: str = "dark", white: bool = False) -> np.ndarray:
@@ -166,10 +170,16 @@ def save_sequence(fr: list[Frame], folder: Path, field: str = "dark", white: boo
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    from PIL import Image, ImageDraw
+
+    if not fr:
+        raise ValueError("camera: no frames to save")
     paths = []
     for k, f in enumerate(fr):
         p = folder / f"frame_{k + 1:02d}.png"
-        plt.imsave(p, to_rgb(f, field, white))
+        img = Image.fromarray(np.round(255 * to_rgb(f, field, white)).astype(np.uint8))
+        ImageDraw.Draw(img).text((4, 2), f"frame {k + 1}, t = {f.time * 1e6:.1f} us", fill=(255, 255, 0))
+        img.save(p)
         paths.append(p)
     fig, ax = plt.subplots(figsize=(6, 6 * fr[0].fringe_order.shape[0] / fr[0].fringe_order.shape[1]))
     ax.set_axis_off()
