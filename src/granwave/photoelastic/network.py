@@ -131,11 +131,16 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
                 col, row = (int(np.clip(round(v), 0, s - 1)) for v, s in zip(c[i], mask.shape[::-1]))
                 if dist[row, col] <= r[i] + gap_px:
                     cand.append((i, -w, _direction(c[i], (ix[row, col], iy[row, col])), np.nan))
+    img = np.asarray(fringe, float)
+
+    def signal(d, angle):             # on the disk's own window: the cost does not grow with the image
+        win, centre, _ = _crop(img, c[d], r[d])
+        return inversion.contact_signal(win, centre, r[d], [angle])[0]
     keep, rejected, sig = [], [], []
     for i, j, ai, aj in cand:
-        s = inversion.contact_signal(fringe, c[i], r[i], [ai])[0]
+        s = signal(i, ai)
         if j >= 0:
-            s = max(s, inversion.contact_signal(fringe, c[j], r[j], [aj])[0])
+            s = max(s, signal(j, aj))
         (keep if s > threshold else rejected).append((i, j, ai, aj))
         if s > threshold:
             sig.append(s)
