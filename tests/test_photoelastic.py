@@ -361,7 +361,10 @@ def test_cli_render_fit_contact_and_fit_image(tmp_path):
     csv = tmp_path / "fringes.csv"
     np.savetxt(csv, np.column_stack([x, z, n]), delimiter=",", header="x_m,z_m,N", comments="")
     r = runner.invoke(app, ["fit-contact", str(csv)])
-    assert r.exit_code == 0 and "normal load 400" in " ".join(r.output.split()), r.output
+    import re
+    said = " ".join(r.output.split())
+    got = re.search(r"normal load ([-+0-9.eE]+)", said)
+    assert r.exit_code == 0 and got and float(got.group(1)) == pytest.approx(fn, rel=1e-3), r.output
     # an image of one disk
     ang4, fn4, ft4 = balanced_four()
     d = inversion.synthetic_image(50, ang4, fn4, ft4, px_per_m=50 / R, thickness=T, fringe_value=H.fringe_value,
@@ -373,7 +376,10 @@ def test_cli_render_fit_contact_and_fit_image(tmp_path):
     r = runner.invoke(app, ["fit-image", str(png), "--centre", f"{c[0]},{c[1]}", "--radius-px", "50",
                             "--contacts", pts])
     assert r.exit_code == 0, r.output
-    assert f"{fn4[0]:.4g}"[:2] in r.output
+    rows = [[float(v) for v in line.strip("│┃ ").split("│")] for line in r.output.splitlines()
+            if line.startswith("│") and line.strip("│ ").split("│")[0].strip().isdigit()]
+    assert [row[0] for row in rows] == [1, 2, 3, 4]
+    assert [row[2] for row in rows] == pytest.approx(fn4, rel=0.02, abs=0.02 * fn4.max())
     bad = runner.invoke(app, ["fit-image", str(tmp_path / "nothing.png"), "--centre", "1,1", "--radius-px", "5",
                               "--contacts", "1,6;1,-4"])
     assert bad.exit_code == 2 and "cannot read the image" in " ".join(bad.output.split())
