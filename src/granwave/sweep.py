@@ -18,7 +18,6 @@ from __future__ import annotations
 import copy
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -158,12 +157,7 @@ def get_si(sc: scn.Scenario, dotted: str) -> float:
 def load(path: str | Path) -> Sweep:
     """Read a sweep file, check every point's scenario (fields and units) and list the points."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise SweepError(f"sweep file {str(path)!r} cannot be read: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
+    raw = scn.read_toml(path, "sweep file", SweepError)
     sample = raw.get("sample")
     if isinstance(sample, dict):       # [sample] n, seed and the sampled fields side by side
         raw["sample"] = {k: v for k, v in sample.items() if k in ("n", "seed")} | {
@@ -174,12 +168,7 @@ def load(path: str | Path) -> Sweep:
         raise SweepError(_format(exc, "sweep")) from None
     base_dir = path.parent
     if spec.scenario:
-        try:
-            base_data = tomllib.loads((base_dir / spec.scenario).read_text())
-        except OSError as exc:
-            raise SweepError(f"sweep field scenario: {spec.scenario!r} cannot be read: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SweepError(f"sweep field scenario: {spec.scenario!r} is not valid TOML: {exc}") from None
+        base_data = scn.read_toml(base_dir / spec.scenario, "sweep field scenario:", SweepError)
         base_dir = (base_dir / spec.scenario).parent
     else:
         base_data = spec.base

@@ -86,8 +86,8 @@ class PlateFile(_Strict):
 
 
 def _fail(msg: str):
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(2)
+    from granwave.cli.main import _fail as fail     # main registers this command: imported late
+    fail(msg)
 
 
 def load(path: Path):
@@ -126,11 +126,10 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
 
     try:
         pl, charge, run = load(plate)
-        out.mkdir(parents=True, exist_ok=True)
     except ValueError as exc:
         _fail(str(exc))
-    except OSError as exc:
-        _fail(f"--out {str(out)!r} cannot be made ({exc.strerror}): name a folder to write into")
+    from granwave.cli.main import _out_folder
+    _out_folder(out)
     times = Me.camera_times()
     with Progress() as prog:
         task = prog.add_task("meshing", total=1)

@@ -14,17 +14,13 @@ import typer
 
 
 def _fail(msg: str):
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(2)
+    from granwave.cli.main import _fail as fail     # main registers these commands: imported late
+    fail(msg)
 
 
 def _folder(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        _fail(f"--out {str(out)!r} is a file, not a folder: name a folder to write into")
-    except OSError as exc:
-        _fail(f"--out {str(out)!r} cannot be made: {exc.strerror}")
+    from granwave.cli.main import _out_folder
+    _out_folder(out)
 
 
 def _length(value: str, name: str) -> float:

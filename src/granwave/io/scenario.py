@@ -162,15 +162,19 @@ def _format(err: ValidationError) -> str:
     return f"scenario field {where}: {msg}{extra}"
 
 
-def load(path: str | Path) -> tuple[Scenario, Path]:
-    path = Path(path)
+def read_toml(path: str | Path, what: str = "scenario", error: type[Exception] | None = None) -> dict:
+    """A TOML file as a dict, or ``error`` (ScenarioError) saying why it cannot be read."""
+    error = error or ScenarioError
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(Path(path).read_text())
     except OSError as exc:
-        raise ScenarioError(f"scenario {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario {str(path)!r} is not valid TOML: {exc}") from None
-    return parse(data), path.parent
+        raise error(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def load(path: str | Path) -> tuple[Scenario, Path]:
+    return parse(read_toml(path)), Path(path).parent
 
 
 def parse(data: dict) -> Scenario:
