@@ -358,7 +358,7 @@ def test_error_text_is_printed_as_written(monkeypatch):
 
     def no_lammps(*a, **k):
         raise RuntimeError("the LAMMPS peer needs the bench extra: pip install 'granwave[bench]' " + "x" * 80)
-    monkeypatch.setattr(B, "run_granwave", lambda n, s, t: {"code": "granwave", "threads": t,
+    monkeypatch.setattr(B, "run_granwave", lambda n, s, t, law: {"code": "granwave", "threads": t,
                                                             "particle_steps_per_s": 1.0})
     monkeypatch.setattr(B, "run_lammps", no_lammps)
     r = runner.invoke(app, ["bench", "--disks", "100", "--steps", "1", "--threads", "1"])

@@ -205,45 +205,57 @@ def demo(out: Path = typer.Option(Path("granwave-demo"), "--out", help="folder f
 def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"),
           steps: int = typer.Option(2000, help="time steps to time"),
           threads: str = typer.Option("1,2", help="thread counts to time, comma separated"),
-          peer: str = typer.Option("lammps", help="'lammps' to time LAMMPS gran/hooke/history beside us, 'none'"),
+          laws: str = typer.Option("linear,hertz", help="contact laws to time, comma separated: linear, hertz"),
+          peer: str = typer.Option("lammps", help="'lammps' to time LAMMPS gran/hooke/history and "
+                                                  "gran/hertz/history beside us, 'none'"),
           json_out: Optional[Path] = typer.Option(None, "--json", help="write the figures to this JSON file")):
-    """Particle-steps per second of the engine, beside LAMMPS GRANULAR on the same problem."""
+    """Particle-steps per second of the engine, beside LAMMPS GRANULAR on the same problem, for each law."""
     from granwave.dem import benchmark as B
 
     try:
         counts = [int(t) for t in threads.split(",")]
     except ValueError:
         _fail(f"--threads {threads!r}: give thread counts like 1,2")
+    chosen = [w.strip() for w in laws.split(",")]
+    for w in chosen:
+        if w not in B.LAWS:
+            _fail(f"--laws {laws!r}: {w!r} is not a law; use {', '.join(B.LAWS)}")
+    if peer not in ("lammps", "none"):
+        _fail(f"--peer {peer!r}: use 'lammps' or 'none'")
     _at_least_one(disks=disks, steps=steps)
     if disks < 2:
         _fail(f"--disks {disks}: the benchmark needs at least 2 disks")
     if json_out:
         _out_file(json_out, "--json")
-    results = []
-    for th in counts:
-        try:
-            r = B.run_granwave(disks, steps, th)
-        except ValueError as exc:
-            _fail(str(exc))
-        console.print(f"granwave, {th} thread(s): {r['particle_steps_per_s']:.3g} particle-steps/s")
-        results.append(r)
-    if peer == "lammps":
-        try:
-            r = B.run_lammps(disks, steps)
-        except RuntimeError as exc:
-            _fail(str(exc))
-        console.print(f"LAMMPS gran/hooke/history, 1 rank: {r['particle_steps_per_s']:.3g} particle-steps/s")
-        results.append(r)
-    summary = {"n_disks": disks, "steps": steps, "runs": results}
-    ours = {r["threads"]: r["particle_steps_per_s"] for r in results if r["code"] == "granwave"}
-    if 1 in ours:
-        summary["particle_steps_per_s"] = ours[1]
-        if len(ours) > 1:
-            summary["thread_speedup"] = {str(t): v / ours[1] for t, v in ours.items()}
-    lam = [r for r in results if r["code"] == "lammps"]
-    if lam and 1 in ours:
-        summary["ratio_vs_lammps_1core"] = ours[1] / lam[0]["particle_steps_per_s"]
-        console.print(f"ratio granwave/LAMMPS on one core: {summary['ratio_vs_lammps_1core']:.2f}")
+    summary = {"n_disks": disks, "steps": steps, "runs": [], "laws": {}}
+    for law in chosen:
+        results = []
+        for th in counts:
+            try:
+                r = B.run_granwave(disks, steps, th, law)
+            except ValueError as exc:
+                _fail(str(exc))
+            console.print(f"granwave {law}, {th} thread(s): {r['particle_steps_per_s']:.3g} particle-steps/s")
+            results.append(r)
+        if peer == "lammps":
+            try:
+                r = B.run_lammps(disks, steps, law)
+            except RuntimeError as exc:
+                _fail(str(exc))
+            console.print(f"LAMMPS {r['version']}, 1 rank: {r['particle_steps_per_s']:.3g} particle-steps/s")
+            results.append(r)
+        summary["runs"] += results
+        figures = {}
+        ours = {r["threads"]: r["particle_steps_per_s"] for r in results if r["code"] == "granwave"}
+        if 1 in ours:
+            figures["particle_steps_per_s"] = ours[1]
+            if len(ours) > 1:
+                figures["thread_speedup"] = {str(t): v / ours[1] for t, v in ours.items()}
+        lam = [r for r in results if r["code"] == "lammps"]
+        if lam and 1 in ours:
+            figures["ratio_vs_lammps_1core"] = ours[1] / lam[0]["particle_steps_per_s"]
+            console.print(f"ratio granwave/LAMMPS on one core, {law}: {figures['ratio_vs_lammps_1core']:.2f}")
+        summary["laws"][law] = figures
     if json_out:
         from granwave.io.results import atomic_write
         atomic_write(json_out, lambda p: p.write_text(json.dumps(summary, indent=1)))

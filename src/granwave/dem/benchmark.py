@@ -1,10 +1,17 @@
 """Throughput benchmark of the engine, with the same problem in LAMMPS GRANULAR beside it.
 
-The problem: a hexagonal packing of Homalite disks (25.4 mm, the report's
-stiffness 6.4e6 N/m, normal dashpot 32 N s/m, tangential springs with history,
-Coulomb friction 0.5, rotation), its outer ring of disks held still as a box,
-compressed by 1e-5 of a diameter and shaken by random velocities (0.05 m/s) so
-contacts stay dense while they open, close and slide.
+The problem: a hexagonal packing of Homalite disks (25.4 mm, tangential springs
+with history, Coulomb friction 0.5, rotation), its outer ring of disks held still
+as a box, compressed by 1e-5 of a diameter and shaken by random velocities
+(0.05 m/s) so contacts stay dense while they open, close and slide.  Two laws:
+
+* ``linear``: the report's stiffness 6.4e6 N/m, normal dashpot 32 N s/m; LAMMPS
+  ``gran/hooke/history``.
+* ``hertz``: Hertz-Mindlin from Homalite's E and nu (F_n = 4/3 E* sqrt(R*) d^3/2,
+  k_t = 8 G* sqrt(R* d)), undamped; LAMMPS ``gran/hertz/history`` with
+  K_n = 4/3 E*, K_t = 8 G*.  LAMMPS damps with sqrt(R* d) m* gamma_n, granwave
+  with a constant dashpot, so the Hertz problem is run without damping to keep
+  the two the same problem.
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from granwave.assembly.core import Assembly
-from granwave.dem.contact import ContactLaw
+from granwave.dem.contact import ContactLaw, effective_modulus, effective_shear_modulus
 from granwave.dem.loads import Loading
 from granwave.dem.simulation import Simulation, set_threads
 from granwave.materials import HOMALITE_100
@@ -29,7 +36,9 @@ KN = 6.4e6
 CN = 32.0
 MU = 0.5
 DT = 2e-6
+THICKNESS = 6.35e-3
 SPEED = 0.05
+LAWS = ("linear", "hertz")
 
 
 def hex_problem(n_disks: int, seed: int = 1):
@@ -46,19 +55,36 @@ def hex_problem(n_disks: int, seed: int = 1):
     return pos, vel, np.nonzero(edge)[0]
 
 
-def run_granwave(n_disks: int, steps: int, threads: int) -> dict:
-    set_threads(threads)
+def _check_law(law: str) -> None:
+    if law not in LAWS:
+        raise ValueError(f"law {law!r}: use one of {', '.join(LAWS)}")
+
+
+def build(n_disks: int, law: str = "linear") -> Simulation:
+    """The benchmark problem as a granwave simulation, shaken and ready to run."""
+    _check_law(law)
     pos, vel, edge = hex_problem(n_disks)
-    asm = Assembly.from_arrays(pos, DIAMETER / 2, materials=[HOMALITE_100])
-    law = ContactLaw(normal_stiffness=KN, tangential_stiffness_ratio=1.0, friction=MU, normal_damping=CN)
-    sim = Simulation(asm, law, Loading(fixed=edge.tolist()), dt=DT)
+    asm = Assembly.from_arrays(pos, DIAMETER / 2, thickness=THICKNESS, materials=[HOMALITE_100])
+    if law == "linear":
+        contact = ContactLaw(normal_stiffness=KN, tangential_stiffness_ratio=1.0, friction=MU, normal_damping=CN)
+    else:
+        contact = ContactLaw(kind="hertz", tangential_stiffness_ratio=1.0, friction=MU)
+    sim = Simulation(asm, contact, Loading(fixed=edge.tolist()), dt=DT)
     sim.set_velocity(asm.ids, vel)
+    return sim
+
+
+def run_granwave(n_disks: int, steps: int, threads: int, law: str = "linear") -> dict:
+    set_threads(threads)
+    sim = build(n_disks, law)
     sim.run(steps=20)                      # compile and warm up outside the timing
     t0 = time.perf_counter()
     sim.run(steps=steps)
     wall = time.perf_counter() - t0
-    return {"code": "granwave", "threads": threads, "n_disks": n_disks, "steps": steps, "wall_s": wall,
+    v, _ = sim.full_step_velocities()
+    return {"code": "granwave", "law": law, "threads": threads, "n_disks": n_disks, "steps": steps, "wall_s": wall,
             "particle_steps_per_s": n_disks * steps / wall, "contacts": int((sim.contact_forces()[0] > 0).sum()),
+            "translational_ke_J": 0.5 * float(np.sum(sim.mass[:, None] * v ** 2)),
             "peak_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -70,16 +96,28 @@ def _preload_mpi():
             return
 
 
-def run_lammps(n_disks: int, steps: int) -> dict:
-    """The same problem with ``pair_style gran/hooke/history`` on one MPI rank."""
+def lammps_pair_style(law: str) -> str:
+    """The ``pair_style`` line of the same law in LAMMPS GRANULAR."""
+    _check_law(law)
+    if law == "linear":
+        m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * THICKNESS
+        gamma_n = CN / (m / 2)              # LAMMPS damps with m_eff * gamma_n
+        return f"pair_style gran/hooke/history {KN} {KN} {gamma_n} 0.0 {MU} 1 limit_damping"
+    kn = 4.0 / 3.0 * effective_modulus(HOMALITE_100, HOMALITE_100)
+    kt = 8.0 * effective_shear_modulus(HOMALITE_100, HOMALITE_100)
+    return f"pair_style gran/hertz/history {kn} {kt} 0.0 0.0 {MU} 1"
+
+
+def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
+    """The same problem with ``gran/hooke/history`` or ``gran/hertz/history`` on one MPI rank."""
+    style = lammps_pair_style(law)
     _preload_mpi()
     try:
         from lammps import lammps
     except ImportError as exc:  # pragma: no cover - optional peer
         raise RuntimeError("the LAMMPS peer needs the bench extra: pip install 'granwave[bench]'") from exc
     pos, vel, edge = hex_problem(n_disks)
-    m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * 6.35e-3
-    gamma_n = CN / (m / 2)                  # LAMMPS damps with m_eff * gamma_n
+    m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * THICKNESS
     lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
     lo = pos.min(axis=0) - 2 * DIAMETER
     hi = pos.max(axis=0) + 2 * DIAMETER
@@ -96,7 +134,7 @@ def run_lammps(n_disks: int, steps: int) -> dict:
                      v3.ravel().tolist())
     for cmd in (
         f"set group all diameter {DIAMETER}", f"set group all mass {m}",
-        f"pair_style gran/hooke/history {KN} {KN} {gamma_n} 0.0 {MU} 1", "pair_coeff * *",
+        style, "pair_coeff * *",
         f"neighbor {0.25 * DIAMETER / 2} bin", "neigh_modify delay 0 every 1 check yes",
         "group ring id " + " ".join(str(i + 1) for i in edge), "group inner subtract all ring",
         "fix 1 inner nve/sphere disc", "fix 2 all enforce2d", f"timestep {DT}", "run 20",
@@ -105,9 +143,12 @@ def run_lammps(n_disks: int, steps: int) -> dict:
     t0 = time.perf_counter()
     lmp.command(f"run {steps}")
     wall = time.perf_counter() - t0
+    lmp.command("compute ke all ke")
+    lmp.command("run 0")
+    ke = lmp.extract_compute("ke", 0, 0)
     lmp.close()
-    return {"code": "lammps", "version": "gran/hooke/history", "threads": 1, "n_disks": n_disks, "steps": steps,
-            "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall}
+    return {"code": "lammps", "law": law, "version": style.split()[1], "threads": 1, "n_disks": n_disks, "steps": steps,
+            "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall, "translational_ke_J": ke}
 
 
 def memory_per_million(n_disks: int = 1_000_000, steps: int = 5) -> dict:

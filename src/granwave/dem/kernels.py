@@ -442,21 +442,24 @@ def wall_candidates(pos, radius, wall_a, wall_b, skin):
 
 
 # ----------------------------------------------------------------- integrate
-@njit(cache=True, inline="always", error_model="numpy")
-def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt,
-                 kick):
+@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
+def _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta, force, wall_force_disk, wall_torque_disk, fext,
+                 cg, dt, kick):
     """Leapfrog kick and drift of the disks of stripe ``st`` (Paper B eqs. 4 and 8); clears their forces.
 
     The disk's force sums its contacts (``force``, flat, 4 a disk: Fx, Fy,
     torque), walls, the external load ``fext`` and the global damping ``-Cg v``
     (torque ``-Cg R^2 w``, the dimensionally consistent reading of eq. 8).
-    Returns (largest squared speed, work of the external loads, energy
-    dissipated by global damping).
+    ``has_ext``, ``has_wall`` and ``damped`` are constants of each compiled
+    kernel, so the loop has no branches and LLVM vectorises it.  Returns
+    (largest squared speed, work of the external loads, energy dissipated by
+    global damping).
     """
     n = theta.shape[0]
     vmax = 0.0
     work = 0.0
     dglob = 0.0
+    kdt = kick * dt
     for ii in range(st * stripe, min(n, (st + 1) * stripe)):
         i = np.uint64(ii)
         i8 = i * np.uint64(8)
@@ -475,13 +478,16 @@ def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wal
             fy += wall_force_disk[i, 1]
             tq += wall_torque_disk[i]
         r = state[i8 + np.uint64(5)]
-        if cg > 0.0:
-            fx -= cg * state[i8 + np.uint64(2)]
-            fy -= cg * state[i8 + np.uint64(3)]
-            tq -= cg * r * r * state[i8 + np.uint64(4)]
-        vx = state[i8 + np.uint64(2)] + kick * dt * fx * state[i8 + np.uint64(6)]
-        vy = state[i8 + np.uint64(3)] + kick * dt * fy * state[i8 + np.uint64(6)]
-        w = state[i8 + np.uint64(4)] + kick * dt * tq * state[i8 + np.uint64(7)]
+        vx = state[i8 + np.uint64(2)]
+        vy = state[i8 + np.uint64(3)]
+        w = state[i8 + np.uint64(4)]
+        if damped:
+            fx -= cg * vx
+            fy -= cg * vy
+            tq -= cg * r * r * w
+        vx += kdt * fx * state[i8 + np.uint64(6)]
+        vy += kdt * fy * state[i8 + np.uint64(6)]
+        w += kdt * tq * state[i8 + np.uint64(7)]
         state[i8 + np.uint64(2)] = vx
         state[i8 + np.uint64(3)] = vy
         state[i8 + np.uint64(4)] = w
@@ -490,13 +496,30 @@ def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wal
         theta[i] += w * dt
         if has_ext:
             work += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
-        if cg > 0.0:
+        if damped:
             dglob += cg * (vx * vx + vy * vy + r * r * w * w) * dt
         vmax = max(vmax, vx * vx + vy * vy)
     return vmax, work, dglob
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+def _advance_kernel(has_ext, has_wall, damped):
+    """A parallel leapfrog kernel with the three switches frozen as constants (cached per switch values)."""
+    @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
+    def kernel(state, theta, force, stripe, wall_force_disk, wall_torque_disk, fext, cg, dt, kick):
+        n = theta.shape[0]
+        nstripe = (n + stripe - 1) // stripe
+        acc = np.zeros((nstripe, 3))
+        for st in prange(nstripe):
+            acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta,
+                                                              force, wall_force_disk, wall_torque_disk, fext, cg, dt,
+                                                              kick)
+        return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
+    return kernel
+
+
+_ADVANCE_KERNELS = {}
+
+
 def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt, kick):
     """Leapfrog step v += kick*dt*a, x += v*dt on the flat packed ``state``, stripe by stripe.
 
@@ -504,14 +527,14 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
     the contact forces in ``force`` are used up and cleared.  Returns (largest
     squared speed, work of the external loads, energy dissipated by global
     damping) over the step, summed in stripe order whatever the thread count.
+    Each combination of loads, walls and global damping has its own kernel,
+    compiled on first use.
     """
-    n = theta.shape[0]
-    nstripe = (n + stripe - 1) // stripe
-    acc = np.zeros((nstripe, 3))
-    for st in prange(nstripe):
-        acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
-                                                          wall_torque_disk, has_ext, fext, cg, dt, kick)
-    return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
+    key = (bool(has_ext), bool(has_wall), cg > 0.0)
+    kernel = _ADVANCE_KERNELS.get(key)
+    if kernel is None:
+        kernel = _ADVANCE_KERNELS[key] = _advance_kernel(*key)
+    return kernel(state, theta, force, stripe, wall_force_disk, wall_torque_disk, fext, cg, dt, kick)
 
 
 @njit(cache=True, error_model="numpy")
@@ -566,13 +589,26 @@ def wall_elastic_energy(law, pos, radius, material, wall_a, wall_b, wall_mat, ca
 
 
 @njit(cache=True, error_model="numpy")
-def gershgorin_omega_max(pos, radius, inv_mass, inv_inertia, ci, cj, kn_eff, kt_eff):
+def max_overlap(pos, radius, ci, cj):
+    """Largest overlap R_i + R_j - d over the pairs (0 if none overlap)."""
+    worst = 0.0
+    for k in range(ci.shape[0]):
+        i = ci[k]
+        j = cj[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        worst = max(worst, radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy))
+    return worst
+
+
+@njit(cache=True, error_model="numpy")
+def gershgorin_omega_max(pos, radius, inv_mass, inv_inertia, ci, cj, material, kn_table, kt_table):
     """Upper bound of the highest angular frequency of the contact network.
 
     Gershgorin's bound on M^-1/2 K M^-1/2 with the contact stiffness
     K_c = kn a a^T + kt b b^T, a = (n, 0, -n, 0), b = (t, -R_i, -t, -R_j)
-    over the dofs (u_i, w_i, u_j, w_j).  Fixed disks (zero inverse mass) carry
-    no dof.
+    over the dofs (u_i, w_i, u_j, w_j), kn and kt from the (material, material)
+    tables.  Fixed disks (zero inverse mass) carry no dof.
     """
     n = pos.shape[0]
     rows = np.zeros(3 * n)
@@ -582,17 +618,19 @@ def gershgorin_omega_max(pos, radius, inv_mass, inv_inertia, ci, cj, kn_eff, kt_
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
         d = np.sqrt(dx * dx + dy * dy)
-        nx = dx / d
-        ny = dy / d
+        nx = abs(dx / d)
+        ny = abs(dy / d)
         si = np.sqrt(inv_mass[i])
         sj = np.sqrt(inv_mass[j])
         ri = np.sqrt(inv_inertia[i]) * radius[i]
         rj = np.sqrt(inv_inertia[j]) * radius[j]
-        a = np.array([nx * si, ny * si, 0.0, -nx * sj, -ny * sj, 0.0])
-        b = np.array([ny * si, -nx * si, -ri, -ny * sj, nx * sj, -rj])
-        sa = np.abs(a).sum()
-        sb = np.abs(b).sum()
-        dofs = (3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2)
-        for q in range(6):
-            rows[dofs[q]] += kn_eff[k] * abs(a[q]) * sa + kt_eff[k] * abs(b[q]) * sb
+        # |a| = (nx, ny, 0) si, (nx, ny, 0) sj and |b| = (ny, nx) si, ri, (ny, nx) sj, rj
+        ka = kn_table[material[i], material[j]] * (nx + ny) * (si + sj)
+        kb = kt_table[material[i], material[j]] * ((nx + ny) * (si + sj) + ri + rj)
+        rows[3 * i] += ka * nx * si + kb * ny * si
+        rows[3 * i + 1] += ka * ny * si + kb * nx * si
+        rows[3 * i + 2] += kb * ri
+        rows[3 * j] += ka * nx * sj + kb * ny * sj
+        rows[3 * j + 1] += ka * ny * sj + kb * nx * sj
+        rows[3 * j + 2] += kb * rj
     return np.sqrt(rows.max())

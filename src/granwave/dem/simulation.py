@@ -338,7 +338,6 @@ class Simulation:
         if not np.any(free):
             return np.inf
         p = self.pair_params
-        mi, mj = self.material[self.ci], self.material[self.cj]
         kn_all = p[..., K.P_KN]
         kt_all = p[..., K.P_KT]
         if self.law == K.LAW_HERTZ:
@@ -354,7 +353,9 @@ class Simulation:
         omega = np.sqrt(max(2 * kn_all[used].max(), 6 * kt_all[used].max()) / m_min)
         if self.ci.size:
             omega = max(omega, K.gershgorin_omega_max(self.pos, self.radius, self.inv_mass, self.inv_inertia,
-                                                      self.ci, self.cj, kn_all[mi, mj], kt_all[mi, mj]))
+                                                      self.ci, self.cj, self.material,
+                                                      np.ascontiguousarray(kn_all, float),
+                                                      np.ascontiguousarray(kt_all, float)))
         if omega == 0:
             return np.inf
         zeta = (p[..., K.P_CN][used].max() * 2 / m_min) / (2 * omega)
@@ -383,11 +384,7 @@ class Simulation:
             self.fext[idx] += pulse.amplitude(t) * np.asarray(pulse.direction)
 
     def max_overlap(self) -> float:
-        if not self.ci.size:
-            return 0.0
-        d = self.pos[self.cj] - self.pos[self.ci]
-        ov = self.radius[self.ci] + self.radius[self.cj] - np.hypot(d[:, 0], d[:, 1])
-        return float(max(ov.max(), 0.0))
+        return float(K.max_overlap(self.pos, self.radius, self.ci, self.cj))
 
     def set_velocity(self, disks, velocity, spin=None):
         """Give disks (ids) an initial velocity (m/s, shape (2,) or (n, 2)) and spin (rad/s)."""
