@@ -1,5 +1,7 @@
 """`granwave bench`: the LAMMPS peer runs the same problem as granwave, for both contact laws."""
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -65,7 +67,7 @@ def test_lammps_runs_the_same_problem(law, tol):
     """
     try:
         B._preload_mpi()
-        import lammps  # noqa: F401
+        importlib.import_module("lammps")
     except (ImportError, OSError) as exc:
         pytest.skip(f"the PyPI 'lammps' package is not importable ({exc}); pip install 'granwave[bench]'")
     ours = B.run_granwave(2000, 200, 1, law)

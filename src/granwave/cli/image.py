@@ -20,7 +20,7 @@ def _radius_range(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG or TIFF; colour or grey)"),
+def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, TIFF or camera raw through rawpy; colour or grey)"),
                 out: Path = typer.Option(..., "--out", help="folder for network.csv/.json and the figures"),
                 fringes: Optional[Path] = typer.Option(None, help="a separate fringe image (PHOTO then shows the "
                                                        "particles)"),

@@ -31,12 +31,50 @@ def set_threads(n: int) -> None:
 
 @dataclass
 class ContactRecord:
-    """Histories of chosen contacts (user disk ids) and per-contact peaks of all contacts."""
+    """Histories of chosen contacts (user disk ids) and, if ``walls``, of the disk-wall contacts.
+
+    Disk-wall contacts close and open during a run, so each sample keeps the
+    (disk id, wall index) keys of the ones that carry force; :meth:`wall_histories`
+    aligns them.
+    """
 
     pairs: np.ndarray                      # (C, 2) user ids, disk_a < disk_b
     time: list = field(default_factory=list)
     normal: list = field(default_factory=list)
     tangential: list = field(default_factory=list)
+    walls: bool = False
+    wall_keys: list = field(default_factory=list)          # per sample (k, 2): disk id, wall index
+    wall_normal: list = field(default_factory=list)        # per sample (k,)
+    wall_tangential: list = field(default_factory=list)    # per sample (k,)
+    wall_direction: list = field(default_factory=list)     # per sample (k, 2)
+
+    def clear(self) -> None:
+        for series in (self.time, self.normal, self.tangential, self.wall_keys, self.wall_normal,
+                       self.wall_tangential, self.wall_direction):
+            series.clear()
+
+    def wall_histories(self):
+        """(pairs (W, 2), normal (T, W), tangential (T, W), direction (T, W, 2)) of every disk-wall contact that
+        carried force at a sample, ordered by disk id, then wall index; zero force and nan direction where it
+        was open."""
+        nt = len(self.time)
+        keys, fn_all, ft_all, n_all = self.wall_samples()
+        pairs, col = np.unique(keys, axis=0, return_inverse=True)     # rows sorted by (disk id, wall index)
+        row = np.repeat(np.arange(nt), [k.shape[0] for k in self.wall_keys])
+        w = pairs.shape[0]
+        fn, ft = np.zeros((nt, w)), np.zeros((nt, w))
+        direction = np.full((nt, w, 2), np.nan)
+        fn[row, col.reshape(-1)] = fn_all
+        ft[row, col.reshape(-1)] = ft_all
+        direction[row, col.reshape(-1)] = n_all
+        return pairs, fn, ft, direction
+
+    def wall_samples(self):
+        """The wall samples concatenated: keys (N, 2), F_n (N,), F_t (N,), direction (N, 2)."""
+        return (np.concatenate(self.wall_keys + [np.zeros((0, 2), np.int64)]),
+                np.concatenate(self.wall_normal + [np.zeros(0)]),
+                np.concatenate(self.wall_tangential + [np.zeros(0)]),
+                np.concatenate(self.wall_direction + [np.zeros((0, 2))]))
 
 
 @dataclass
@@ -64,6 +102,13 @@ class SimulationResult:
     assembly: Assembly
     parameters: dict
     loading: Loading | None = None
+    # disk-wall histories at contact_time (Simulation.record_contacts(walls=True)) of every disk-wall contact
+    # that carried force, by (disk id, wall) ascending; the force on the disk is -(F_n n + F_t t), at the rim
+    # point centre + R n, n the unit vector from its centre to the wall (nan while open), t = (n_y, -n_x)
+    wall_contact_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))  # disk id, wall
+    wall_contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))           # (T, W) N
+    wall_contact_tangential: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))       # (T, W) N
+    wall_contact_direction: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))     # (T, W, 2)
 
     def history(self, disk_a: int, disk_b: int) -> np.ndarray:
         """Normal force history of the contact between two disks (ids)."""
@@ -511,8 +556,7 @@ class Simulation:
         for k in self.dissipated:
             self.dissipated[k] = 0.0
         if self._contact_rec is not None:
-            for series in (self._contact_rec.time, self._contact_rec.normal, self._contact_rec.tangential):
-                series.clear()
+            self._contact_rec.clear()
         for rec in (self._disk_rec, self._energy_rec):
             for v in (rec or {}).values():
                 if isinstance(v, list):
@@ -523,11 +567,14 @@ class Simulation:
         return self
 
     # ------------------------------------------------------------- recorders
-    def record_contacts(self, pairs=None, stride: int = 1):
+    def record_contacts(self, pairs=None, stride: int = 1, walls: bool = True):
         """Record normal and tangential force histories every ``stride`` steps.
 
         ``pairs``: a list of (disk_a, disk_b) ids, or None for every pair in contact
-        or within the skin at the start.
+        or within the skin at the start.  ``walls``: also record, at the same samples,
+        every disk-wall contact that carries force (whichever disk, whenever it
+        closes): its normal and tangential force and its direction
+        (``SimulationResult.wall_contact_*``).
         """
         self._check_stride(stride)
         if pairs is None:
@@ -541,7 +588,7 @@ class Simulation:
         order = np.lexsort((pairs_ids[:, 1], pairs_ids[:, 0]))    # one order everywhere: (disk_a, disk_b) ascending
         internal = internal[order]
         self._rec_internal = (internal[:, 0].copy(), internal[:, 1].copy())
-        self._contact_rec = ContactRecord(pairs=pairs_ids[order])
+        self._contact_rec = ContactRecord(pairs=pairs_ids[order], walls=bool(walls))
         self._contact_stride = stride
         self._record(force=True, only="contacts")
         return self
@@ -595,6 +642,8 @@ class Simulation:
             rec.time.append(self.time)
             rec.normal.append(fn)
             rec.tangential.append(ft)
+            if rec.walls:
+                self._record_walls(rec)
         dr = self._disk_rec
         er = self._energy_rec
         need_disk = dr is not None and only in (None, "disks") and (force or s % dr["stride"] == 0)
@@ -620,6 +669,26 @@ class Simulation:
             for key in ("local_damping", "friction", "global_damping"):
                 er[key].append(self.dissipated[key])
 
+    def _record_walls(self, rec: ContactRecord) -> None:
+        """One sample of the disk-wall contacts that carry force: F_n, F_t of the force ``wforce`` the step
+        applied (``kernels.wall_forces``: -(F_n n + F_t t)) and n, the unit vector from the centre to the wall.
+
+        Only loaded contacts, so that the record does not depend on the neighbour skin or on when the list
+        was rebuilt."""
+        on = np.flatnonzero((self.wforce[:, 0] != 0.0) | (self.wforce[:, 1] != 0.0))
+        d, w = self.wall_state[0][on], self.wall_state[1][on]
+        a, b = self.wall_a[w], self.wall_b[w]
+        c = self.pos[d]
+        ab = b - a
+        s = np.clip(np.sum((c - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+        v = a + s[:, None] * ab - c
+        n = v / np.hypot(v[:, 0], v[:, 1])[:, None]          # a loaded disk's centre is off the wall
+        f = self.wforce[on]
+        rec.wall_keys.append(np.stack([self.ids[d], w], axis=1).astype(np.int64))
+        rec.wall_normal.append(-(f[:, 0] * n[:, 0] + f[:, 1] * n[:, 1]))
+        rec.wall_tangential.append(-(f[:, 0] * n[:, 1] - f[:, 1] * n[:, 0]))
+        rec.wall_direction.append(n)
+
     # ------------------------------------------------------------- results and checkpoints
     def peaks(self):
         """Per-contact peak normal force and its time, for every pair that ever closed."""
@@ -641,6 +710,9 @@ class Simulation:
             vals = self._refine_peak_times(pairs, vals)
         wpairs, wvals = self.wall_peaks()
         nd = 0 if dr is None else dr["idx"].size
+        nt = 0 if rec is None else len(rec.time)
+        walls = rec.wall_histories() if rec is not None and rec.walls else (
+            np.zeros((0, 2), np.int64), np.zeros((nt, 0)), np.zeros((nt, 0)), np.zeros((nt, 0, 2)))
         return SimulationResult(
             contact_pairs=np.zeros((0, 2), np.int64) if rec is None else rec.pairs,
             contact_time=np.array([] if rec is None else rec.time),
@@ -659,6 +731,8 @@ class Simulation:
             assembly=self.assembly,
             parameters=self.parameters(),
             loading=self.loading,
+            wall_contact_pairs=walls[0], wall_contact_normal=walls[1], wall_contact_tangential=walls[2],
+            wall_contact_direction=walls[3],
         )
 
     def _refine_peak_times(self, pairs, vals):
@@ -709,8 +783,8 @@ class Simulation:
         data = {k: getattr(self, k) for k in self._STATE}
         data.update(granwave_checkpoint=np.array(CHECKPOINT_FORMAT), metadata=np.array(json.dumps(metadata or {})),
                     time=np.array(self.time), step_count=np.array(self.step_count), first=np.array(self._first),
-                    work_loads=np.array(self.work_loads), row_ptr=self.row_ptr, ci=self.ci, cj=self.cj,
-                    wall_d=self.wall_state[0], wall_w=self.wall_state[1])
+                    work_loads=np.array(self.work_loads), travel=np.array(self.travel), row_ptr=self.row_ptr,
+                    ci=self.ci, cj=self.cj, wall_d=self.wall_state[0], wall_w=self.wall_state[1])
         for k, v in self.dissipated.items():
             data[f"dissipated_{k}"] = np.array(v)
         for name, table in (("retired", self.retired), ("wall_retired", self.wall_retired)):
@@ -724,6 +798,10 @@ class Simulation:
                 self._contact_stride), contact_i=self._rec_internal[0], contact_j=self._rec_internal[1],
                 contact_normal=np.array(rec.normal, float).reshape(len(rec.time), c),
                 contact_tangential=np.array(rec.tangential, float).reshape(len(rec.time), c))
+            if rec.walls:      # ragged: each sample's contacts, concatenated, with their counts
+                data["wall_rec_counts"] = np.array([k.shape[0] for k in rec.wall_keys], np.int64)
+                data.update(zip(("wall_rec_keys", "wall_rec_normal", "wall_rec_tangential", "wall_rec_direction"),
+                                rec.wall_samples()))
         dr = self._disk_rec
         if dr is not None:
             nd, nt = dr["idx"].size, len(dr["time"])
@@ -760,7 +838,7 @@ class Simulation:
         self.peak = _peak_table(m)          # by column, as the kernel reads it
         self.peak[:] = data["peak"]
         self.force = np.zeros((self.pos.shape[0], 4))
-        self.travel = 0.0
+        self.travel = float(data["travel"]) if "travel" in data else 0.0   # so lists rebuild when they would have
         self.time, self.step_count = float(data["time"]), int(data["step_count"])
         self._first, self.work_loads = bool(data["first"]), float(data["work_loads"])
         self.dissipated = {k: float(data[f"dissipated_{k}"]) for k in self.dissipated}
@@ -769,7 +847,12 @@ class Simulation:
                              for k, v in zip(data["wall_retired_keys"], data["wall_retired_values"])}
         if "contact_pairs" in data:
             rec = ContactRecord(pairs=data["contact_pairs"], time=list(data["contact_time"]),
-                                normal=list(data["contact_normal"]), tangential=list(data["contact_tangential"]))
+                                normal=list(data["contact_normal"]), tangential=list(data["contact_tangential"]),
+                                walls="wall_rec_counts" in data)
+            if rec.walls:
+                cut = np.cumsum(data["wall_rec_counts"])
+                rec.wall_keys, rec.wall_normal, rec.wall_tangential, rec.wall_direction = (
+                    np.split(data[f"wall_rec_{k}"], cut)[:-1] for k in ("keys", "normal", "tangential", "direction"))
             self._contact_rec, self._contact_stride = rec, int(data["contact_stride"])
             self._rec_internal = (data["contact_i"], data["contact_j"])
         if "disk_idx" in data:
@@ -782,10 +865,10 @@ class Simulation:
                 k: list(data[f"energy_{k}"]) for k in ("time", "kinetic", "elastic", "work_of_loads",
                                                        "local_damping", "friction", "global_damping")}
         # forces at the restored state without a tangential increment (they were stored before the save)
-        saved_ft = self.ft_spring.copy()
-        saved_peak = self.peak.copy()
+        saved = [a.copy() for a in (self.ft_spring, self.peak, self.ft_wall, self.wall_peak)]
         self._evaluate(0.0)
-        self.ft_spring[:], self.peak[:] = saved_ft, saved_peak
+        for a, b in zip((self.ft_spring, self.peak, self.ft_wall, self.wall_peak), saved):
+            a[:] = b
         return data["metadata"]
 
 

@@ -28,6 +28,9 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
                                            "summary.json"}),
             "wall_contact": ("wall_contact", np.arange(res.wall_peak_pairs.shape[0]),
                              {"long_name": "disk-wall contact that closed"}),
+            "recorded_wall_contact": ("recorded_wall_contact", np.arange(res.wall_contact_pairs.shape[0]),
+                                      {"long_name": "disk-wall contact that carried force at a recorded time, "
+                                                    "ordered by (disk, wall) ascending"}),
         },
         attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
                "conventions": "SI units; contact normal force >= 0 (compression)",
@@ -58,6 +61,17 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
                                {"long_name": "wall index, in the order the walls were given"})
     ds["wall_peak_normal_force"] = ("wall_contact", res.wall_peak_normal, {"units": "N"})
     ds["wall_time_of_peak"] = ("wall_contact", res.wall_peak_time, {"units": "s"})
+    nt, nw = res.contact_time.size, res.wall_contact_pairs.shape[0]
+    ds["recorded_wall_disk"] = ("recorded_wall_contact", res.wall_contact_pairs[:, 0])
+    ds["recorded_wall_wall"] = ("recorded_wall_contact", res.wall_contact_pairs[:, 1],
+                                {"long_name": "wall index, in the order the walls were given"})
+    ds["wall_normal_force"] = (("time", "recorded_wall_contact"), res.wall_contact_normal.reshape(nt, nw),
+                               {"units": "N", "long_name": "disk-wall normal force (>= 0: compression)"})
+    ds["wall_tangential_force"] = (("time", "recorded_wall_contact"), res.wall_contact_tangential.reshape(nt, nw),
+                                   {"units": "N", "long_name": "disk-wall tangential force (along t = (n_y, -n_x))"})
+    ds["wall_direction"] = (("time", "recorded_wall_contact", "xy"), res.wall_contact_direction.reshape(nt, nw, 2),
+                            {"long_name": "unit vector n from the disk centre to the wall (nan while open); "
+                                          "the force on the disk is -(F_n n + F_t t) at centre + R n"})
     if res.disk_time.size:
         ds = ds.assign_coords(disk_time=("disk_time", res.disk_time, {"units": "s"}),
                               recorded_disk=("recorded_disk", res.disk_ids))
@@ -101,6 +115,8 @@ def load(path: str | Path) -> SimulationResult:
         return ds[name].values if name in ds else np.zeros(0)
 
     has_energy = "energy_time" in ds.coords
+    nt = ds.time.size
+    has_walls = "wall_normal_force" in ds      # files written before wall histories were recorded have none
     return SimulationResult(
         contact_pairs=np.stack([ds.disk_a.values, ds.disk_b.values], 1), contact_time=ds.time.values,
         contact_normal=ds.normal_force.values, contact_tangential=ds.tangential_force.values,
@@ -116,7 +132,12 @@ def load(path: str | Path) -> SimulationResult:
         disk_rotation=ds.rotation.values if has_disk else np.zeros((0, 0)),
         energy_time=ds.energy_time.values if has_energy else np.zeros(0),
         energy={k.removeprefix("energy_"): ds[k].values for k in ds.data_vars if k.startswith("energy_")},
-        assembly=a, parameters=json.loads(ds.attrs["parameters"]), loading=Loading(pulses=pulses))
+        assembly=a, parameters=json.loads(ds.attrs["parameters"]), loading=Loading(pulses=pulses),
+        wall_contact_pairs=np.stack([ds.recorded_wall_disk.values, ds.recorded_wall_wall.values], 1).astype(np.int64)
+        if has_walls else np.zeros((0, 2), np.int64),
+        wall_contact_normal=ds.wall_normal_force.values if has_walls else np.zeros((nt, 0)),
+        wall_contact_tangential=ds.wall_tangential_force.values if has_walls else np.zeros((nt, 0)),
+        wall_contact_direction=ds.wall_direction.values if has_walls else np.zeros((nt, 0, 2)))
 
 
 def atomic_write(path: Path, writer):

@@ -2,14 +2,18 @@
 
 Each frame shows the isochromatics the report's 20-frame Cranz-Schardin camera
 would have recorded: for every disk, the whole-disk field of its instantaneous
-contact forces (and the charge on the loaded disk).  During a pulse those forces
-do not balance -- the disks accelerate -- so each disk is drawn as the
+contact forces -- with the other disks and with the walls, each at its contact
+point on the rim -- and the charge on the loaded disk.  During a pulse those
+forces do not balance -- the disks accelerate -- so each disk is drawn as the
 elastostatic field of a disk accelerating under exactly the forces drawn: the
 net force and moment of those forces give its d'Alembert body force
 (``kernels`` docstring), and every drawn disk is balanced whatever the record
-holds.  The engine records wall contacts as peaks only, not histories, so wall
-forces are not drawn; a disk against a wall is still drawn balanced, as if its
-other forces alone accelerated it.
+holds.  The wall forces are the engine's disk-wall histories
+(``Simulation.record_contacts(walls=True)``); a result without them (an older
+results.nc) draws its disks without their wall loads.  Gravity is a uniform body
+force, so it needs no drawing of its own: a disk at rest on a floor is drawn
+with its floor load and the body force that load implies, which is gravity's.
+Static loads (``Loading.static``) are not drawn.
 """
 
 from __future__ import annotations
@@ -32,7 +36,12 @@ class Frame:
 
 
 def disk_forces_at(res: SimulationResult, t: float):
-    """Per disk (in assembly order): boundary points and force vectors at time t (CSR arrays)."""
+    """Per disk (in assembly order): boundary points and force vectors at time t (CSR arrays).
+
+    The recorded sample nearest t: disk-disk contacts, disk-wall contacts (the force
+    -(F_n n + F_t t) at centre + R n, ``SimulationResult``) and the pulses; a contact
+    that carries no force is left out.
+    """
     a = res.assembly
     n = a.n
     if res.disk_time.size and res.disk_ids.size == n:
@@ -47,16 +56,24 @@ def disk_forces_at(res: SimulationResult, t: float):
     ia = a.index_of(res.contact_pairs[:, 0]) if res.contact_pairs.size else np.zeros(0, int)
     ib = a.index_of(res.contact_pairs[:, 1]) if res.contact_pairs.size else np.zeros(0, int)
     for c in range(res.contact_pairs.shape[0]):
-        fn = res.contact_normal[k, c]
-        if fn <= 0:
+        fn, ft = res.contact_normal[k, c], res.contact_tangential[k, c]
+        if fn <= 0 and ft == 0:
             continue
         i, j = ia[c], ib[c]
         d = centres[j] - centres[i]
         nvec = d / np.hypot(*d)
         tvec = np.array([nvec[1], -nvec[0]])
-        force_on_j = fn * nvec + res.contact_tangential[k, c] * tvec
+        force_on_j = fn * nvec + ft * tvec
         per_disk[i].append((centres[i] + a.radii[i] * nvec, -force_on_j))
         per_disk[j].append((centres[j] - a.radii[j] * nvec, force_on_j))
+    iw = a.index_of(res.wall_contact_pairs[:, 0]) if res.wall_contact_pairs.size else np.zeros(0, int)
+    for c, i in enumerate(iw):
+        fn, ft = res.wall_contact_normal[k, c], res.wall_contact_tangential[k, c]
+        if fn <= 0 and ft == 0:
+            continue
+        nvec = res.wall_contact_direction[k, c]
+        tvec = np.array([nvec[1], -nvec[0]])
+        per_disk[i].append((centres[i] + a.radii[i] * nvec, -(fn * nvec + ft * tvec)))
     if res.loading is not None:
         for pulse in res.loading.pulses:
             amp = pulse.amplitude(res.contact_time[k])

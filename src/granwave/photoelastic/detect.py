@@ -48,13 +48,29 @@ def channel(image: np.ndarray, which: str = "grey") -> np.ndarray:
     return img[..., CHANNELS[which]]
 
 
-def read_image(path: str | Path, which: str = "grey") -> np.ndarray:
-    """A PNG, JPEG or TIFF photograph (colour or grey) as one channel of floats in [0, 1]."""
-    from skimage import io
+RAW_SUFFIXES = (".dng", ".cr2", ".nef", ".arw", ".raf", ".orf", ".rw2")   # camera raw, read through rawpy
 
+
+def read_image(path: str | Path, which: str = "grey") -> np.ndarray:
+    """A PNG, JPEG or TIFF photograph (colour or grey), or a camera raw file (``RAW_SUFFIXES``, through the
+    optional rawpy, demosaiced by its default ``postprocess``), as one channel of floats in [0, 1]."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"image {str(path)!r} does not exist")
+    if path.suffix.lower() in RAW_SUFFIXES:
+        try:
+            import rawpy
+        except ImportError:
+            raise ValueError(f"image {str(path)!r} is a camera raw file, which needs rawpy: pip install rawpy "
+                             "(or pip install granwave[raw]), or convert it to TIFF") from None
+        try:
+            with rawpy.imread(str(path)) as raw:
+                img = raw.postprocess()
+        except (OSError, ValueError, rawpy.LibRawError) as exc:
+            raise ValueError(f"image {str(path)!r} cannot be read as camera raw: {exc}") from None
+        return channel(img, which)
+    from skimage import io
+
     try:
         img = io.imread(path)
     except (OSError, ValueError) as exc:

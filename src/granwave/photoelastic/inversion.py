@@ -189,9 +189,15 @@ def fit_disk(d: DiskImage, px_per_m: float, thickness: float, fringe_value: floa
     ``start_normal``: relative normal loads to start from; by default the fringe
     signal at each contact (:func:`contact_signal`).  The overall scale is scanned.
     """
-    t0 = time.perf_counter()
     m, eqn = disk_model(d, px_per_m, thickness, fringe_value, youngs, poisson, field, tangential, dynamic,
                         acceleration, density)
+    return fit_model(d, m, eqn, dynamic, max_force, start_normal)
+
+
+def fit_model(d: DiskImage, m, eqn, dynamic: bool, max_force: float = 5000.0, start_normal=None) -> DiskFit:
+    """:func:`fit_disk` on the model and equilibrium rows :func:`disk_model` built for ``d`` with ``dynamic``
+    (so that a caller that needs the model again builds it once)."""
+    t0 = time.perf_counter()
     k = m.angles.size
     # starts: relative normal loads -- the fringe signal at each contact, its square (the signal saturates
     # where fringes crowd), equal loads, and each contact dominant in turn -- each made the closest balanced set

@@ -255,10 +255,11 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
         win, centre, _ = _crop(img, disks.centres[d], disks.radii[d])
         windows[d] = inversion.DiskImage(win, centre, float(disks.radii[d]), np.array([a for _, a in per_disk[d]]))
     kw = optics.kwargs() | dict(tangential=tangential, dynamic=dynamic)
+    built = {d: inversion.disk_model(windows[d], **kw) for d in todo}      # for the single fits and the joint solve
     done = [0]
 
     def fit(d):
-        f = inversion.fit_disk(windows[d], max_force=max_force, **kw)
+        f = inversion.fit_model(windows[d], *built[d], dynamic, max_force=max_force)
         done[0] += 1
         if progress:
             progress(done[0], len(todo))
@@ -266,15 +267,15 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
 
     pool = ThreadPoolExecutor(max_workers=threads)
     try:
-        return _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, windows, kw,
-                      dict(zip(todo, pool.map(fit, todo))), pool)
+        fits = dict(zip(todo, pool.map(fit, todo)))
+        models = {d: _Cached(built[d][0]) for d in todo}
+        return _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, models, fits, pool)
     finally:
         pool.shutdown()
 
 
-def _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, windows, kw, fits, pool):
-    """The joint solve and the network, from the single-disk fits (see :func:`solve`)."""
-    models = {d: _Cached(inversion.disk_model(windows[d], **kw)[0]) for d in todo}
+def _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, models, fits, pool):
+    """The joint solve and the network, from the single-disk fits and their cached models (see :func:`solve`)."""
     slot = {}                                 # (contact, disk) -> index of that contact among the disk's
     for d in todo:
         for k, (c, _) in enumerate(per_disk[d]):
