@@ -2,14 +2,28 @@
 
 ``export(scenario, out)`` writes ``in.granwave`` (the deck), ``data.granwave``
 (the disks) and ``granwave.json`` (what the import needs: the assembly, the
-pulses, the ids, the time step).  The deck uses ``pair_style granular`` with
-``damping velocity`` (the dashpot C_n in N s/m as granwave has it, not scaled
-by the mass) and ``limit_damping`` (no tension); the linear law is ``hooke`` +
-``linear_history``, the Hertz law ``hertz`` + ``mindlin/force`` (incremental
-Mindlin stiffness 8 G* a, as granwave integrates it).  Each material pair gets
-granwave's own constants (``ContactLaw.pair_table``), so eq. 2.10 and E*, G*
-agree.  Disks of one material, radius and thickness share an atom type, whose
-mass is set to rho pi R^2 h; ``fix nve/sphere disc`` gives I = m R^2 / 2.
+pulses, the ids, the time step).
+
+The disk-disk law is written in one of two pair styles (``pair_style_of``):
+
+* ``gran/hooke/history`` wherever it says granwave's law exactly: the linear
+  law with one set of constants for every disk pair and, when there is a
+  dashpot, one disk mass (LAMMPS damps with m_eff gamma, so gamma = C / m_eff).
+  It applies the tangential force's torque at the full radius, as granwave does.
+* ``pair_style granular`` otherwise (the Hertz law, several materials, unequal
+  masses with dashpots), with granwave's constants per type pair
+  (``ContactLaw.pair_table``, so eq. 2.10 and E*, G* agree), ``damping
+  velocity`` (the dashpot C_n in N s/m, not scaled by the mass) and
+  ``limit_damping`` (no tension); the linear law is ``hooke`` +
+  ``linear_history``, the Hertz law ``hertz`` + ``mindlin/force`` (incremental
+  Mindlin stiffness 8 G* a, as granwave integrates it).  pair granular applies
+  the tangential force's torque at R - delta/2, not R: with tangential springs
+  on, its spins, and through them the forces, differ from granwave's by
+  O(delta / 2R) (docs/lammps.md gives the measured sizes).
+
+Walls are ``fix wall/gran granular`` (full-radius torque) with each wall pair's
+constants.  Disks of one material, radius and thickness share an atom type,
+whose mass is set to rho pi R^2 h; ``fix nve/sphere disc`` gives I = m R^2 / 2.
 
 ``read(folder)`` turns ``contacts.dump`` (every contact's normal and
 tangential force, ``compute pair/local``) and ``disks.dump`` into a
@@ -30,6 +44,7 @@ from granwave.io import scenario as scn
 DECK, DATA, META = "in.granwave", "data.granwave", "granwave.json"
 CONTACT_DUMP, DISK_DUMP = "contacts.dump", "disks.dump"
 NO_LIMIT = 1e30            # a friction coefficient that never limits (granwave's "friction = None")
+CLASSIC_MU_MAX = 1e4       # the largest friction coefficient gran/hooke/history accepts
 META_FORMAT = 1
 
 
@@ -100,6 +115,38 @@ def _law_words(law: int, p: np.ndarray) -> str:
     return f"{normal} {tang} damping velocity limit_damping"
 
 
+def pair_style_of(sim, classes=None) -> tuple[str, str | None]:
+    """("gran/hooke/history", its pair_style line) where that style says granwave's law exactly, else
+    ("granular", None).
+
+    ``gran/hooke/history`` has one set of constants and damps with m_eff gamma_n v_n (m_eff = m_i m_j /
+    (m_i + m_j)); granwave's dashpot is a constant C_n.  So: the linear law, the same K_n, K_t, C_n, C_t
+    and mu for every pair of the disks' materials, and, when C_n or C_t is not zero, one disk mass.  A
+    friction coefficient above 1e4 (or none) is written as 1e4, the largest the style accepts: a contact
+    slips there only when F_t > 1e4 F_n, in the last fraction of a step before it opens.
+    """
+    a = sim.assembly
+    if classes is None:
+        classes = sorted(set(zip(a.material.tolist(), a.radii.tolist(), a.thickness.tolist())))
+    if sim.law != K.LAW_LINEAR:
+        return "granular", None
+    mats = sorted({c[0] for c in classes})
+    cols = [K.P_KN, K.P_KT, K.P_CN, K.P_CT, K.P_MU]
+    rows = {tuple(sim.pair_params[mi, mj, cols].tolist()) for mi in mats for mj in mats}
+    if len(rows) != 1:
+        return "granular", None
+    kn, kt, cn, ct, mu = rows.pop()
+    mass = a.masses()
+    masses = sorted(set(mass.tolist()))
+    if (cn or ct) and len(masses) != 1:
+        return "granular", None
+    if ct and not kt:
+        return "granular", None           # LAMMPS's slip rescale divides by K_t
+    meff = masses[0] / 2.0
+    return "gran/hooke/history", (f"pair_style gran/hooke/history {_g(kn)} {_g(kt)} {_g(cn / meff)} "
+                                  f"{_g(ct / meff)} {_g(min(mu, CLASSIC_MU_MAX))} 1 limit_damping")
+
+
 def _pulse_expr(ld) -> str:
     """The pulse amplitude as a LAMMPS equal-style formula of the elapsed time."""
     t0, d = ld.start, ld.duration
@@ -146,11 +193,15 @@ def export(scenario: str | Path, out: str | Path) -> dict:
             "comm_modify vel yes", f"read_data {DATA}"]
     for t, (m, r, h) in enumerate(classes, start=1):
         deck.append(f"set type {t} mass {_g(float(mass[keys.index((m, r, h))]))}   # {mats[m].name}, R = {_g(r)} m")
-    deck.append("pair_style granular")
-    for ti, (mi, _, _) in enumerate(classes, start=1):
-        for tj, (mj, _, _) in enumerate(classes, start=1):
-            if tj >= ti:
-                deck.append(f"pair_coeff {ti} {tj} {_law_words(sim.law, sim.pair_params[mi, mj])}")
+    style, classic = pair_style_of(sim, classes)
+    if classic:
+        deck += [classic + "   # the granwave law exactly, torque of F_t at the full radius", "pair_coeff * *"]
+    else:
+        deck.append("pair_style granular   # torque of F_t at R - overlap/2, granwave at R: see docs/lammps.md")
+        for ti, (mi, _, _) in enumerate(classes, start=1):
+            for tj, (mj, _, _) in enumerate(classes, start=1):
+                if tj >= ti:
+                    deck.append(f"pair_coeff {ti} {tj} {_law_words(sim.law, sim.pair_params[mi, mj])}")
     deck += [f"neighbor {_g(sim.skin)} bin", "neigh_modify delay 0 every 1 check yes"]
     fixed = sorted(lid[int(i)] for i in sim.loading.fixed)
     if fixed:
@@ -182,7 +233,7 @@ def export(scenario: str | Path, out: str | Path) -> dict:
     r = sc.record
     deck += [f"timestep {_g(sim.dt)}",
              "compute pairs all property/local patom1 patom2 cutoff radius",
-             "compute forces all pair/local force p1 p2 p10 p11 cutoff radius",
+             "compute forces all pair/local force p1 p2 dx dy cutoff radius",
              f"dump contacts all local {r.contact_stride} {CONTACT_DUMP} c_pairs[1] c_pairs[2] c_forces[1] "
              "c_forces[2] c_forces[3] c_forces[4] c_forces[5]",
              "dump_modify contacts format float %.17g"]
@@ -198,7 +249,8 @@ def export(scenario: str | Path, out: str | Path) -> dict:
                          "thickness": a.thickness.tolist(), "material": a.material.tolist(),
                          "materials": [asdict(m) for m in a.materials], "ids": a.ids.tolist(), "tags": a.tags},
             "pulses": [{k: v for k, v in asdict(p).items() if k != "table"} for p in sim.loading.pulses],
-            "parameters": sim.parameters() | {"engine": "LAMMPS pair_style granular (granwave export)"}}
+            "pair_style": style,
+            "parameters": sim.parameters() | {"engine": f"LAMMPS pair_style {style} (granwave export)"}}
     (out / META).write_text(json.dumps(meta, indent=1))
     return {"deck": out / DECK, "data": out / DATA, "meta": out / META}
 
