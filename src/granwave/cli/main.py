@@ -263,9 +263,11 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
 
 @app.command()
 def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help="folder for reproduce.json/.md"),
-              only: Optional[list[str]] = typer.Option(None, "--only", help="ids or id prefixes to compute"),
+              only: Optional[list[str]] = typer.Option(None, "--only",
+                                                       help="an id or id prefix (repeatable): run only what these need"),
               figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures")):
-    """Compute every figure the report states and set it beside the measured value."""
+    """Compute every figure the report states and set it beside the measured value (with --only: only what those
+    ids need)."""
     from granwave.report import reproduce as rp
 
     _out_folder(out)
@@ -290,9 +292,11 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
             figs += porous_figures(rp.run.extras, out / "figures")
         if "_rock_figures" in rp.run.extras:
             figs += rock_figures(rp.run.extras, out / "figures")
-        if any(r.id.startswith("dbt.") for r in rows):
-            figs += plot_figures(out / "figures")
-    paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"))
+        if "_dbt_figures" in rp.run.extras:
+            figs += plot_figures(out / "figures", rp.run.extras["_dbt_figures"])
+    paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"), rp.run.notes)
+    for note in rp.run.notes:
+        console.print("--only: " + note, markup=False)
     table = Table(title="report vs granwave")
     table.add_column("id", no_wrap=True)
     for col in ("measured", "computed", "relative difference", "verdict"):

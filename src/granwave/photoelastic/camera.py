@@ -40,7 +40,8 @@ def disk_forces_at(res: SimulationResult, t: float):
 
     The recorded sample nearest t: disk-disk contacts, disk-wall contacts (the force
     -(F_n n + F_t t) at centre + R n, ``SimulationResult``) and the pulses; a contact
-    that carries no force is left out.
+    that carries no force, or a negative normal force (an increment below a
+    prestress), is left out.
     """
     a = res.assembly
     n = a.n
@@ -57,7 +58,7 @@ def disk_forces_at(res: SimulationResult, t: float):
     ib = a.index_of(res.contact_pairs[:, 1]) if res.contact_pairs.size else np.zeros(0, int)
     for c in range(res.contact_pairs.shape[0]):
         fn, ft = res.contact_normal[k, c], res.contact_tangential[k, c]
-        if fn <= 0 and ft == 0:
+        if fn < 0 or (fn == 0 and ft == 0):        # never tension; a cohesive contact may shear at F_n = 0
             continue
         i, j = ia[c], ib[c]
         d = centres[j] - centres[i]
@@ -69,7 +70,7 @@ def disk_forces_at(res: SimulationResult, t: float):
     iw = a.index_of(res.wall_contact_pairs[:, 0]) if res.wall_contact_pairs.size else np.zeros(0, int)
     for c, i in enumerate(iw):
         fn, ft = res.wall_contact_normal[k, c], res.wall_contact_tangential[k, c]
-        if fn <= 0 and ft == 0:
+        if fn < 0 or (fn == 0 and ft == 0):        # never tension; a cohesive contact may shear at F_n = 0
             continue
         nvec = res.wall_contact_direction[k, c]
         tvec = np.array([nvec[1], -nvec[0]])

@@ -78,8 +78,10 @@ def amplitude_profile(kind, a0, depth=DEPTH, n=4000, **params):
     return x, dbt.amplitude(c, d, np.asarray(a0, float), x)
 
 
-def plot_figures(folder):
-    """Figs. 2-8 of Paper A as PNG files (speed or amplitude vs depth in inches); returns the paths."""
+def plot_figures(folder, kinds=None):
+    """Figs. 2-8 of Paper A as PNG files (speed or amplitude vs depth in inches); returns the paths.
+
+    ``kinds``: only the figures of these constitutive kinds (None: every figure)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -89,6 +91,8 @@ def plot_figures(folder):
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for fig, kind, family, a0 in figure_cases():
+        if kinds is not None and kind not in kinds:
+            continue
         f, ax = plt.subplots(figsize=(5, 3.4))
         for label, params in family:
             if a0 is None:
@@ -117,8 +121,18 @@ def _rel_steps(values):
     return (v[1:] - v[:-1]) / v[:-1]
 
 
-def reproduce() -> dict[str, dict]:
-    """The `dbt.` figures of the reference file: each trend decided by a stated measure."""
+def kind_of(rid: str) -> str:
+    """The constitutive kind a `dbt.` id is about (the amplitude claims are the periodic body's)."""
+    group = rid.split(".")[1]
+    return "periodic" if group == "amplitude" else group.replace("_", "-")
+
+
+def reproduce(ids=None) -> dict[str, dict]:
+    """The `dbt.` figures of the reference file: each trend decided by a stated measure.
+
+    All of them: together they take a fraction of a second.  ``ids`` (None: every id) picks the kinds
+    whose Paper A figures are drawn, under "_dbt_figures".
+    """
     l1 = 0.1 * INCH
     a0 = [to_si(a, "m/s**2") for a in A0]
     out = {}
@@ -171,4 +185,5 @@ def reproduce() -> dict[str, dict]:
         note_if_false="with alpha_e = +7.3e6 lb as printed, a steeper v gradient (more porous surface) "
         "raises U_F (eq. 12): the printed sign or exponent of alpha_e may be garbled; a negative alpha_e of "
         "this size breaks eq. 13")
+    out["_dbt_figures"] = set(CONSTITUTIVE) if ids is None else {kind_of(i) for i in ids if i.startswith("dbt.")}
     return out

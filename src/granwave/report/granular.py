@@ -31,7 +31,7 @@ from granwave.dem.simulation import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
 from granwave.report.photoelastic import frame_interval, fringe_speed
-from granwave.report.reproduce import measured_values
+from granwave.report.reproduce import asked, measured_values
 
 D = asm.lattices.DIAMETER
 R = D / 2
@@ -413,7 +413,7 @@ def neighbours(a: Assembly, disk: int) -> list[int]:
 def defect_measures(p: DemParameters, count: int = 1, sites=None) -> dict:
     """HCP with ``count`` centreline voids or steel inclusions from row 3 down (Paper C Figs. 8-11).
 
-    Per case: the summed peaks on the upper and lower contacts of the first defect
+    Per case: its run (``result``), the summed peaks on the upper and lower contacts of the first defect
     site, the summed peaks entering the centreline disk below the last centreline
     site (path A-B), and the mean peak of the contacts of the disks around the
     sites.  ``sites``: other disk ids for the defects (path A-B stays on the centreline).
@@ -432,7 +432,7 @@ def defect_measures(p: DemParameters, count: int = 1, sites=None) -> dict:
     out = {}
     for name, a in cases.items():
         r = hcp_run(p, a)
-        out[name] = {"upper": float(sum(r.peak(first, j)[0] for j in upper)),
+        out[name] = {"result": r, "upper": float(sum(r.peak(first, j)[0] for j in upper)),
                      "lower": float(sum(r.peak(first, j)[0] for j in lower)),
                      "below": float(sum(r.peak(below, j)[0] for j in into_b)),
                      # next to a site: the mean peak of the ring disks' own contacts, not those with a site
@@ -477,17 +477,24 @@ def _steps(families) -> int:
     return sum(1 for g in GROUPS if families is None or set(g) & set(families))
 
 
-def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> dict[str, dict]:
-    """Every granular figure under one parameter set; ``families`` limits which experiments run."""
+def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=None) -> dict[str, dict]:
+    """Every granular figure under one parameter set; ``families`` limits which experiments run, ``ids`` (None:
+    all) which of a family's experiments run where it has several (BCC: the column, the centre charge).
+
+    "_results" holds what the figures draw of the experiments that ran: runs, and the branch grid.
+    """
     tick = tick or (lambda: None)
     ref = reference or measured_values()
     out: dict[str, dict] = {}
+    results: dict = {}
+    out["_results"] = results
     want = (lambda f: families is None or f in families)
     tangential = "" if p.tangential_loading else (" With tangential loading off, as in the report's set, this holds "
                                                     "for any parameters.")
 
     if want("chain"):
         res, chain = chain_run(p)
+        results["chain"] = (res, chain)
         m = chain_measures(res, chain, p)
         fit = ("the report chose its Kn and Cn to match its chain calibration experiments (Papers B, C), so this "
                "figure tests that fit, not a prediction")
@@ -558,29 +565,32 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
         tick()
 
     if want("bcc"):
-        s = square_column(p)
-        out["bcc.single_column_only"] = dict(
-            computed=bool(s["off_column_ratio"] < 0.05), measure_value=s["off_column_ratio"],
-            measure="largest off-column peak / largest column peak (< 0.05). A column loaded along its axis in a "
-                    "square lattice presses no contact sideways, so this holds for any parameters (by symmetry)")
-        c = square_centre(p)
-        out["bcc.prestress_speedup"] = dict(
-            computed=c["speedup"], measure_value={"free": c["free"], "prestressed": c["prestressed"]},
-            measure=f"fringe-front speed down the column below a centre charge, {c['prestress']:.0f} N biaxial "
-                    "prestress vs none",
-            reason="a linear law's speed does not depend on the prestress except through contacts opening behind "
-                   "the pulse; the Hertz variant stiffens under it")
-        out["bcc.centre_charge_two_normal_chains"] = dict(
-            computed=bool(c["off_chain_ratio"] < 0.05), measure_value=c["off_chain_ratio"],
-            measure="prestressed, centre charge: largest peak off the row and column through the charge / largest "
-                    "on them (< 0.05)." + (" With tangential loading off, as in the report's set, this holds for "
-                                           "any parameters by symmetry of the square lattice" if not p.tangential_loading
-                                           else ""),
-            note_if_false="friction couples the prestressed rows and columns")
+        if asked(ids, "bcc.single_column_only"):
+            s = square_column(p)
+            out["bcc.single_column_only"] = dict(
+                computed=bool(s["off_column_ratio"] < 0.05), measure_value=s["off_column_ratio"],
+                measure="largest off-column peak / largest column peak (< 0.05). A column loaded along its axis in "
+                        "a square lattice presses no contact sideways, so this holds for any parameters (by symmetry)")
+        if asked(ids, "bcc.prestress_speedup", "bcc.centre_charge_two_normal_chains"):
+            c = square_centre(p)
+            out["bcc.prestress_speedup"] = dict(
+                computed=c["speedup"], measure_value={"free": c["free"], "prestressed": c["prestressed"]},
+                measure=f"fringe-front speed down the column below a centre charge, {c['prestress']:.0f} N biaxial "
+                        "prestress vs none",
+                reason="a linear law's speed does not depend on the prestress except through contacts opening "
+                       "behind the pulse; the Hertz variant stiffens under it")
+            out["bcc.centre_charge_two_normal_chains"] = dict(
+                computed=bool(c["off_chain_ratio"] < 0.05), measure_value=c["off_chain_ratio"],
+                measure="prestressed, centre charge: largest peak off the row and column through the charge / "
+                        "largest on them (< 0.05)." + (" With tangential loading off, as in the report's set, this "
+                                                       "holds for any parameters by symmetry of the square lattice"
+                                                       if not p.tangential_loading else ""),
+                note_if_false="friction couples the prestressed rows and columns")
         tick()
 
     if want("hcp"):
-        h = hcp_measures(hcp_run(p))
+        results["hcp"] = hcp_run(p)
+        h = hcp_measures(results["hcp"])
         out["hcp.wave_speed_vertical"] = dict(computed=h["speed_vertical"], measure=SPEED_MEASURE + ", vertical",
                                               speeds=h["speeds"])
         out["hcp.wave_speed_leading_front"] = dict(computed=h["speed_leading_front"],
@@ -647,12 +657,16 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
             computed=bool(worst < 0.05), measure_value=worst,
             measure="largest side-support peak / stem peak P1 over the whole angle grid (< 0.05)",
             note_if_false="the inclined branch's reaction pushes the junction disk into its supports")
-        out["_branch_grid"] = grid
+        results["branch_grid"] = grid
         tick()
 
     if want("voids") or want("inclusion"):
         one = defect_measures(p, 1)
         three = defect_measures(p, 3)
+        for n, m in ((1, one), (3, three)):
+            for name, family in (("void", "voids"), ("inclusion", "inclusion")):
+                if want(family):        # the figures of the families asked
+                    results[f"hcp_{n}_{name}"] = m[name]["result"]
         out["voids.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
         out["inclusion.dem_vs_experiment_mean_difference"] = dict(computed=None, reason=MISSING)
         up, lo = blocking_ratios(one)
@@ -692,7 +706,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None) -> di
                           "'tangential on' variant has tangential loading")
         out["random.tangential_loads_noticeable"]["measure_value"] = {
             "tangential ratio": rnd["tangential_ratio"], "fringe-front speed down the deposit": rnd["speed_vertical"]}
-        out["_random_result"] = rnd["result"]
+        results["random"] = rnd["result"]
         tick()
     return out
 
@@ -725,16 +739,23 @@ def _within(families, affects):
     return set(families) if affects is None else set(families) & set(affects)
 
 
-def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
+# the figures granwave's calibration on the chain is fitted to: asking one asks for the calibrated set
+FITTED_TO = ("chain.wave_speed_steady", "chain.peak_drop_5D")
+
+
+def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
     """Every granular figure under the report's set (``computed``), granwave's calibrated set and each
     modelling choice flipped from the report's (``variants``, ``sensitivity``).
 
-    ``families``: only these experiments (id prefixes such as "chain", "hcp"); the
-    calibration on the chain runs when any DEM experiment is asked, since its rows carry
-    the calibrated set's value, and not otherwise (e.g. for "homalite" alone).
+    ``ids``: only the experiments of these ids (None: every one).  Every row's value is the report
+    set's, so the calibration on the chain runs only for every id or for an id it is fitted to
+    (:data:`FITTED_TO`); without it the rows carry no calibrated value, and "_notes" says so.
     """
-    dem = families is None or any(set(g) & set(families) for g in GROUPS)
-    total = int(dem) + 2 * _steps(families) + sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
+    families = None if ids is None else {i.split(".")[0] for i in ids}
+    dem = families is None or any(set(g) & families for g in GROUPS)
+    calibrate = dem and (ids is None or bool(ids & set(FITTED_TO)))
+    total = (1 + int(calibrate)) * _steps(families) + int(calibrate) + \
+        sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
     done = [0]
 
     def tick():
@@ -743,15 +764,24 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
             progress(done[0], total)
 
     reference = reference or measured_values()
-    base = figures_of(REPORT, families, tick=tick, reference=reference)
-    cal_p = cal = None
-    sets = {"calibrated": {}}
-    if dem:
-        cal_p, cal = calibrated(reference["chain.wave_speed_steady"], reference["chain.peak_drop_5D"])
+    base = figures_of(REPORT, families, tick=tick, reference=reference, ids=ids)
+    results = base.pop("_results")
+    cal = None
+    sets = {}
+    notes = []
+    if calibrate:
+        if ids is not None:
+            notes.append(f"the calibrated set is fitted to {' and '.join(sorted(ids & set(FITTED_TO)))}: ran its "
+                         "calibration on the chain, and the experiments asked under it")
+        cal_p, cal = calibrated(*(reference[i] for i in FITTED_TO))
         tick()
-        sets["calibrated"] = figures_of(cal_p, families, tick=tick, reference=reference)
+        sets["calibrated"] = figures_of(cal_p, families, tick=tick, reference=reference, ids=ids)
+    elif dem:
+        notes.append(f"the calibrated set was not run (its calibration on the chain runs for {' or '.join(FITTED_TO)}, "
+                     "or with no --only): the rows carry the report set and its sensitivity variants")
     for name, q in SENSITIVITY.items():
-        sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference)
+        sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference, ids=ids)
+        del sets[name]["_results"]      # the figures draw the report and calibrated sets only
     e = HOMALITE_100.youngs_modulus
     k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, ALPHA)
     base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with the printed alpha = {ALPHA}, "
@@ -765,22 +795,24 @@ def reproduce(progress=None, reference=None, families=None) -> dict[str, dict]:
             f". With Hertz contacts the front goes from {hz['chain.wave_speed_initial']['computed']:.0f} to "
             f"{hz['chain.wave_speed_steady']['computed']:.0f} m/s")
     for key, row in base.items():
-        if key.startswith("_"):
-            continue
         row.setdefault("status", "computed" if row.get("computed") is not None else "not_reproduced")
-        row["variants"] = {"report": row.get("computed"),
-                           "calibrated": sets["calibrated"].get(key, {}).get("computed")}
+        row["variants"] = {"report": row.get("computed")}
+        if calibrate:
+            row["variants"]["calibrated"] = sets["calibrated"].get(key, {}).get("computed")
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
                               for name in SENSITIVITY}
-    base["_parameter_sets"] = {"report": parameter_table(REPORT), "calibrated": parameter_table(cal_p)}
-    base["_figures"] = dict(calibration=cal, parameters=cal_p, branch_grid=base.pop("_branch_grid", None),
-                            random=base.pop("_random_result", None),
-                            calibrated_branch_grid=sets["calibrated"].get("_branch_grid"), families=families)
+    base["_parameter_sets"] = {"report": parameter_table(REPORT)}
+    if calibrate:
+        base["_parameter_sets"]["calibrated"] = parameter_table(cal_p)
+    base["_figures"] = dict(calibration=cal, report=results,
+                            calibrated=sets["calibrated"]["_results"] if calibrate else {})
+    base["_notes"] = notes
     return base
 
 
 def figures(extras: dict, folder) -> list:
-    """The granular figures: calibration, chain histories, peaks on the HCP, defect and random blocks, branches."""
+    """The granular figures of the experiments that ran (``extras["_figures"]``): calibration, chain histories,
+    peaks on the HCP, defect and random blocks, branches."""
     from pathlib import Path
 
     from granwave.analysis import figures as F
@@ -789,34 +821,32 @@ def figures(extras: dict, folder) -> list:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     info = extras["_figures"]
-    families = info.get("families")
-    want = (lambda f: families is None or f in families)     # only the figures of the experiments asked
+    report, cal = info["report"], info["calibrated"]
     paths = []
-    if want("chain"):
-        res, chain = chain_run(info["parameters"])
+    if info["calibration"] is not None:
+        res, chain = cal["chain"]
         pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
         paths.append(folder / "calibration.png")
         calibration.plot(info["calibration"], paths[-1], peaks=pk)
-        res, chain = chain_run(REPORT)
+    if "chain" in report:
+        res, chain = report["chain"]
         paths.append(folder / "chain_contact_loads.png")
         plot_histories(res, paths[-1], pairs=list(zip(chain[:6], chain[1:7])))
-    if want("hcp"):
-        paths.append(F.peaks_on_assembly(hcp_run(REPORT), folder / "hcp_peaks.png", REPORT.peak,
+    if "hcp" in report:
+        paths.append(F.peaks_on_assembly(report["hcp"], folder / "hcp_peaks.png", REPORT.peak,
                                          title="HCP: peak load / input (DEM, report set)"))
-    base = hcp_block(REPORT)
     for count in (1, 3):
-        sites = asm.centreline(base, below=1, count=count)
-        for name, a in (("void", asm.with_voids(base, sites)), ("inclusion", asm.with_inclusions(base, sites))):
-            if not want("voids" if name == "void" else "inclusion"):
-                continue
-            paths.append(F.peaks_on_assembly(hcp_run(REPORT, a), folder / f"hcp_{count}_{name}_peaks.png",
-                                             REPORT.peak, title=f"HCP with {count} centreline {name}"
-                                             f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))
-    if info.get("random") is not None:
-        paths.append(F.peaks_on_assembly(info["random"], folder / "random_peaks.png", REPORT.peak,
+        for name in ("void", "inclusion"):
+            if f"hcp_{count}_{name}" in report:
+                paths.append(F.peaks_on_assembly(report[f"hcp_{count}_{name}"],
+                                                 folder / f"hcp_{count}_{name}_peaks.png", REPORT.peak,
+                                                 title=f"HCP with {count} centreline {name}"
+                                                 f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))
+    if "random" in report:
+        paths.append(F.peaks_on_assembly(report["random"], folder / "random_peaks.png", REPORT.peak,
                                          title="random deposit: peak load / input (DEM, report set)"))
-    if info.get("branch_grid"):
-        paths.append(F.branch_curves(info["branch_grid"], folder / "branch_angle.png"))
-    if info.get("calibrated_branch_grid"):
-        paths.append(F.branch_curves(info["calibrated_branch_grid"], folder / "branch_angle_calibrated.png"))
+    if "branch_grid" in report:
+        paths.append(F.branch_curves(report["branch_grid"], folder / "branch_angle.png"))
+    if "branch_grid" in cal:
+        paths.append(F.branch_curves(cal["branch_grid"], folder / "branch_angle_calibrated.png"))
     return paths

@@ -33,11 +33,13 @@ def frames(res: SimulationResult, increment: bool = False) -> list[camera.Frame]
 
     ``increment``: draw the change of the contact forces since t = 0, so that a
     prestressed block, lit everywhere by its static fringes, shows the wave's own
-    fringes.  Contacts that unload below their static force are then not drawn.
+    fringes; wall contacts too.  Contacts that unload below their static force are then not drawn.
     """
     if increment:
         res = replace(res, contact_normal=res.contact_normal - res.contact_normal[0],
-                      contact_tangential=res.contact_tangential - res.contact_tangential[0])
+                      contact_tangential=res.contact_tangential - res.contact_tangential[0],
+                      wall_contact_normal=res.wall_contact_normal - res.wall_contact_normal[:1],
+                      wall_contact_tangential=res.wall_contact_tangential - res.wall_contact_tangential[:1])
     times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
     return camera.frames(res, times, px_per_m=PX_PER_M)
 

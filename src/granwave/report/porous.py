@@ -22,6 +22,7 @@ from granwave.porous import geometry as G
 from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
+from granwave.report.reproduce import asked
 
 MESH_SIZE = 2e-3          # ~10 elements per P wavelength of the 10 us pulse; docs/porous.md compares 1.5 and 1 mm
 ANGLES = (0.0, 15.0, 30.0)
@@ -61,15 +62,34 @@ def table4_spec(g, pitch, sat, eta) -> Spec:
     return Spec(g, pitch, d, sat)
 
 
-def specs() -> list[Spec]:
-    """The plates the reference figures need (Tables 1-4; Table 1 row 4 left out, see the data check)."""
-    a127 = [Spec("A", 12.7, d) for d in (3.2, 6.3, 9.5, 11.1, 11.9)]          # Table 1, the five 12.7 mm models
-    pitch = [Spec("A", 6.4, 4.8), Spec("A", 25.4, 19.8)]                       # ~44-48 % at the other pitches
-    geom_b = [Spec("B", 12.7, 6.3), Spec("B", 12.7, 9.5), Spec("B", 12.7, B_SAME_POROSITY)]
-    wet = [Spec("A", 12.7, d, True) for d in (6.3, 9.5, 11.9)]
-    t4 = [table4_spec(g, p, sat, eta) for g, p, sat, eta, _ in G.TABLE4]
-    out = [Spec(None)]
-    for s in a127 + pitch + geom_b + wet + t4:
+UNFLAWED = Spec(None)
+A127 = tuple(Spec("A", 12.7, d) for d in (3.2, 6.3, 9.5, 11.1, 11.9))       # Table 1, the five 12.7 mm models
+A63, A95, A111, A119 = A127[1:]
+PITCH = (Spec("A", 6.4, 4.8), A95, Spec("A", 25.4, 19.8))                  # ~44-48 % at the three pitches
+B63, B95, B_SAME = (Spec("B", 12.7, d) for d in (6.3, 9.5, B_SAME_POROSITY))
+WET = tuple(Spec("A", 12.7, d, True) for d in (6.3, 9.5, 11.9))
+ATTENUATION = {"porous.attenuation_A_25_4_dry_11": ("A", 25.4, "dry", 11),
+               "porous.attenuation_A_12_7_dry_20": ("A", 12.7, "dry", 20),
+               "porous.attenuation_B_12_7_dry_46": ("B", 12.7, "dry", 46),
+               "porous.attenuation_A_12_7_wet_20": ("A", 12.7, "wet", 20)}
+SHEAR = "homalite.plate_s_wave_speed"       # its own run (shear_speed), on no plate of these
+# the plates each id is measured on; every speed is read against the unflawed plate's
+NEEDS = {"homalite.plate_p_wave_speed": (UNFLAWED,),
+         "porous.geomA_speed_drop_0_to_20": (UNFLAWED, *A127),
+         "porous.geomA_speed_at_70": (UNFLAWED, *A127),
+         "porous.geomA_angle30_drop_9_6mm": (UNFLAWED, A95, A111, A119),
+         "porous.speed_rises_with_pitch": (UNFLAWED, *PITCH),
+         "porous.geomB_slower_than_A": (UNFLAWED, A63, A95, B63, B_SAME, B95),
+         "porous.geomB_speed_rises_with_angle": (UNFLAWED, B63, B95),
+         "porous.saturated_slower_above_20": (UNFLAWED, A63, A95, A119, *WET)} | {
+    rid: (UNFLAWED, *(table4_spec(g, p, sat, eta) for g, p, sat, eta, _ in G.TABLE4)) for rid in ATTENUATION}
+
+
+def specs(ids=None) -> list[Spec]:
+    """The plates the reference figures of ``ids`` need (None: every id; Tables 1-4, Table 1 row 4 left out, see
+    the data check)."""
+    out = []
+    for s in (s for rid, plates in NEEDS.items() if asked(ids, rid) for s in plates):
         if s not in out:
             out.append(s)
     return out
@@ -114,28 +134,29 @@ def shear_speed(size: float = MESH_SIZE) -> float:
     return wave_speed(-pm.mesh.p[1, nodes], np.array(arr)).speed
 
 
-FIGURE_PLATES = (Spec("A", 12.7, 9.5), Spec("A", 6.4, 4.8), Spec("A", 25.4, 19.8), Spec("B", 12.7, 9.5),
-                 Spec("A", 12.7, 9.5, True))
+FIGURE_PLATES = (*PITCH, B95, WET[1])    # the plates whose frames the figures draw
 
 
 def _job(spec: Spec) -> dict:
     return simulate(spec, keep_frames=spec in FIGURE_PLATES)
 
 
-def run_all(progress=None, workers: int = WORKERS) -> tuple[dict[str, dict], float]:
-    """Every plate of :func:`specs` and the shear-speed run, the slowest (finest hole meshes) first."""
-    todo = sorted(specs(), key=lambda s: M.hole_element_size(s.plate(), MESH_SIZE))
+def run_all(progress=None, workers: int = WORKERS, ids=None) -> tuple[dict[str, dict], float | None]:
+    """The plates of :func:`specs` (of ``ids``; None: every id) and, when the S speed is asked, the shear-speed
+    run (else None), the slowest (finest hole meshes) first."""
+    todo = sorted(specs(ids), key=lambda s: M.hole_element_size(s.plate(), MESH_SIZE))
+    total = len(todo) + 1
     done = {}
     # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        shear = pool.submit(shear_speed)
+        shear = pool.submit(shear_speed) if asked(ids, SHEAR) else None
         for k, res in enumerate(pool.map(_job, todo)):
             done[res["spec"].name] = res
             if progress:
-                progress(k + 1, len(todo) + 1)
-        cs = shear.result()
+                progress(k + 1, total)
+        cs = shear.result() if shear else None
     if progress:
-        progress(len(todo) + 1, len(todo) + 1)
+        progress(total, total)
     return done, cs
 
 
@@ -147,72 +168,91 @@ def _k_mm(runs, spec: Spec) -> float:
     return float(runs[spec.name]["attenuation"]["k"] * 1e-3)
 
 
-def reproduce(progress=None) -> dict[str, dict]:
-    """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates."""
-    runs, cs = run_all(progress)
-    unf = runs["unflawed"]
+def reproduce(progress=None, ids=None) -> dict[str, dict]:
+    """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates;
+    of ``ids`` only (None: every id), on the plates they need (:data:`NEEDS`)."""
+    runs, cs = run_all(progress, ids=ids)
     out: dict[str, dict] = {}
     fringe = ("half-order fringe front along theta = 0 over the zone's stretch (Paper G, Fig. 3), "
               "least-squares line of its position in the 20 camera frames")
-    out["homalite.plate_p_wave_speed"] = dict(
-        computed=float(unf["speeds"][0.0]), status="calibration_target",
-        measure="speed of the " + fringe + " in the unflawed 254 x 305 mm plate",
-        measure_value={f"theta {th:g}": float(v) for th, v in unf["speeds"].items()},
-        reason="the plate's E and nu are derived from 2140 and 1220 m/s (with Dally & Riley's density), so "
-               "agreement checks the solver and the fringe reading, not a prediction")
-    out["homalite.plate_s_wave_speed"] = dict(
-        computed=float(cs), status="calibration_target",
-        measure="peak arrival of u_x below a tangential edge pulse, least-squares line over 40-200 mm depth",
-        reason="as for the P speed: the moduli were derived from these speeds")
-    a127 = {d: _ratio(runs, Spec("A", 12.7, d)) for d in (3.2, 6.3, 9.5, 11.1, 11.9)}
+    if asked(ids, "homalite.plate_p_wave_speed"):
+        unf = runs["unflawed"]
+        out["homalite.plate_p_wave_speed"] = dict(
+            computed=float(unf["speeds"][0.0]), status="calibration_target",
+            measure="speed of the " + fringe + " in the unflawed 254 x 305 mm plate",
+            measure_value={f"theta {th:g}": float(v) for th, v in unf["speeds"].items()},
+            reason="the plate's E and nu are derived from 2140 and 1220 m/s (with Dally & Riley's density), so "
+                   "agreement checks the solver and the fringe reading, not a prediction")
+    if cs is not None:
+        out[SHEAR] = dict(
+            computed=float(cs), status="calibration_target",
+            measure="peak arrival of u_x below a tangential edge pulse, least-squares line over 40-200 mm depth",
+            reason="as for the P speed: the moduli were derived from these speeds")
+    a127 = {s.diameter_mm: _ratio(runs, s) for s in A127 if s.name in runs}     # of the 12.7 mm plates that ran
     curve = {f"{100 * G.porosity('A', 12.7e-3, d * 1e-3):.0f} % ({d} mm)": v for d, v in a127.items()}
-    out["porous.geomA_speed_drop_0_to_20"] = dict(
-        computed=1.0 - a127[6.3], measure="1 - v(20 %)/v(0): " + fringe + ", 12.7 mm pitch, 6.3 mm holes, "
-        "normalised by the unflawed plate read the same way", measure_value=curve,
-        reason="a linear-elastic plate with holes; the leading front runs down the solid ligaments between the "
-               "hole columns, so the drop is smaller than measured")
-    out["porous.geomA_speed_at_70"] = dict(
-        computed=a127[11.9], measure="v/v0 at 12.7 mm pitch, 11.9 mm holes (69 %), same reading",
-        measure_value=curve, reason="no material damping, no cracking at the ligaments; see the curve")
-    ang = {d: 1.0 - _ratio(runs, Spec("A", 12.7, d), 30.0) / _ratio(runs, Spec("A", 12.7, d), 0.0)
-           for d in (9.5, 11.1, 11.9)}
-    out["porous.geomA_angle30_drop_9_6mm"] = dict(
-        computed=ang[9.5], measure="1 - v(30 deg)/v(0 deg), each normalised by the unflawed plate's speed along "
-        "its own ray, 12.7 mm pitch, 9.5 mm holes (the text's 9.6 mm; Table 1)",
-        variants={"11.1 mm (text 10.9, report 10 %)": ang[11.1], "11.9 mm (text 11.7, report 16 %)": ang[11.9]},
-        reason="the drop grows with the hole size, as in Fig. 8")
-    pitch = {p: _ratio(runs, Spec("A", p, d)) for p, d in ((6.4, 4.8), (12.7, 9.5), (25.4, 19.8))}
-    out["porous.speed_rises_with_pitch"] = dict(
-        computed=bool(pitch[6.4] < pitch[12.7] < pitch[25.4]),
-        measure="v/v0 at theta = 0 at 44-48 % porosity for 6.4, 12.7 and 25.4 mm pitch (Table 1 rows 2, 7, 12)",
-        measure_value={f"{p} mm": v for p, v in pitch.items()},
-        note_if_false="the simulated speeds do not rise monotonically with the pitch at this porosity")
-    d_same = B_SAME_POROSITY
-    geo = {"A 6.3 mm (19 %)": a127[6.3], "B 6.3 mm (22 %)": _ratio(runs, Spec("B", 12.7, 6.3)),
-           f"B {d_same} mm (19 %)": _ratio(runs, Spec("B", 12.7, d_same)),
-           "A 9.5 mm (44 %)": a127[9.5], "B 9.5 mm (51 %)": _ratio(runs, Spec("B", 12.7, 9.5))}
-    out["porous.geomB_slower_than_A"] = dict(
-        computed=bool(geo[f"B {d_same} mm (19 %)"] < geo["A 6.3 mm (19 %)"]),
-        measure=f"v/v0 at theta = 0, 12.7 mm pitch: A with 6.3 mm holes against B with {d_same} mm holes, the "
-                "same porosity by each array's own formula", measure_value=geo,
-        variants={"same drill (6.3 mm)": bool(geo["B 6.3 mm (22 %)"] < geo["A 6.3 mm (19 %)"]),
-                  "same drill (9.5 mm)": bool(geo["B 9.5 mm (51 %)"] < geo["A 9.5 mm (44 %)"])},
-        note_if_false="geometry B is not slower than A here")
-    bang = {d: {f"{th:g} deg": _ratio(runs, Spec("B", 12.7, d), th) for th in ANGLES} for d in (6.3, 9.5)}
-    out["porous.geomB_speed_rises_with_angle"] = dict(
-        computed=bool(all(v["30 deg"] > v["0 deg"] for v in bang.values())),
-        measure="v/v0 along theta = 0, 15, 30 deg in geometry B, 12.7 mm pitch, 6.3 and 9.5 mm holes",
-        measure_value=bang, note_if_false="the simulated B speeds do not rise from 0 to 30 deg")
-    wet = {d: (_ratio(runs, Spec("A", 12.7, d, True)), a127[d]) for d in (6.3, 9.5, 11.9)}
-    drop = {d: dry - w for d, (w, dry) in wet.items()}
-    out["porous.saturated_slower_above_20"] = dict(
-        computed=bool(abs(drop[6.3]) < 0.01 and drop[9.5] > 0.01 and drop[11.9] > 0.01),
-        measure="v/v0 wet against dry at theta = 0, 12.7 mm pitch, 20, 44 and 69 % (6.3, 9.5, 11.9 mm holes); "
-                "the claim holds if they differ by < 1 % at 20 % and wet is > 1 % slower above",
-        measure_value={f"{d} mm": {"wet": w, "dry": dry} for d, (w, dry) in wet.items()},
-        note_if_false="in the simulation the water makes the plate faster, not slower: its pressure stiffens "
-                      "the holes against the passing compression, while the leading front runs in the solid and "
-                      "never feels the composite density the report invokes; the plexiglass sandwich is left out")
+    if asked(ids, "porous.geomA_speed_drop_0_to_20"):
+        out["porous.geomA_speed_drop_0_to_20"] = dict(
+            computed=1.0 - a127[6.3], measure="1 - v(20 %)/v(0): " + fringe + ", 12.7 mm pitch, 6.3 mm holes, "
+            "normalised by the unflawed plate read the same way", measure_value=curve,
+            reason="a linear-elastic plate with holes; the leading front runs down the solid ligaments between the "
+                   "hole columns, so the drop is smaller than measured")
+    if asked(ids, "porous.geomA_speed_at_70"):
+        out["porous.geomA_speed_at_70"] = dict(
+            computed=a127[11.9], measure="v/v0 at 12.7 mm pitch, 11.9 mm holes (69 %), same reading",
+            measure_value=curve, reason="no material damping, no cracking at the ligaments; see the curve")
+    if asked(ids, "porous.geomA_angle30_drop_9_6mm"):
+        ang = {s.diameter_mm: 1.0 - _ratio(runs, s, 30.0) / _ratio(runs, s, 0.0) for s in (A95, A111, A119)}
+        out["porous.geomA_angle30_drop_9_6mm"] = dict(
+            computed=ang[9.5], measure="1 - v(30 deg)/v(0 deg), each normalised by the unflawed plate's speed along "
+            "its own ray, 12.7 mm pitch, 9.5 mm holes (the text's 9.6 mm; Table 1)",
+            variants={"11.1 mm (text 10.9, report 10 %)": ang[11.1], "11.9 mm (text 11.7, report 16 %)": ang[11.9]},
+            reason="the drop grows with the hole size, as in Fig. 8")
+    if asked(ids, "porous.speed_rises_with_pitch"):
+        pitch = {s.pitch_mm: _ratio(runs, s) for s in PITCH}
+        out["porous.speed_rises_with_pitch"] = dict(
+            computed=bool(pitch[6.4] < pitch[12.7] < pitch[25.4]),
+            measure="v/v0 at theta = 0 at 44-48 % porosity for 6.4, 12.7 and 25.4 mm pitch (Table 1 rows 2, 7, 12)",
+            measure_value={f"{p} mm": v for p, v in pitch.items()},
+            note_if_false="the simulated speeds do not rise monotonically with the pitch at this porosity")
+    if asked(ids, "porous.geomB_slower_than_A"):
+        d_same = B_SAME_POROSITY
+        geo = {"A 6.3 mm (19 %)": a127[6.3], "B 6.3 mm (22 %)": _ratio(runs, B63),
+               f"B {d_same} mm (19 %)": _ratio(runs, B_SAME),
+               "A 9.5 mm (44 %)": a127[9.5], "B 9.5 mm (51 %)": _ratio(runs, B95)}
+        out["porous.geomB_slower_than_A"] = dict(
+            computed=bool(geo[f"B {d_same} mm (19 %)"] < geo["A 6.3 mm (19 %)"]),
+            measure=f"v/v0 at theta = 0, 12.7 mm pitch: A with 6.3 mm holes against B with {d_same} mm holes, the "
+                    "same porosity by each array's own formula", measure_value=geo,
+            variants={"same drill (6.3 mm)": bool(geo["B 6.3 mm (22 %)"] < geo["A 6.3 mm (19 %)"]),
+                      "same drill (9.5 mm)": bool(geo["B 9.5 mm (51 %)"] < geo["A 9.5 mm (44 %)"])},
+            note_if_false="geometry B is not slower than A here")
+    if asked(ids, "porous.geomB_speed_rises_with_angle"):
+        bang = {s.diameter_mm: {f"{th:g} deg": _ratio(runs, s, th) for th in ANGLES} for s in (B63, B95)}
+        out["porous.geomB_speed_rises_with_angle"] = dict(
+            computed=bool(all(v["30 deg"] > v["0 deg"] for v in bang.values())),
+            measure="v/v0 along theta = 0, 15, 30 deg in geometry B, 12.7 mm pitch, 6.3 and 9.5 mm holes",
+            measure_value=bang, note_if_false="the simulated B speeds do not rise from 0 to 30 deg")
+    if asked(ids, "porous.saturated_slower_above_20"):
+        wet = {s.diameter_mm: (_ratio(runs, s), a127[s.diameter_mm]) for s in WET}
+        drop = {d: dry - w for d, (w, dry) in wet.items()}
+        out["porous.saturated_slower_above_20"] = dict(
+            computed=bool(abs(drop[6.3]) < 0.01 and drop[9.5] > 0.01 and drop[11.9] > 0.01),
+            measure="v/v0 wet against dry at theta = 0, 12.7 mm pitch, 20, 44 and 69 % (6.3, 9.5, 11.9 mm holes); "
+                    "the claim holds if they differ by < 1 % at 20 % and wet is > 1 % slower above",
+            measure_value={f"{d} mm": {"wet": w, "dry": dry} for d, (w, dry) in wet.items()},
+            note_if_false="in the simulation the water makes the plate faster, not slower: its pressure stiffens "
+                          "the holes against the passing compression, while the leading front runs in the solid and "
+                          "never feels the composite density the report invokes; the plexiglass sandwich is left out")
+    if asked(ids, *ATTENUATION):
+        out.update(_attenuation_rows(runs, ids))
+    if runs:
+        out["_porous_figures"] = dict(runs=runs)
+    out["_porous_data_check"] = G.data_check()
+    return out
+
+
+def _attenuation_rows(runs, ids) -> dict[str, dict]:
+    """The Table 4 rows asked, each holding all of Table 4 beside the report's and the orderings' checks."""
     t4 = {}
     for g, p, sat, eta, k in G.TABLE4:
         s = table4_spec(g, p, sat, eta)
@@ -233,7 +273,7 @@ def reproduce(progress=None) -> dict[str, dict]:
             + [(("B", 25.4, "dry", 11), ("B", 25.4, "dry", 20)), (("B", 12.7, "dry", 20), ("B", 12.7, "dry", 46))]}.items():
         checks[label] = {src: sum(kk(*lo)[src] < kk(*hi)[src] for lo, hi in pairs) for src in ("report", "granwave")}
         checks[label]["of"] = len(pairs)
-    k0 = float(unf["attenuation"]["k"] * 1e-3)
+    k0 = float(runs["unflawed"]["attenuation"]["k"] * 1e-3)
     common = dict(measure_value={"Table 4": t4, "ordering (pairs in order)": checks, "unflawed plate k": k0},
                   reason="a linear-elastic plate attenuates only by scattering at the holes; Homalite's own "
                          "(viscoelastic) loss is left out, and the unflawed plate's k (geometric spreading "
@@ -241,15 +281,8 @@ def reproduce(progress=None) -> dict[str, dict]:
                          "how many Table 4 pairs obey it in the report and here")
     meas = ("k of N_max = N0 exp(-k y)/sqrt(y) (Paper G, Table 4): least-squares line of ln(N_max sqrt(y)) against "
             "y, N_max the peak fringe order on the rim of each hole below the charge over the whole run")
-    for rid, (g, p, w, e) in {"porous.attenuation_A_25_4_dry_11": ("A", 25.4, "dry", 11),
-                              "porous.attenuation_A_12_7_dry_20": ("A", 12.7, "dry", 20),
-                              "porous.attenuation_B_12_7_dry_46": ("B", 12.7, "dry", 46),
-                              "porous.attenuation_A_12_7_wet_20": ("A", 12.7, "wet", 20)}.items():
-        out[rid] = dict(computed=kk(g, p, w, e)["granwave"], measure=meas + f" ({kk(g, p, w, e)['holes mm']} mm "
-                        "holes)", **common)
-    out["_porous_figures"] = dict(runs=runs, checks=checks)
-    out["_porous_data_check"] = G.data_check()
-    return out
+    return {rid: dict(computed=kk(*row)["granwave"], measure=meas + f" ({kk(*row)['holes mm']} mm holes)", **common)
+            for rid, row in ATTENUATION.items() if asked(ids, rid)}
 
 
 def figures(extras: dict, folder) -> list[Path]:
@@ -267,8 +300,11 @@ def figures(extras: dict, folder) -> list[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    for fig, spec, picks in (("fig05", Spec("A", 12.7, 9.5), FIGURE_FRAMES), ("fig11", Spec("B", 12.7, 9.5), FIGURE_FRAMES),
-                             ("fig16", Spec("A", 12.7, 9.5, True), (7, 10, 14))):
+    # each figure whose plates ran
+    for fig, spec, picks in (("fig05", A95, FIGURE_FRAMES), ("fig11", B95, FIGURE_FRAMES),
+                             ("fig16", WET[1], (7, 10, 14))):
+        if spec.name not in runs:
+            continue
         fr = runs[spec.name]["frames"]
         f, axs = plt.subplots(1, len(picks), figsize=(4 * len(picks), 5))
         for ax, k in zip(axs, picks):
@@ -280,16 +316,20 @@ def figures(extras: dict, folder) -> list[Path]:
         f.savefig(p, dpi=90)
         plt.close(f)
         paths.append(p)
-    f, axs = plt.subplots(1, 3, figsize=(12, 5))
-    for ax, spec in zip(axs, (Spec("A", 6.4, 4.8), Spec("A", 12.7, 9.5), Spec("A", 25.4, 19.8))):
-        fr = runs[spec.name]["frames"][9]
-        ax.imshow(camera.to_rgb(fr), extent=np.array(fr.extent) * 1e3)
-        ax.set_title(f"pitch {spec.pitch_mm} mm, t = {fr.time * 1e6:.1f} us")
-    p = folder / "porous_fig09_pitches.png"
-    f.savefig(p, dpi=90)
-    plt.close(f)
-    paths.append(p)
-    paths += camera.save_sequence(runs[Spec("A", 12.7, 9.5).name]["frames"], folder / "porous_A_12.7_9.5_frames")
+    if all(spec.name in runs for spec in PITCH):
+        f, axs = plt.subplots(1, 3, figsize=(12, 5))
+        for ax, spec in zip(axs, PITCH):
+            fr = runs[spec.name]["frames"][9]
+            ax.imshow(camera.to_rgb(fr), extent=np.array(fr.extent) * 1e3)
+            ax.set_title(f"pitch {spec.pitch_mm} mm, t = {fr.time * 1e6:.1f} us")
+        p = folder / "porous_fig09_pitches.png"
+        f.savefig(p, dpi=90)
+        plt.close(f)
+        paths.append(p)
+    if A95.name in runs:
+        paths += camera.save_sequence(runs[A95.name]["frames"], folder / "porous_A_12.7_9.5_frames")
+    if not any(r["spec"].geometry for r in runs.values()):
+        return paths            # no plate with holes: no speeds or attenuation to draw
     v0 = runs["unflawed"]["speeds"]
     f, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.5))
     groups = {}

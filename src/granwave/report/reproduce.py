@@ -63,16 +63,19 @@ GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "
             "homalite.dynamic_stiffness")
 
 
+def asked(ids, *names) -> bool:
+    """Whether ``ids`` (None: every id) holds one of ``names``: an id, or a prefix such as "hcp" or "contact"."""
+    return ids is None or any(i == n or i.startswith(n + ".") for i in ids for n in names)
+
+
 def _handlers():
     from granwave.report import continuum, granular, porous, rock, transfer
-    # each called with the progress callback, the report's figures and the granular families asked for
-    return [(("dbt.",), lambda progress, reference, families: continuum.reproduce()),
+    # each called with the progress callback, the report's figures and the ids asked (None: every id)
+    return [(("dbt.",), lambda progress, reference, ids: continuum.reproduce(ids)),
             (GRANULAR, granular.reproduce),
-            (("transfer.",), lambda progress, reference, families: transfer.reproduce(progress)),
-            (("porous.", "homalite.plate"), lambda progress, reference, families: porous.reproduce(progress)),
-            (("rock.", "contact."), lambda progress, reference, families: rock.reproduce(progress))]
-
-
+            (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
+            (("porous.", "homalite.plate"), lambda progress, reference, ids: porous.reproduce(progress, ids)),
+            (("rock.", "contact."), lambda progress, reference, ids: rock.reproduce(progress, ids))]
 
 
 def _difference(measured, computed):
@@ -103,24 +106,28 @@ def _select(values, only):
         return values
     unknown = [o for o in only if not any(v["id"] == o or v["id"].startswith(o) for v in values)]
     if unknown:
-        raise ValueError(f"--only {unknown[0]!r}: no reference id is or starts with it")
+        prefixes = ", ".join(sorted({v["id"].split(".")[0] + "." for v in values}))
+        raise ValueError(f"--only {unknown[0]!r}: no reference id is or starts with it; the ids start with "
+                         f"{prefixes}")
     return [v for v in values if any(v["id"] == o or v["id"].startswith(o) for o in only)]
 
 
 def run(only: list[str] | None = None, progress=None) -> list[Row]:
+    """The rows of the ids ``only`` names (ids or prefixes; None: every id), each handler computing only what
+    they need.  ``run.extras``: what the figures need; ``run.notes``: what a scoped run left out or added."""
     values = _select(reference_values(), only)
+    ids = {v["id"] for v in values} if only else None
     measured = measured_values()
     computed: dict[str, dict] = {}
-    handlers = [(pre, fn) for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
-    extras = {}
-    families = None
-    if only:
-        families = {v["id"].split(".")[0] for v in values if v["id"].startswith(GRANULAR)}
-    for _, fn in handlers:
-        got = fn(progress=progress, reference=measured, families=families)
+    handlers = [fn for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
+    extras, notes = {}, []
+    for fn in handlers:
+        got = fn(progress=progress, reference=measured, ids=ids)
+        notes += got.pop("_notes", [])
         extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
         computed.update(got)
-    run.extras = extras     # what the figures need (calibration, branch grid), kept beside the rows
+    run.extras = extras     # what the figures need (calibration, results, branch grid), kept beside the rows
+    run.notes = notes
     rows = []
     for v in values:
         c = computed.get(v["id"])
@@ -200,8 +207,10 @@ def _sentence(text: str) -> str:
 
 
 def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
-          parameter_sets: dict[str, dict] | None = None) -> dict[str, Path]:
-    """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided)."""
+          parameter_sets: dict[str, dict] | None = None, notes: list[str] | None = None) -> dict[str, Path]:
+    """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided).
+
+    ``notes``: what a run limited by ``--only`` left out or added (:attr:`run.notes`), under the header."""
     from granwave.io.results import atomic_write
 
     out.mkdir(parents=True, exist_ok=True)
@@ -218,6 +227,8 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
              "test of its DEM against its experiments), a claim when it holds as the report states it. "
              "`relative difference` is (computed - measured) / measured.", ""]
     lines += [f"- `{k}`: {t}." for k, t in STATUS_TEXT.items()] + [""]
+    if notes:
+        lines += ["`--only` limited this run:", ""] + [f"- {n}" for n in notes] + [""]
     if parameter_sets:
         keys = list(next(iter(parameter_sets.values())))
         lines += ["| parameter set | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
@@ -239,8 +250,10 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
         head = ["half-peak front", "peak arrival"] if speeds else []
         if choices:
             lines += ["", "## Sensitivity: each modelling choice the text leaves open", "",
-                      "Every value beside the report's, with its difference (✗: the claim fails). `report` and "
-                      "`calibrated` are the two parameter sets; the other columns flip one choice of the report "
+                      "Every value beside the report's, with its difference (✗: the claim fails). " +
+                      " and ".join(f"`{s}`" for s in sets) +
+                      (" are the two parameter sets" if len(sets) > 1 else " is the parameter set") +
+                      "; the other columns flip one choice of the report "
                       "set (— : that choice does not touch this experiment). For speeds, the force-history "
                       "measures stand beside the fringe front.", ""]
         else:

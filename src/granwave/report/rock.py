@@ -15,7 +15,7 @@ import numpy as np
 
 from granwave.materials import HOMALITE_100
 from granwave.rock import brazil, contact_size, gauges, hertz_gauge, marble
-from granwave.report.reproduce import measured_values
+from granwave.report.reproduce import asked, measured_values
 
 # Paper H's inputs (section 3.1 and the experimental procedure)
 H_C1 = 2120.0              # "Homalite 100 with c1 = 2120 m/s"
@@ -176,25 +176,49 @@ def _chains(out: dict, figs: dict, progress) -> None:
     figs["loadings"] = speeds
 
 
-def reproduce(progress=None) -> dict[str, dict]:
-    """The `rock.` and `contact.` figures (module docstring); figure data under "_rock_figures"."""
+def _contact_curves() -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Paper H's a(t) / R upper bounds under the stated inputs, on the half-plane and on a disc."""
+    t = np.linspace(0, 2 * H_PULSE / H_C1, 200)
+    sigma = contact_size.plane_wave_stress(H_FRINGES, HOMALITE_100.fringe_value, H_THICKNESS,
+                                           HOMALITE_100.poisson_ratio)
+    u = contact_size.edge_displacement(t, sigma, H_PULSE, HOMALITE_100.density, H_C1)
+    return t, {label: contact_size.half_length(u, H_RADIUS, r2) / H_RADIUS
+               for label, r2 in (("disc on half-plane", np.inf), ("disc on disc", H_RADIUS))}
+
+
+def _contact_and_curves(out: dict, figs: dict) -> None:
+    _contact(out)
+    figs["contact"] = _contact_curves()
+
+
+# the parts of the reproduction, each with the ids it computes; then the marble chains (:func:`_chains`)
+PARTS = ((("contact",), _contact_and_curves), (("rock.gauge_averaging_error",), _averaging),
+         (("rock.brazilian_average_marble_C",), _brazil))
+CHAINS = ("rock.wavelength", "rock.speed_after_first_loading")
+
+
+def reproduce(progress=None, ids=None) -> dict[str, dict]:
+    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); figure data under
+    "_rock_figures"."""
     out: dict[str, dict] = {}
     figs: dict = {}
-    total, done = 7, [0]
+    parts = [part for names, part in PARTS if asked(ids, *names)]
+    chains = asked(ids, *CHAINS)
+    # the chains step once per calibrated grade, then for the compaction law
+    total = len(parts) + chains * (sum(g.target_speed is not None for g in marble.GRADES.values()) + 1)
+    done = [0]
 
     def step():
         done[0] += 1
         if progress:
             progress(done[0], total)
-    _contact(out)
-    step()
-    _averaging(out, figs)
-    step()
-    _brazil(out, figs)
-    step()
-    _chains(out, figs, step)
-    rec = gauges.read_csv(brazil.shipped(marble.EXAMPLE_RECORD))
-    figs["example"] = (rec, gauges.analyse(rec))
+    for part in parts:
+        part(out, figs)
+        step()
+    if chains:
+        _chains(out, figs, step)
+        rec = gauges.read_csv(brazil.shipped(marble.EXAMPLE_RECORD))
+        figs["example"] = (rec, gauges.analyse(rec))
     out["_rock_figures"] = figs
     return out
 
@@ -219,67 +243,70 @@ def figures(extras: dict, folder) -> list[Path]:
         plt.close(fig)
         paths.append(p)
 
-    av = figs["averaging"]
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
-    zs, prof = av["profiles"]
-    for bb, e in prof.items():
-        ax[0].plot(1e3 * zs, -1e6 * e, label=f"2b = {2e3 * bb:g} mm")
-    ax[0].set_xlabel("z, distance from the contact (mm)")
-    ax[0].set_ylabel("-strain (microstrain)")
-    ax[0].set_title("Paper I Fig. 4: gauge strain on the axis", fontsize=9)
-    ax[0].legend(fontsize=7)
-    for z, ls in av["lengths"].items():
-        ax[1].plot(1e3 * ls, 100 * np.abs(av["curves"][z]), label=f"z = {1e3 * z:g} mm")
-    ax[1].axhline(2, color="k", lw=0.5, ls=":")
-    ax[1].axvline(1e3 * av["implied"], color="k", lw=0.5, ls=":")
-    ax[1].set_xlabel("gauge grid length L (mm)")
-    ax[1].set_ylabel("averaging error (%)")
-    ax[1].set_ylim(0, 30)
-    ax[1].set_title("Paper I Fig. 5", fontsize=9)
-    ax[1].legend(fontsize=7)
-    save(fig, "rock_gauge_strain_and_averaging.png")
+    # each figure of the parts that ran
+    if "averaging" in figs:
+        av = figs["averaging"]
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        zs, prof = av["profiles"]
+        for bb, e in prof.items():
+            ax[0].plot(1e3 * zs, -1e6 * e, label=f"2b = {2e3 * bb:g} mm")
+        ax[0].set_xlabel("z, distance from the contact (mm)")
+        ax[0].set_ylabel("-strain (microstrain)")
+        ax[0].set_title("Paper I Fig. 4: gauge strain on the axis", fontsize=9)
+        ax[0].legend(fontsize=7)
+        for z, ls in av["lengths"].items():
+            ax[1].plot(1e3 * ls, 100 * np.abs(av["curves"][z]), label=f"z = {1e3 * z:g} mm")
+        ax[1].axhline(2, color="k", lw=0.5, ls=":")
+        ax[1].axvline(1e3 * av["implied"], color="k", lw=0.5, ls=":")
+        ax[1].set_xlabel("gauge grid length L (mm)")
+        ax[1].set_ylabel("averaging error (%)")
+        ax[1].set_ylim(0, 30)
+        ax[1].set_title("Paper I Fig. 5", fontsize=9)
+        ax[1].legend(fontsize=7)
+        save(fig, "rock_gauge_strain_and_averaging.png")
 
-    rec, an = figs["example"]
-    paths += gauges.plot(rec, an, folder, stem="rock_example_gauges")
+    if "example" in figs:      # the marble chains ran
+        rec, an = figs["example"]
+        paths += gauges.plot(rec, an, folder, stem="rock_example_gauges")
 
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
-    for name, g in figs["grades"].items():
-        ax[0].plot(1e3 * g["positions"], g["normalized_peaks"], "o-", ms=3, label=f"marble {name} (DEM, calibrated)")
-    ax[0].set_xlabel("distance from the first contact (mm)")
-    ax[0].set_ylabel("normalized peak strain")
-    ax[0].set_title("Paper I Fig. 7", fontsize=9)
-    ax[0].legend(fontsize=7)
-    s = figs["loadings"]
-    ax[1].plot(np.arange(len(s)), s, "o-", label="DEM, compaction law")
-    ax[1].plot([0, 1], [marble.UNDAMAGED_SPEED, marble.SPEED_AFTER_FIRST], "r*", ms=10, label="report")
-    ax[1].axhline(marble.TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
-    ax[1].set_xlabel("number of loadings")
-    ax[1].set_ylabel("wave speed (m/s)")
-    ax[1].set_title("Paper I Fig. 8 (the fall with cracking not modelled)", fontsize=9)
-    ax[1].legend(fontsize=7)
-    save(fig, "rock_attenuation_and_repeated_loading.png")
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        for name, g in figs["grades"].items():
+            ax[0].plot(1e3 * g["positions"], g["normalized_peaks"], "o-", ms=3,
+                       label=f"marble {name} (DEM, calibrated)")
+        ax[0].set_xlabel("distance from the first contact (mm)")
+        ax[0].set_ylabel("normalized peak strain")
+        ax[0].set_title("Paper I Fig. 7", fontsize=9)
+        ax[0].legend(fontsize=7)
+        s = figs["loadings"]
+        ax[1].plot(np.arange(len(s)), s, "o-", label="DEM, compaction law")
+        ax[1].plot([0, 1], [marble.UNDAMAGED_SPEED, marble.SPEED_AFTER_FIRST], "r*", ms=10, label="report")
+        ax[1].axhline(marble.TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
+        ax[1].set_xlabel("number of loadings")
+        ax[1].set_ylabel("wave speed (m/s)")
+        ax[1].set_title("Paper I Fig. 8 (the fall with cracking not modelled)", fontsize=9)
+        ax[1].legend(fontsize=7)
+        save(fig, "rock_attenuation_and_repeated_loading.png")
 
-    ser = figs["brazil"]["series"]
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
-    for key, axis, label in (("loadings", ax[0], "number of loadings (Table B)"),
-                             ("charge", ax[1], "lead azide, mg (Table C)")):
-        for disk, (x, y) in ser[key].items():
-            axis.plot(x, y, "o-", label=disk)
-        axis.set_xlabel(label)
-        axis.set_ylabel("residual tensile strength (as printed, 'N/m^2')")
-        axis.legend(fontsize=7)
-    save(fig, "rock_residual_strength.png")
+    if "brazil" in figs:
+        ser = figs["brazil"]["series"]
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        for key, axis, label in (("loadings", ax[0], "number of loadings (Table B)"),
+                                 ("charge", ax[1], "lead azide, mg (Table C)")):
+            for disk, (x, y) in ser[key].items():
+                axis.plot(x, y, "o-", label=disk)
+            axis.set_xlabel(label)
+            axis.set_ylabel("residual tensile strength (as printed, 'N/m^2')")
+            axis.legend(fontsize=7)
+        save(fig, "rock_residual_strength.png")
 
-    t = np.linspace(0, 2 * H_PULSE / H_C1, 200)
-    sigma = contact_size.plane_wave_stress(H_FRINGES, HOMALITE_100.fringe_value, H_THICKNESS,
-                                           HOMALITE_100.poisson_ratio)
-    u = contact_size.edge_displacement(t, sigma, H_PULSE, HOMALITE_100.density, H_C1)
-    fig, ax = plt.subplots(figsize=(5, 3.4))
-    for label, r2 in (("disc on half-plane", np.inf), ("disc on disc", H_RADIUS)):
-        ax.plot(1e6 * t, contact_size.half_length(u, H_RADIUS, r2) / H_RADIUS, label=label)
-    ax.set_xlabel("time after the pulse reaches the contact (us)")
-    ax.set_ylabel("a(t) / R, upper bound")
-    ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
-    ax.legend(fontsize=7)
-    save(fig, "contact_size.png")
+    if "contact" in figs:
+        t, curves = figs["contact"]
+        fig, ax = plt.subplots(figsize=(5, 3.4))
+        for label, a in curves.items():
+            ax.plot(1e6 * t, a, label=label)
+        ax.set_xlabel("time after the pulse reaches the contact (us)")
+        ax.set_ylabel("a(t) / R, upper bound")
+        ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
+        ax.legend(fontsize=7)
+        save(fig, "contact_size.png")
     return paths

@@ -17,7 +17,7 @@ from granwave.analysis import waves
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.report import granular as G
-from granwave.report.reproduce import measured_values
+from granwave.report.reproduce import asked, measured_values
 from granwave.transfer import calibration, predict, tables
 
 EXAMPLE_AT = 65.0       # the worked example (Paper D, "NUMERICAL METHOD") interpolates C1 to theta1 = 65
@@ -30,18 +30,21 @@ def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
     return calibration.VirtualTest(p.contact_law(), p.peak, p.pulse_duration, p.pulse_shape, p.dt)
 
 
-def packings() -> dict:
-    """The packings of Paper D, Figs. 12-15: chain, HCP, HHCP, random; each with its supports.
+PACKINGS = ("chain", "hcp", "hhcp", "random")
+
+
+def packings(names=PACKINGS) -> dict:
+    """The packings of Paper D, Figs. 12-15 (chain, HCP, HHCP, random; those of ``names``), each with its supports.
 
     The random packing is a deposit of equal one-inch disks (Paper D's discs): its
     contacts then meet at the angles its isolated models can be built at.
     """
-    chain = asm.chain(16)
-    hcp = asm.hcp(10, 11)
-    hhcp = asm.hhcp(9, 11)
-    rnd = random_packing(120, width=10 * G.D, polydispersity=0.0, seed=0)
-    return {"chain": (chain, []), "hcp": (hcp, frame_walls(hcp)), "hhcp": (hhcp, frame_walls(hhcp)),
-            "random": (rnd, frame_walls(rnd))}
+    def supported(a):
+        return a, frame_walls(a)
+    make = {"chain": lambda: (asm.chain(16), []), "hcp": lambda: supported(asm.hcp(10, 11)),
+            "hhcp": lambda: supported(asm.hhcp(9, 11)),
+            "random": lambda: supported(random_packing(120, width=10 * G.D, polydispersity=0.0, seed=0))}
+    return {name: make[name]() for name in names}
 
 
 def hybrid_peak(hybrid: predict.Prediction, a: int, b: int) -> float:
@@ -177,8 +180,9 @@ def _share(x) -> str:
     return "—" if x is None else f"{x:.0%}"
 
 
-def reproduce(progress=None) -> dict[str, dict]:
-    """The `transfer.` figures: the worked example, and the hybrid against the full DEM.
+def reproduce(progress=None, ids=None) -> dict[str, dict]:
+    """The `transfer.` figures: the worked example, and the hybrid against the full DEM; of ``ids`` only
+    (None: every one), each packing run only for its own id.
 
     Each packing's mean error is the report set's, with Paper D's superposition
     of peaks; its variants are the same hybrid with the stated coefficients, with
@@ -187,21 +191,24 @@ def reproduce(progress=None) -> dict[str, dict]:
     frictional set's hybrid against the frictional DEM.
     """
     out: dict[str, dict] = {}
-    points = [c for c in tables.STATED if "interpolation point" in c.source]
-    v = tables.lagrange(EXAMPLE_AT, [c.theta1 for c in points], [c.value for c in points])
-    notes = tables.consistency_check(tables.stated_table())
     tests = {name: virtual_test(q) for name, q in SETS.items()}
-    beside = {f"C{c.j}({c.theta1:g}, {c.theta2:g}, {c.theta3:g})": {"stated": c.value} | {
-        f"DEM, {name} set": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]
-        for name, test in tests.items()} for c in tables.STATED}
-    out["transfer.lagrange_example"] = dict(
-        computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at "
-        f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the DEM's on the isolated "
-        "Paper D model, report and frictional sets", measure_value=beside, reason="; ".join(notes))
+    if asked(ids, "transfer.lagrange_example"):
+        points = [c for c in tables.STATED if "interpolation point" in c.source]
+        v = tables.lagrange(EXAMPLE_AT, [c.theta1 for c in points], [c.value for c in points])
+        notes = tables.consistency_check(tables.stated_table())
+        beside = {f"C{c.j}({c.theta1:g}, {c.theta2:g}, {c.theta3:g})": {"stated": c.value} | {
+            f"DEM, {name} set": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]
+            for name, test in tests.items()} for c in tables.STATED}
+        out["transfer.lagrange_example"] = dict(
+            computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at "
+            f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the DEM's on the isolated "
+            "Paper D model, report and frictional sets", measure_value=beside, reason="; ".join(notes))
+    sets = packings([name for name in PACKINGS if asked(ids, f"transfer.{name}_mean_error")])
+    if not sets:
+        return out
     curve = calibration.pulse_curve(tests["report"])
     timing = {"time superposition, DEM durations": curve, "time superposition, Paper F durations":
               stated_pulse_curve(curve.speed)}
-    sets = packings()
     drawn = {}
     for k, (name, (a, walls)) in enumerate(sets.items()):
         src = a.tags["charge"][0]
