@@ -79,8 +79,9 @@ def plot(rows, path):
         ax1.loglog(n, [r["ms_per_step"] for r in sel], "o-", label=f"{th} thread(s)")
         ax2.loglog(n, [r["peak_rss_MB"] for r in sel], "o-", label=f"{th} thread(s)")
     n = np.array(sorted({r["n_disks"] for r in rows}), float)
-    first = min((r for r in rows if r["threads"] == min(x["threads"] for x in rows)), key=lambda r: r["n_disks"])
-    ax1.loglog(n, first["ms_per_step"] * n / n[0], "k:", label="linear in N")
+    one = {r["n_disks"]: r["ms_per_step"] for r in rows if r["threads"] == min(x["threads"] for x in rows)}
+    mid = n[len(n) // 2]                      # anchored mid-range: the smallest runs are the noisiest
+    ax1.loglog(n, one[mid] * n / mid, "k:", label="linear in N")
     ax1.set(xlabel="disks", ylabel="wall time per step (ms)", title="time")
     ax2.axhline(1024, color="r", ls="--", label="1 GB")
     ax2.set(xlabel="disks", ylabel="peak resident memory (MB)", title="memory")

@@ -17,7 +17,6 @@ as a box, compressed by 1e-5 of a diameter and shaken by random velocities
 from __future__ import annotations
 
 import ctypes
-import os
 import resource
 import sys
 import time
@@ -149,9 +148,3 @@ def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
     lmp.close()
     return {"code": "lammps", "law": law, "version": style.split()[1], "threads": 1, "n_disks": n_disks, "steps": steps,
             "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall, "translational_ke_J": ke}
-
-
-def memory_per_million(n_disks: int = 1_000_000, steps: int = 5) -> dict:
-    """Peak resident memory of a run with ``n_disks`` disks (fresh process recommended)."""
-    res = run_granwave(n_disks, steps, threads=int(os.environ.get("GRANWAVE_THREADS", "1")))
-    return {"n_disks": n_disks, "peak_rss_MB": res["peak_rss_MB"]}

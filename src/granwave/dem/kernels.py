@@ -442,24 +442,21 @@ def wall_candidates(pos, radius, wall_a, wall_b, skin):
 
 
 # ----------------------------------------------------------------- integrate
-@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
-def _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta, force, wall_force_disk, wall_torque_disk, fext,
-                 cg, dt, kick):
+@njit(cache=True, inline="always", error_model="numpy")
+def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt,
+                 kick):
     """Leapfrog kick and drift of the disks of stripe ``st`` (Paper B eqs. 4 and 8); clears their forces.
 
     The disk's force sums its contacts (``force``, flat, 4 a disk: Fx, Fy,
     torque), walls, the external load ``fext`` and the global damping ``-Cg v``
     (torque ``-Cg R^2 w``, the dimensionally consistent reading of eq. 8).
-    ``has_ext``, ``has_wall`` and ``damped`` are constants of each compiled
-    kernel, so the loop has no branches and LLVM vectorises it.  Returns
-    (largest squared speed, work of the external loads, energy dissipated by
-    global damping).
+    Returns (largest squared speed, work of the external loads, energy
+    dissipated by global damping).
     """
     n = theta.shape[0]
     vmax = 0.0
     work = 0.0
     dglob = 0.0
-    kdt = kick * dt
     for ii in range(st * stripe, min(n, (st + 1) * stripe)):
         i = np.uint64(ii)
         i8 = i * np.uint64(8)
@@ -478,16 +475,13 @@ def _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta, force, wal
             fy += wall_force_disk[i, 1]
             tq += wall_torque_disk[i]
         r = state[i8 + np.uint64(5)]
-        vx = state[i8 + np.uint64(2)]
-        vy = state[i8 + np.uint64(3)]
-        w = state[i8 + np.uint64(4)]
-        if damped:
-            fx -= cg * vx
-            fy -= cg * vy
-            tq -= cg * r * r * w
-        vx += kdt * fx * state[i8 + np.uint64(6)]
-        vy += kdt * fy * state[i8 + np.uint64(6)]
-        w += kdt * tq * state[i8 + np.uint64(7)]
+        if cg > 0.0:
+            fx -= cg * state[i8 + np.uint64(2)]
+            fy -= cg * state[i8 + np.uint64(3)]
+            tq -= cg * r * r * state[i8 + np.uint64(4)]
+        vx = state[i8 + np.uint64(2)] + kick * dt * fx * state[i8 + np.uint64(6)]
+        vy = state[i8 + np.uint64(3)] + kick * dt * fy * state[i8 + np.uint64(6)]
+        w = state[i8 + np.uint64(4)] + kick * dt * tq * state[i8 + np.uint64(7)]
         state[i8 + np.uint64(2)] = vx
         state[i8 + np.uint64(3)] = vy
         state[i8 + np.uint64(4)] = w
@@ -496,30 +490,13 @@ def _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta, force, wal
         theta[i] += w * dt
         if has_ext:
             work += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
-        if damped:
+        if cg > 0.0:
             dglob += cg * (vx * vx + vy * vy + r * r * w * w) * dt
         vmax = max(vmax, vx * vx + vy * vy)
     return vmax, work, dglob
 
 
-def _advance_kernel(has_ext, has_wall, damped):
-    """A parallel leapfrog kernel with the three switches frozen as constants (cached per switch values)."""
-    @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-    def kernel(state, theta, force, stripe, wall_force_disk, wall_torque_disk, fext, cg, dt, kick):
-        n = theta.shape[0]
-        nstripe = (n + stripe - 1) // stripe
-        acc = np.zeros((nstripe, 3))
-        for st in prange(nstripe):
-            acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(has_ext, has_wall, damped, st, stripe, state, theta,
-                                                              force, wall_force_disk, wall_torque_disk, fext, cg, dt,
-                                                              kick)
-        return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
-    return kernel
-
-
-_ADVANCE_KERNELS = {}
-
-
+@njit(cache=True, parallel=True, error_model="numpy")
 def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt, kick):
     """Leapfrog step v += kick*dt*a, x += v*dt on the flat packed ``state``, stripe by stripe.
 
@@ -527,14 +504,14 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
     the contact forces in ``force`` are used up and cleared.  Returns (largest
     squared speed, work of the external loads, energy dissipated by global
     damping) over the step, summed in stripe order whatever the thread count.
-    Each combination of loads, walls and global damping has its own kernel,
-    compiled on first use.
     """
-    key = (bool(has_ext), bool(has_wall), cg > 0.0)
-    kernel = _ADVANCE_KERNELS.get(key)
-    if kernel is None:
-        kernel = _ADVANCE_KERNELS[key] = _advance_kernel(*key)
-    return kernel(state, theta, force, stripe, wall_force_disk, wall_torque_disk, fext, cg, dt, kick)
+    n = theta.shape[0]
+    nstripe = (n + stripe - 1) // stripe
+    acc = np.zeros((nstripe, 3))
+    for st in prange(nstripe):
+        acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
+                                                          wall_torque_disk, has_ext, fext, cg, dt, kick)
+    return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
 
 
 @njit(cache=True, error_model="numpy")
