@@ -27,23 +27,47 @@ PAD = 8  # per-thread accumulators a cache line apart (no false sharing)
 
 
 # ----------------------------------------------------------------- neighbour search
+@njit(cache=True, inline="always", error_model="numpy")
+def _bucket(cx, cy, ncx, nbucket):
+    """Cell (cx, cy)'s list: the cell itself on a dense grid (nbucket = 0), else a hash of it."""
+    if nbucket == 0:
+        return cy * ncx + cx
+    return ((cx * 73856093) ^ (cy * 19349663)) & (nbucket - 1)
+
+
 @njit(cache=True, error_model="numpy")
 def bin_disks(pos, cell_size):
-    """Counting sort of disks into square cells; returns the grid and the cell lists."""
+    """Counting sort of disks into square cells; returns the grid and the cell lists.
+
+    A dense grid while it has no more than about 2 cells a disk; beyond (a disk
+    flung far from the rest) the cells are hashed into a power-of-two table of
+    about 2 lists a disk, so memory and time stay O(n) however far disks fly.
+    """
     n = pos.shape[0]
     xmin = pos[:, 0].min()
     ymin = pos[:, 1].min()
     ncx = int((pos[:, 0].max() - xmin) / cell_size) + 1
     ncy = int((pos[:, 1].max() - ymin) / cell_size) + 1
+    nbucket = 0
+    nlist = ncx * ncy
+    if float(ncx) * float(ncy) > 2.0 * n + 64:
+        nbucket = 64
+        while nbucket < 2 * n:
+            nbucket *= 2
+        nlist = nbucket
+    cell_x = np.empty(n, np.int64)
+    cell_y = np.empty(n, np.int64)
     cell_of = np.empty(n, np.int64)
-    count = np.zeros(ncx * ncy + 1, np.int64)
+    count = np.zeros(nlist + 1, np.int64)
     for i in range(n):
         cx = int((pos[i, 0] - xmin) / cell_size)
         cy = int((pos[i, 1] - ymin) / cell_size)
-        c = cy * ncx + cx
+        cell_x[i] = cx
+        cell_y[i] = cy
+        c = _bucket(cx, cy, ncx, nbucket)
         cell_of[i] = c
         count[c + 1] += 1
-    for c in range(ncx * ncy):
+    for c in range(nlist):
         count[c + 1] += count[c]
     start = count.copy()
     members = np.empty(n, np.int64)
@@ -52,14 +76,14 @@ def bin_disks(pos, cell_size):
         c = cell_of[i]
         members[fill[c]] = i
         fill[c] += 1
-    return xmin, ymin, ncx, ncy, cell_of, start, members
+    return xmin, ymin, ncx, ncy, nbucket, cell_x, cell_y, start, members
 
 
 @njit(cache=True, error_model="numpy")
-def _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start, members, out, write):
+def _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members, out, write):
     """Neighbours of disk i within ``skin`` (counted, or written to ``out``)."""
-    cx = int((pos[i, 0] - xmin) / cell_size)
-    cy = int((pos[i, 1] - ymin) / cell_size)
+    cx = cell_x[i]
+    cy = cell_y[i]
     m = 0
     for dy in range(-1, 2):
         yy = cy + dy
@@ -69,10 +93,11 @@ def _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start
             xx = cx + dx
             if xx < 0 or xx >= ncx:
                 continue
-            c = yy * ncx + xx
+            c = _bucket(xx, yy, ncx, nbucket)
             for s in range(start[c], start[c + 1]):
                 j = members[s]
-                if j <= i:
+                # a hashed list also holds other cells' disks: take j only from its own cell
+                if j <= i or cell_x[j] != xx or cell_y[j] != yy:
                     continue
                 ddx = pos[j, 0] - pos[i, 0]
                 ddy = pos[j, 1] - pos[i, 1]
@@ -88,12 +113,12 @@ def _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start
 def build_pairs(pos, radius, skin, cell_size):
     """Half neighbour list (partners j > i) of pairs closer than ``skin`` (gap), rows sorted by j."""
     n = pos.shape[0]
-    xmin, ymin, ncx, ncy, cell_of, start, members = bin_disks(pos, cell_size)
+    xmin, ymin, ncx, ncy, nbucket, cell_x, cell_y, start, members = bin_disks(pos, cell_size)
     counts = np.zeros(n + 1, np.int64)
     dummy = np.empty(0, np.int32)
     for i in prange(n):
-        counts[i + 1] = _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy,
-                                        start, members, dummy, False)
+        counts[i + 1] = _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members,
+                                        dummy, False)
     for i in range(n):
         counts[i + 1] += counts[i]
     cj = np.empty(counts[n], np.int32)
@@ -101,7 +126,7 @@ def build_pairs(pos, radius, skin, cell_size):
     for i in prange(n):
         a = counts[i]
         row = cj[a:counts[i + 1]]
-        _row_candidates(i, pos, radius, skin, xmin, ymin, cell_size, ncx, ncy, start, members, row, True)
+        _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members, row, True)
         # insertion sort: rows are short and must be ordered for the history merge
         for p in range(1, row.shape[0]):
             v = row[p]
