@@ -101,7 +101,7 @@ def test_disks_on_a_floor_record_their_weight_across_rebuilds_in_one_order_and_t
 
 def test_a_disk_bouncing_off_a_floor_records_its_half_sine_impact_and_resumes_from_a_checkpoint(tmp_path):
     """A disk hits a rigid floor at v: the wall force is v sqrt(K m) sin(w (t - t_touch)), w = sqrt(K / m),
-    during the contact and zero, with no direction, outside it.  The contact enters the neighbour list during
+    during the contact and zero, with a zero direction, outside it.  The contact enters the neighbour list during
     the run and has left it at the end.  A run resumed from a checkpoint taken mid-impact records the same
     histories."""
     gap, v = 5e-3, 2.0                        # more than the skin: the wall contact arrives mid-run
@@ -129,7 +129,8 @@ def test_a_disk_bouncing_off_a_floor_records_its_half_sine_impact_and_resumes_fr
     expect = np.where(touching, v * np.sqrt(kn * m) * np.sin(w * s), 0.0)
     fn = res.wall_contact_normal[:, 0]
     assert np.abs(fn - expect).max() < 2e-3 * v * np.sqrt(kn * m)
-    closed = np.isfinite(res.wall_contact_direction[:, 0, 0])
+    assert np.isfinite(res.wall_contact_direction).all()          # (0, 0) while open: no NaN in results.nc
+    closed = np.hypot(*res.wall_contact_direction[:, 0].T) > 0
     assert np.array_equal(closed, fn > 0) and closed[touching].all()
     assert np.allclose(res.wall_contact_direction[closed, 0], [0.0, -1.0], rtol=0, atol=1e-12)
     round_trip(res, tmp_path / "results.nc")

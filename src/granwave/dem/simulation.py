@@ -55,7 +55,7 @@ class ContactRecord:
 
     def wall_histories(self):
         """(pairs (W, 2), normal (T, W), tangential (T, W), direction (T, W, 2)) of every disk-wall contact that
-        carried force at a sample, ordered by disk id, then wall index; zero force and nan direction where it
+        carried force at a sample, ordered by disk id, then wall index; zero force and a zero direction where it
         was open."""
         nt = len(self.time)
         keys, fn_all, ft_all, n_all = self.wall_samples()
@@ -63,7 +63,7 @@ class ContactRecord:
         row = np.repeat(np.arange(nt), [k.shape[0] for k in self.wall_keys])
         w = pairs.shape[0]
         fn, ft = np.zeros((nt, w)), np.zeros((nt, w))
-        direction = np.full((nt, w, 2), np.nan)
+        direction = np.zeros((nt, w, 2))      # zero while open: no NaN in any output
         fn[row, col.reshape(-1)] = fn_all
         ft[row, col.reshape(-1)] = ft_all
         direction[row, col.reshape(-1)] = n_all
@@ -104,7 +104,7 @@ class SimulationResult:
     loading: Loading | None = None
     # disk-wall histories at contact_time (Simulation.record_contacts(walls=True)) of every disk-wall contact
     # that carried force, by (disk id, wall) ascending; the force on the disk is -(F_n n + F_t t), at the rim
-    # point centre + R n, n the unit vector from its centre to the wall (nan while open), t = (n_y, -n_x)
+    # point centre + R n, n the unit vector from its centre to the wall ((0, 0) while open), t = (n_y, -n_x)
     wall_contact_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))  # disk id, wall
     wall_contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))           # (T, W) N
     wall_contact_tangential: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))       # (T, W) N

@@ -70,7 +70,7 @@ def to_dataset(res: SimulationResult) -> xr.Dataset:
     ds["wall_tangential_force"] = (("time", "recorded_wall_contact"), res.wall_contact_tangential.reshape(nt, nw),
                                    {"units": "N", "long_name": "disk-wall tangential force (along t = (n_y, -n_x))"})
     ds["wall_direction"] = (("time", "recorded_wall_contact", "xy"), res.wall_contact_direction.reshape(nt, nw, 2),
-                            {"long_name": "unit vector n from the disk centre to the wall (nan while open); "
+                            {"long_name": "unit vector n from the disk centre to the wall ((0, 0) while open); "
                                           "the force on the disk is -(F_n n + F_t t) at centre + R n"})
     if res.disk_time.size:
         ds = ds.assign_coords(disk_time=("disk_time", res.disk_time, {"units": "s"}),
