@@ -222,3 +222,26 @@ def test_results_nc_round_trip_of_every_recorder(tmp_path):
     assert all(np.array_equal(res.energy[k], back.energy[k]) for k in res.energy)
     assert back.parameters == res.parameters
     assert back.loading.pulses[0].rise == 10e-6
+
+
+def test_critical_step_with_an_enormous_dashpot_is_tiny_not_inf():
+    """2/w (sqrt(1+z^2) - z) overflowed to inf - inf for z ~ 1e300 (found by the fuzz run); = 1/(w z) there."""
+    import numpy as np
+
+    from granwave.assembly.core import Assembly
+    from granwave.dem.contact import ContactLaw
+    from granwave.dem.simulation import Simulation
+
+    a = Assembly.from_arrays([[0.0, 0.0], [0.0254, 0.0]], 0.0127)
+    crit = {}
+    for cn in (30.0, 1e300):
+        sim = Simulation(a, ContactLaw(normal_stiffness=6.4e6, normal_damping=cn, tangential_stiffness_ratio=0.0),
+                         dt=1e-309)
+        crit[cn] = sim.critical_time_step()
+    m = a.masses().min()
+    omega = np.sqrt(2 * 6.4e6 / m)
+    z = 30.0 * 2 / m / (2 * omega)
+    assert crit[30.0] >= 2 / omega * (np.sqrt(1 + z * z) - z) * (1 - 1e-12)
+    z = 1e300 * 2 / m / (2 * omega)
+    assert np.isfinite(crit[1e300]) and crit[1e300] > 0
+    assert crit[1e300] <= 1 / (omega * z) * (1 + 1e-9)

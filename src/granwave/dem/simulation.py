@@ -404,7 +404,7 @@ class Simulation:
         if omega == 0:
             return np.inf
         zeta = (p[..., K.P_CN][used].max() * 2 / m_min) / (2 * omega)
-        dt = 2.0 / omega * (np.sqrt(1 + zeta ** 2) - zeta)
+        dt = 2.0 / omega / (np.hypot(1.0, zeta) + zeta)     # = 2/omega (sqrt(1+z^2) - z), without overflow
         cg = self.contact.global_damping
         if cg > 0:
             # explicit global damping on the spin, dw = -2 Cg dt / m w, is stable for Cg dt < m
