@@ -36,6 +36,7 @@ CN = 32.0
 MU = 0.5
 DT = 2e-6
 THICKNESS = 6.35e-3
+DISK_MASS = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * THICKNESS
 SPEED = 0.05
 LAWS = ("linear", "hertz")
 
@@ -99,8 +100,7 @@ def lammps_pair_style(law: str) -> str:
     """The ``pair_style`` line of the same law in LAMMPS GRANULAR."""
     _check_law(law)
     if law == "linear":
-        m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * THICKNESS
-        gamma_n = CN / (m / 2)              # LAMMPS damps with m_eff * gamma_n
+        gamma_n = CN / (DISK_MASS / 2)              # LAMMPS damps with m_eff * gamma_n
         return f"pair_style gran/hooke/history {KN} {KN} {gamma_n} 0.0 {MU} 1 limit_damping"
     kn = 4.0 / 3.0 * effective_modulus(HOMALITE_100, HOMALITE_100)
     kt = 8.0 * effective_shear_modulus(HOMALITE_100, HOMALITE_100)
@@ -116,7 +116,6 @@ def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
     except ImportError as exc:  # pragma: no cover - optional peer
         raise RuntimeError("the LAMMPS peer needs the bench extra: pip install 'granwave[bench]'") from exc
     pos, vel, edge = hex_problem(n_disks)
-    m = HOMALITE_100.density * np.pi * (DIAMETER / 2) ** 2 * THICKNESS
     lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
     lo = pos.min(axis=0) - 2 * DIAMETER
     hi = pos.max(axis=0) + 2 * DIAMETER
@@ -132,7 +131,7 @@ def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
     lmp.create_atoms(n_disks, list(range(1, n_disks + 1)), [1] * n_disks, x3.ravel().tolist(),
                      v3.ravel().tolist())
     for cmd in (
-        f"set group all diameter {DIAMETER}", f"set group all mass {m}",
+        f"set group all diameter {DIAMETER}", f"set group all mass {DISK_MASS}",
         style, "pair_coeff * *",
         f"neighbor {0.25 * DIAMETER / 2} bin", "neigh_modify delay 0 every 1 check yes",
         "group ring id " + " ".join(str(i + 1) for i in edge), "group inner subtract all ring",
