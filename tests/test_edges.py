@@ -120,11 +120,30 @@ def test_overlapping_disks_are_refused_with_the_worst_pair(tmp_path):
     ('[run]', '[[wall]]\na = ["-0.05 m", "-0.1 m"]\nb = ["0.05 m", "-0.1 m"]\n[run]',
      ["wall 0", "cuts through disk 4", "move the wall"]),
     ('duration = "300 us"', 'duration = "0 us"', ["run.duration", "greater than 0"]),
+    # found by the fuzz run: 1e300 m disks have an infinite mass, and ran with an infinite critical step
+    ('n = 12', 'n = 12\ndiameter = 1e300', ["assembly: disk", "mass inf kg", "metres of a real disk"]),
+    ('n = 12', 'n = 12\ndiameter = inf', ["assembly.diameter", "finite"]),
+    ('n = 12', 'n = 12\nthickness = "0 mm"', ["assembly.thickness", "greater than 0"]),
 ])
 def test_physically_impossible_scenarios_are_refused(tmp_path, old, new, words):
     sc = chain(tmp_path)
     sc.write_text(sc.read_text().replace(old, new, 1))
     refused(runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "o")]), "scenario field", *words)
+
+
+def test_an_assembly_that_cannot_move_has_no_critical_step_and_no_inf_in_its_outputs(tmp_path):
+    """Every disk fixed: nothing bounds the step, summary.json says null (JSON has no inf), and a run
+    that asks the engine to pick dt is refused naming run.dt."""
+    fixed = '[supports]\nfixed = [' + ", ".join(map(str, range(12))) + ']\n[run]'
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["run", str(chain(tmp_path, duration="20 us", **{"[run]": fixed})), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "nothing bounds the step" in r.stdout
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    assert summary["parameters"]["dt_critical_s"] is None and summary["parameters"]["dt_s"] == 2e-6
+    refused(runner.invoke(app, ["run", str(chain(tmp_path, duration="20 us", dt="", name="nodt.toml",
+                                                 **{"[run]": fixed})), "--out", str(tmp_path / "o2")]),
+            "run.dt", "nothing bounds the time step", "give run.dt")
 
 
 def test_fit_contact_refuses_a_malformed_row(tmp_path):

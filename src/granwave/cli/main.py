@@ -133,8 +133,8 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
     paths = write_outputs(res, out, extra={"waves": waves})
     paths["waves"] = out / "waves.json"
     atomic_write(paths["waves"], lambda p: p.write_text(json.dumps(waves, indent=1)))
-    console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.4g} s to t = {sim.time:.4g} s "
-                  f"(critical step {sim.dt_critical:.3g} s)")
+    crit = f"critical step {sim.dt_critical:.3g} s" if np.isfinite(sim.dt_critical) else "nothing bounds the step"
+    console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.4g} s to t = {sim.time:.4g} s ({crit})")
     _print_peaks(res)
     _print_waves(waves)
     console.print("wrote " + ", ".join(str(p) for p in paths.values()), markup=False)

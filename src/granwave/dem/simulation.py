@@ -207,8 +207,16 @@ class Simulation:
                           for m in range(len(materials))])
         self.pair_params = contact.pair_table(materials, thick)
         self.law = contact.law_code
-        mass = a.masses()[o]
-        inertia = a.inertias()[o]
+        with np.errstate(over="ignore"):       # refused just below
+            mass = a.masses()[o]
+            inertia = a.inertias()[o]
+        bad = ~(np.isfinite(mass) & (mass > 0) & np.isfinite(inertia) & np.isfinite(self.pos).all(axis=1))
+        if np.any(bad):
+            k = int(np.argmax(bad))       # radii of 1e300 m square to an infinite mass
+            raise ValueError(
+                f"assembly: disk {self.ids[k]} (radius {self.radius[k]:.4g} m at {self.pos[k].tolist()} m) has "
+                f"mass {mass[k]:.4g} kg, not a finite positive number; give the diameter and thickness in "
+                "metres of a real disk, e.g. diameter = '12.7 mm'")
         self.mass = mass
         fixed = np.zeros(a.n, bool)
         if self.loading.fixed:
@@ -248,6 +256,10 @@ class Simulation:
         self.work_loads = 0.0
         self.dt_critical = self.critical_time_step()
         if dt is None:
+            if not np.isfinite(self.dt_critical):
+                raise ValueError("run.dt: nothing bounds the time step of this assembly (every disk is fixed, or no "
+                                 "contact is stiff), so there is no critical step to take a fraction of; give run.dt, "
+                                 "e.g. '1 us'")
             dt = safety * self.dt_critical
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt!r} must be a positive time step in s")
@@ -758,7 +770,8 @@ class Simulation:
     def parameters(self) -> dict:
         c = self.contact
         return {
-            "dt_s": self.dt, "dt_critical_s": self.dt_critical, "steps": self.step_count, "time_s": self.time,
+            # None where nothing bounds the step (every disk fixed, or no stiffness): JSON has no inf
+            "dt_s": self.dt, "dt_critical_s": self.dt_critical if np.isfinite(self.dt_critical) else None, "steps": self.step_count, "time_s": self.time,
             "contact_law": c.kind, "alpha": c.alpha,
             "normal_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KN]),
             "tangential_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KT]),

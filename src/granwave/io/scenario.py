@@ -43,6 +43,7 @@ Pressure = Annotated[float, _q("Pa")]
 Density = Annotated[float, _q("kg/m**3")]
 Accel = Annotated[float, _q("m/s**2")]
 Speed = Annotated[float, _q("m/s")]
+Size = Annotated[float, _q("m"), Field(gt=0, allow_inf_nan=False)]      # a disk's diameter or thickness
 
 
 class Strict(BaseModel):
@@ -65,8 +66,8 @@ class AssemblySpec(Strict):
     theta2: float = Field(30.0, ge=0, le=90, description="branch angle of branch 2 (degrees)")
     polydispersity: float = Field(0.0, ge=0, lt=1)
     seed: int = 0
-    diameter: Length = 25.4e-3
-    thickness: Length = 6.35e-3
+    diameter: Size = 25.4e-3
+    thickness: Size = 6.35e-3
     material: str = "homalite100"
     file: str | None = None
     voids: list[int] = []
