@@ -131,6 +131,30 @@ def test_physically_impossible_scenarios_are_refused(tmp_path, old, new, words):
     refused(runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "o")]), "scenario field", *words)
 
 
+def test_a_load_past_double_precision_stops_the_run_with_one_line(tmp_path):
+    """1e300 N on a disk overflowed its speed; the neighbour grid then raised a traceback (the fuzz run)."""
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["run", str(chain(tmp_path, **{'peak = "1 kN"': "peak = 1e300"})), "--out", str(out)])
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    err = r.stderr
+    assert err.startswith("error: at t = ") and err.count("\n") == 1, err
+    assert "overflowed" in err and "load.0.peak = 1e+300 N" in err, err
+    assert not (out / "results.nc").exists()
+
+
+def test_a_nan_speed_is_not_hidden_by_the_largest_speed():
+    from granwave.assembly.core import Assembly
+    from granwave.dem.contact import ContactLaw
+    from granwave.dem.simulation import Overflow, Simulation
+
+    sim = Simulation(Assembly.from_arrays([[0.0, 0.0], [0.03, 0.0], [0.06, 0.0]], 0.0127),
+                     ContactLaw(normal_stiffness=6.4e6))
+    sim.step()
+    sim.vel[1] = np.nan           # one disk of three, so the max over disks sees it between finite ones
+    with pytest.raises(Overflow, match="overflowed"):
+        sim.step()
+
+
 def test_an_assembly_that_cannot_move_has_no_critical_step_and_no_inf_in_its_outputs(tmp_path):
     """Every disk fixed: nothing bounds the step, summary.json says null (JSON has no inf), and a run
     that asks the engine to pick dt is refused naming run.dt."""

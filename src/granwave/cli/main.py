@@ -121,6 +121,8 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
                         raise _Stopped
                 sim.run(steps=n, progress=tick, every=20)
                 sim.save_checkpoint(ckpt, meta)
+    except (ValueError, RuntimeError) as exc:      # mid-run: Hertz contacts stiffened, or an overflow
+        _fail(f"{exc} (the last checkpoint, {ckpt}, is from before it)" if ckpt.exists() else str(exc))
     except _Stopped:
         sim.save_checkpoint(ckpt, meta)
         _fail(f"stopped by {stop[0]} at step {sim.step_count} of {total} (t = {sim.time * 1e6:.6g} us); "

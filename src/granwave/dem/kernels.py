@@ -517,7 +517,9 @@ def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wal
             work += (fext[i, 0] * vx + fext[i, 1] * vy) * dt
         if cg > 0.0:
             dglob += cg * (vx * vx + vy * vy + r * r * w * w) * dt
-        vmax = max(vmax, vx * vx + vy * vy)
+        v2 = vx * vx + vy * vy
+        if not v2 <= vmax:
+            vmax = v2 if v2 == v2 else np.inf    # a NaN speed must not hide in the max
     return vmax, work, dglob
 
 
@@ -527,8 +529,8 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
 
     ``kick`` is 1 for a full step and 0.5 for the first (velocity-Verlet start);
     the contact forces in ``force`` are used up and cleared.  Returns (largest
-    squared speed, work of the external loads, energy dissipated by global
-    damping) over the step, summed in stripe order whatever the thread count.
+    squared speed, inf if any is NaN; work of the external loads; energy dissipated
+    by global damping) over the step, summed in stripe order whatever the thread count.
     """
     n = theta.shape[0]
     nstripe = (n + stripe - 1) // stripe

@@ -18,6 +18,10 @@ class UnstableTimeStep(ValueError):
     """The requested time step exceeds the critical one."""
 
 
+class Overflow(ValueError):
+    """The motion left double precision: loads or stiffnesses of no real experiment."""
+
+
 MAX_INITIAL_OVERLAP = 0.01      # initial overlap allowed, as a fraction of the smaller radius
 CHECKPOINT_FORMAT = 1           # version of the npz checkpoint layout
 
@@ -491,6 +495,8 @@ class Simulation:
         self._first = False
         self.work_loads += work
         self.dissipated["global_damping"] += dglob
+        if not vmax2 < np.inf:
+            self._overflowed()
         self.step_count += 1
         self.time = self.step_count * dt
         self.travel += np.sqrt(vmax2) * dt
@@ -504,6 +510,13 @@ class Simulation:
             self.work_loads += 0.5 * dt * float(np.sum((self.fext[idx] - prev) * self.vel[idx]))
         self._evaluate(dt)
         self._record()
+
+    def _overflowed(self):
+        loads = ", ".join(f"load.{k}.peak = {p.max_force:.4g} N" for k, p in enumerate(self.loading.pulses))
+        raise Overflow(
+            f"at t = {self.time:.4g} s a disk's speed overflowed double precision: "
+            f"the loads ({loads or 'none'}) or contact constants are beyond what it can "
+            "follow on these disks; give the loads and stiffnesses of a real experiment")
 
     def _check_running_dt(self):
         crit = self.critical_time_step()
