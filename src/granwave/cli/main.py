@@ -374,11 +374,11 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
             mc = monte_carlo(c, v_a, std_va, L, to_si(std_l, "m", "--std-l"), A0, X, points, samples, seed)
         except ValueError as exc:
             _fail(str(exc))
-        np.savetxt(out / "monte_carlo.csv", np.column_stack([mc.depth * ul, mc.speed_mean * us, mc.speed_std * us,
-                                                            mc.amplitude_mean * ua, mc.amplitude_std * ua]),
-                   delimiter=",", comments="",
-                   header=f"depth [{length_unit}],speed_mean [{speed_unit}],speed_std [{speed_unit}],"
-                          f"amplitude_mean [{accel_unit}],amplitude_std [{accel_unit}]")
+        atomic_write(out / "monte_carlo.csv", lambda p: np.savetxt(
+            p, np.column_stack([mc.depth * ul, mc.speed_mean * us, mc.speed_std * us, mc.amplitude_mean * ua,
+                                mc.amplitude_std * ua]), delimiter=",", comments="",
+            header=f"depth [{length_unit}],speed_mean [{speed_unit}],speed_std [{speed_unit}],"
+                   f"amplitude_mean [{accel_unit}],amplitude_std [{accel_unit}]"))
         console.print(f"Monte Carlo, {samples} samples (seed {seed}): speed at {depth} = "
                       f"{mc.speed_mean[-1] * us:.4g} +- {mc.speed_std[-1] * us:.2g} {speed_unit}; "
                       f"wrote {out / 'monte_carlo.csv'}")
@@ -489,8 +489,9 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
                                source_direction=ld.direction, superpose=superpose, duration=curve)
     except ValueError as exc:
         _fail(str(exc))
-    np.savetxt(out / "peaks.csv", np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
-               header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"])
+    from granwave.io.results import atomic_write
+    atomic_write(out / "peaks.csv", lambda p: np.savetxt(p, np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
+                 header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"]))
     console.print(f"{a.n} disks, {len(pred.peaks)} contacts; largest predicted peak {pred.peaks.max():.4g} N; "
                   f"wrote {out / 'peaks.csv'}")
 

@@ -119,6 +119,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
     import xarray as xr
     from rich.progress import Progress
 
+    from granwave.io.results import atomic_write
     from granwave.photoelastic import camera
     from granwave.porous import measure as Me
     from granwave.porous import mesh as M
@@ -159,15 +160,15 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
         result["attenuation_N0"] = a.n0
         rows = ["hole,y_mm,n_max,n_max_normalised"] + [
             f"{i + 1},{y * 1e3:.3f},{n:.5g},{nn:.5g}" for i, (y, n, nn) in enumerate(zip(a.y, a.n_max, a.normalised))]
-        (out / "attenuation.csv").write_text("\n".join(rows) + "\n")
-    (out / "measurements.json").write_text(json.dumps(result, indent=1))
+        atomic_write(out / "attenuation.csv", lambda p: p.write_text("\n".join(rows) + "\n"))
+    atomic_write(out / "measurements.json", lambda p: p.write_text(json.dumps(result, indent=1)))
     x0, x1, y0, y1 = frames[0].extent
     ny, nx = frames[0].fringe_order.shape
     da = xr.DataArray(np.stack([f.fringe_order for f in frames]).astype(np.float32), dims=("time", "y", "x"),
                       coords=dict(time=r.frame_times, x=np.linspace(x0, x1, nx, endpoint=False) + (x1 - x0) / nx / 2,
                                   y=y1 - (np.arange(ny) + 0.5) * (y1 - y0) / ny),
                       name="fringe_order", attrs=dict(units="1", note="isochromatic fringe order; nan off the solid"))
-    da.to_dataset().to_netcdf(out / "fields.nc", engine="h5netcdf")
+    atomic_write(out / "fields.nc", lambda p: da.to_dataset().to_netcdf(p, engine="h5netcdf"))
     paths = camera.save_sequence(frames, out / "frames")
     if not gif:
         paths[-1].unlink()

@@ -49,6 +49,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
            thickness: str = typer.Option("12.7 mm", help="disk thickness for the load inversion")):
     """Read a strain-gauge record: arrival and peak at each gauge, wave speed with its uncertainty, attenuation,
     pulse duration and wavelength; optionally the contact loads.  Writes OUT/summary.json and two figures."""
+    from granwave.io.results import atomic_write
     from granwave.rock import gauges as G, hertz_gauge
     from granwave.rock.marble import CALCITE
 
@@ -87,7 +88,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
                     "strain_peak_height_m": inv.peak_height}
         summary["gauges"].append(row)
     _folder(out)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2)))
     figs = G.plot(rec, an, out)
     typer.echo(f"speed {an.speed:.1f} +- {an.speed_error:.1f} m/s over {len(rec.names)} gauges, pulse "
                f"{1e6 * an.duration:.1f} us, wavelength {1e3 * an.wavelength:.1f} mm; wrote {out / 'summary.json'}, "
@@ -102,6 +103,7 @@ def brazil(data: Path = typer.Argument(..., help="CSV, one row per specimen grou
            thickness: str = typer.Option("12.7 mm", help="disk thickness T of eq. 5")):
     """Brazilian (tensile splitting) tests: sigma_t = 2 P_max / (pi D T) (Paper I eq. 5), averages and scatter per
     group, and the data checks (printed averages against their entries).  Writes OUT/summary.json and a figure."""
+    from granwave.io.results import atomic_write
     from granwave.rock import brazil as B
 
     d, t = _length(diameter, "--diameter"), _length(thickness, "--thickness")
@@ -127,8 +129,8 @@ def brazil(data: Path = typer.Argument(..., help="CSV, one row per specimen grou
             notes.append(f"{g}: the printed average {a['printed_average']:g} is not the mean of its entries, "
                          f"{a['mean']:g}")
     _folder(out)
-    (out / "summary.json").write_text(json.dumps({"file": str(data), "diameter_m": d, "thickness_m": t,
-                                                  "groups": av, "checks": notes}, indent=2))
+    atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps(
+        {"file": str(data), "diameter_m": d, "thickness_m": t, "groups": av, "checks": notes}, indent=2)))
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

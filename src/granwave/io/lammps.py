@@ -40,6 +40,7 @@ import numpy as np
 
 from granwave.dem import kernels as K
 from granwave.io import scenario as scn
+from granwave.io.results import atomic_write
 
 DECK, DATA, META = "in.granwave", "data.granwave", "granwave.json"
 CONTACT_DUMP, DISK_DUMP = "contacts.dump", "disks.dump"
@@ -184,7 +185,7 @@ def export(scenario: str | Path, out: str | Path) -> dict:
         r = a.radii[k]
         lines.append(f"{k + 1} {atype[k]} {_g(2 * r)} {_g(mass[k] / (np.pi * r * r))} "
                      f"{_g(a.positions[k, 0])} {_g(a.positions[k, 1])} 0.0")
-    (out / DATA).write_text("\n".join(lines) + "\n")
+    atomic_write(out / DATA, lambda p: p.write_text("\n".join(lines) + "\n"))
 
     lid = {int(i): k + 1 for k, i in enumerate(a.ids)}         # granwave id -> LAMMPS atom id
     mats = sim.materials
@@ -241,7 +242,7 @@ def export(scenario: str | Path, out: str | Path) -> dict:
         deck += [f"dump disks all custom {r.disk_stride} {DISK_DUMP} id x y vx vy omegaz",
                  "dump_modify disks sort id format float %.17g"]
     deck += ["thermo 1000", f"run {steps}"]
-    (out / DECK).write_text("\n".join(deck) + "\n")
+    atomic_write(out / DECK, lambda p: p.write_text("\n".join(deck) + "\n"))
     meta = {"granwave_lammps": META_FORMAT, "scenario": str(scenario), "dt_s": sim.dt, "steps": steps,
             "contact_stride": r.contact_stride, "disk_stride": r.disk_stride,
             "record_contacts": r.contacts, "record_disks": r.disks,
@@ -251,7 +252,7 @@ def export(scenario: str | Path, out: str | Path) -> dict:
             "pulses": [{k: v for k, v in asdict(p).items() if k != "table"} for p in sim.loading.pulses],
             "pair_style": style,
             "parameters": sim.parameters() | {"engine": f"LAMMPS pair_style {style} (granwave export)"}}
-    (out / META).write_text(json.dumps(meta, indent=1))
+    atomic_write(out / META, lambda p: p.write_text(json.dumps(meta, indent=1)))
     return {"deck": out / DECK, "data": out / DATA, "meta": out / META}
 
 

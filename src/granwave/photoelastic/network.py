@@ -191,21 +191,26 @@ class Network:
         """network.csv (one row per contact), network.json (disks and contacts)."""
         import csv
 
+        from granwave.io.results import atomic_write
+
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         rows = self.rows()
         keys = list(rows[0]) if rows else ["contact"]
-        with (folder / "network.csv").open("w", newline="") as fh:
-            w = csv.DictWriter(fh, keys)
-            w.writeheader()
-            w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+
+        def write_csv(path):
+            with path.open("w", newline="") as fh:
+                w = csv.DictWriter(fh, keys)
+                w.writeheader()
+                w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+        atomic_write(folder / "network.csv", write_csv)
         ppm = self.optics.px_per_m
         disks = [{"disk": d, "x_px": float(self.disks.centres[d, 0]), "y_px": float(self.disks.centres[d, 1]),
                   "r_px": float(self.disks.radii[d]), "r_m": float(self.disks.radii[d] / ppm),
                   "fitted": bool(self.fitted[d]), "rms": float(self.rms[d])} for d in range(self.disks.n)]
-        (folder / "network.json").write_text(json.dumps(
+        atomic_write(folder / "network.json", lambda p: p.write_text(json.dumps(
             {"optics": self.optics.__dict__, "dynamic": self.dynamic, "disks": disks, "contacts": rows},
-            indent=1, default=lambda x: None if x != x else x))
+            indent=1, default=lambda x: None if x != x else x)))
         return {"csv": folder / "network.csv", "json": folder / "network.json"}
 
 
