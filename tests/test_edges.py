@@ -288,6 +288,36 @@ def test_checkpoint_is_written_atomically(tmp_path, monkeypatch):
     assert int(data["step_count"]) == 5 and data["metadata"] == {"n": 1}
 
 
+def _coefficient_table(path):
+    from granwave.transfer.tables import CoefficientTable, write_csv
+    write_csv(CoefficientTable([(1, 30.0, 30.0, 0.0, 0.5)], source="test"), path)
+
+
+def _gauge_record(path):
+    from granwave.rock.gauges import GaugeRecord, write_csv
+    write_csv(GaugeRecord(time=np.arange(8) * 1e-6, strain=np.ones((8, 1)) * 1e-6, names=["g1"],
+                          positions=np.array([0.01])), path)
+
+
+@pytest.mark.parametrize("write", [_coefficient_table, _gauge_record])
+def test_library_writers_never_leave_a_half_written_file(tmp_path, monkeypatch, write):
+    """A crash at the rename leaves the old file whole under its name, and no temporary file."""
+    import granwave.io.files as F
+
+    path = tmp_path / "out.csv"
+    path.write_text("old\n")
+
+    def crash(src, dst):
+        raise OSError("disk full")
+    monkeypatch.setattr(F.os, "replace", crash)
+    with pytest.raises(OSError):
+        write(path)
+    monkeypatch.undo()
+    assert path.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
+    write(path)
+    assert path.read_text() != "old\n"
+
+
 # ----------------------------------------------------------------- 1. what `granwave run` answers
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import xarray as xr
 
 import granwave
 from granwave.dem.simulation import SimulationResult
+from granwave.io.files import atomic_write
 
 
 def to_dataset(res: SimulationResult) -> xr.Dataset:
@@ -138,18 +138,6 @@ def load(path: str | Path) -> SimulationResult:
         wall_contact_normal=ds.wall_normal_force.values if has_walls else np.zeros((nt, 0)),
         wall_contact_tangential=ds.wall_tangential_force.values if has_walls else np.zeros((nt, 0)),
         wall_contact_direction=ds.wall_direction.values if has_walls else np.zeros((nt, 0, 2)))
-
-
-def atomic_write(path: Path, writer):
-    """``writer(tmp)`` writes a temporary file beside ``path`` (same suffix), then it is renamed onto ``path``,
-    so no half-written file ever carries the final name."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    try:
-        writer(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def summary(res: SimulationResult) -> dict:

@@ -191,7 +191,7 @@ class Network:
         """network.csv (one row per contact), network.json (disks and contacts)."""
         import csv
 
-        from granwave.io.results import atomic_write
+        from granwave.io.files import atomic_write
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)

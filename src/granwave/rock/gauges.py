@@ -174,7 +174,8 @@ def write_csv(rec: GaugeRecord, path: Path | str, comment: str = "", digits: int
     lines.append(",".join(["time_us"] + rec.names))
     for t, row in zip(rec.time, rec.strain):
         lines.append(",".join([f"{1e6 * t:.{digits}g}"] + [f"{1e6 * s:.{digits}g}" for s in row]))
-    path.write_text("\n".join(lines) + "\n")
+    from granwave.io.files import atomic_write
+    atomic_write(path, lambda p: p.write_text("\n".join(lines) + "\n"))
     return path
 
 

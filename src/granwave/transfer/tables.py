@@ -255,13 +255,17 @@ def consistency_check(table: CoefficientTable) -> list[str]:
 
 def write_csv(table: CoefficientTable, path: str | Path) -> None:
     """Write ``# source:`` and ``# key: value`` metadata lines, then columns j,theta1_deg,theta2_deg,theta3_deg,C."""
-    with Path(path).open("w", newline="", encoding="utf-8") as fh:
-        for key, value in {"source": table.source, **table.parameters}.items():
-            fh.write(f"# {key}: {value}\n")
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(COLUMNS)
-        for j, t1, t2, t3, c in table.points:
-            w.writerow([j, repr(t1), repr(t2), repr(t3), repr(c)])  # repr: floats read back exactly
+    from granwave.io.files import atomic_write
+
+    def write(p):
+        with p.open("w", newline="", encoding="utf-8") as fh:
+            for key, value in {"source": table.source, **table.parameters}.items():
+                fh.write(f"# {key}: {value}\n")
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(COLUMNS)
+            for j, t1, t2, t3, c in table.points:
+                w.writerow([j, repr(t1), repr(t2), repr(t3), repr(c)])  # repr: floats read back exactly
+    atomic_write(Path(path), write)
 
 
 def read_csv(path: str | Path) -> CoefficientTable:
