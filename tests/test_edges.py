@@ -286,6 +286,7 @@ def test_checkpoint_is_written_atomically(tmp_path, monkeypatch):
     monkeypatch.undo()
     data = read_checkpoint(ck)
     assert int(data["step_count"]) == 5 and data["metadata"] == {"n": 1}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.npz"]       # no temporary file left behind
 
 
 def _coefficient_table(path):

@@ -214,7 +214,7 @@ class Simulation:
         with np.errstate(over="ignore"):       # refused just below
             mass = a.masses()[o]
             inertia = a.inertias()[o]
-        bad = ~(np.isfinite(mass) & (mass > 0) & np.isfinite(inertia) & np.isfinite(self.pos).all(axis=1))
+        bad = ~(np.isfinite(mass) & (mass > 0) & np.isfinite(inertia))   # positions: checked by Assembly
         if np.any(bad):
             k = int(np.argmax(bad))       # radii of 1e300 m square to an infinite mass
             raise ValueError(
@@ -784,7 +784,8 @@ class Simulation:
         c = self.contact
         return {
             # None where nothing bounds the step (every disk fixed, or no stiffness): JSON has no inf
-            "dt_s": self.dt, "dt_critical_s": self.dt_critical if np.isfinite(self.dt_critical) else None, "steps": self.step_count, "time_s": self.time,
+            "dt_s": self.dt, "dt_critical_s": self.dt_critical if np.isfinite(self.dt_critical) else None,
+            "steps": self.step_count, "time_s": self.time,
             "contact_law": c.kind, "alpha": c.alpha,
             "normal_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KN]),
             "tangential_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KT]),
@@ -804,7 +805,8 @@ class Simulation:
         and renamed, so a crash never leaves a half-written checkpoint under ``path``.
         """
         import json
-        import os
+
+        from granwave.io.files import atomic_write
 
         data = {k: getattr(self, k) for k in self._STATE}
         data.update(granwave_checkpoint=np.array(CHECKPOINT_FORMAT), metadata=np.array(json.dumps(metadata or {})),
@@ -839,11 +841,11 @@ class Simulation:
         er = self._energy_rec
         if er is not None:
             data.update({f"energy_{k}": np.array(v) for k, v in er.items()})
-        path = os.fspath(path)
-        tmp = f"{path}.tmp"
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **data)
-        os.replace(tmp, path)
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:      # a handle: savez would add .npz to a name without it
+                np.savez(fh, **data)
+        atomic_write(path, write)
 
     def load_checkpoint(self, path) -> dict:
         """Restore a state written by :meth:`save_checkpoint` for the same scenario; returns its metadata."""

@@ -35,6 +35,7 @@ from scipy.spatial import cKDTree
 
 from granwave.photoelastic import detect, inversion
 from granwave.photoelastic.detect import Disks
+from granwave.io.files import atomic_write
 
 
 @dataclass(frozen=True)
@@ -190,8 +191,6 @@ class Network:
     def write(self, folder: str | Path) -> dict[str, Path]:
         """network.csv (one row per contact), network.json (disks and contacts)."""
         import csv
-
-        from granwave.io.files import atomic_write
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)

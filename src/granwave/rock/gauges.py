@@ -38,6 +38,7 @@ from scipy import signal, stats
 
 from granwave import units
 from granwave.analysis import waves
+from granwave.io.files import atomic_write
 
 STRAIN_UNITS = {"1": 1.0, "strain": 1.0, "microstrain": 1e-6, "ustrain": 1e-6, "ue": 1e-6}
 TIME_COLUMNS = {"time_s": "s", "time_ms": "ms", "time_us": "us"}
@@ -174,7 +175,6 @@ def write_csv(rec: GaugeRecord, path: Path | str, comment: str = "", digits: int
     lines.append(",".join(["time_us"] + rec.names))
     for t, row in zip(rec.time, rec.strain):
         lines.append(",".join([f"{1e6 * t:.{digits}g}"] + [f"{1e6 * s:.{digits}g}" for s in row]))
-    from granwave.io.files import atomic_write
     atomic_write(path, lambda p: p.write_text("\n".join(lines) + "\n"))
     return path
 

@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import barycentric_interpolate
 
+from granwave.io.files import atomic_write
+
 COLUMNS = ("j", "theta1_deg", "theta2_deg", "theta3_deg", "C")
 _KEY_DIGITS = 9  # angles equal to 1e-9 degree are the same tabulated angle
 
@@ -255,8 +257,6 @@ def consistency_check(table: CoefficientTable) -> list[str]:
 
 def write_csv(table: CoefficientTable, path: str | Path) -> None:
     """Write ``# source:`` and ``# key: value`` metadata lines, then columns j,theta1_deg,theta2_deg,theta3_deg,C."""
-    from granwave.io.files import atomic_write
-
     def write(p):
         with p.open("w", newline="", encoding="utf-8") as fh:
             for key, value in {"source": table.source, **table.parameters}.items():
