@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granwave.dem.simulation import parabolic_peak_time
+from granwave.results import parabolic_peak_time
 
 if TYPE_CHECKING:
     from granwave.assembly.core import Assembly

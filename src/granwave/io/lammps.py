@@ -281,7 +281,7 @@ def read(folder: str | Path):
     """A ``SimulationResult`` from an exported deck's folder after LAMMPS has run it."""
     from granwave.assembly.core import Assembly
     from granwave.dem.loads import Loading, Pulse
-    from granwave.dem.simulation import SimulationResult, parabolic_peak_time
+    from granwave.results import SimulationResult, parabolic_peak_time
     from granwave.materials import Material
 
     folder = Path(folder)

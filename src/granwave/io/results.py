@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 import granwave
-from granwave.dem.simulation import SimulationResult
+from granwave.results import SimulationResult
 from granwave.io.files import atomic_write
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwave.dem.simulation import SimulationResult
+from granwave.results import SimulationResult
 from granwave.photoelastic import disk as pdisk
 from granwave.photoelastic import kernels, optics
 

@@ -27,7 +27,7 @@ from granwave.analysis import calibration, fabric, waves
 from granwave.assembly.core import Assembly
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall, dynamic_stiffness
 from granwave.dem.deposition import random_packing
-from granwave.dem.simulation import SimulationResult
+from granwave.results import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
 from granwave.report.photoelastic import frame_interval, fringe_speed

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from granwave.analysis import fringes
-from granwave.dem.simulation import SimulationResult
+from granwave.results import SimulationResult
 from granwave.photoelastic import camera
 
 # (frame number, time s) printed in the figure captions of Paper C (lines ~684-696) and Paper F (Fig. 2)
