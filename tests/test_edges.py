@@ -303,7 +303,7 @@ def _gauge_record(path):
 @pytest.mark.parametrize("write", [_coefficient_table, _gauge_record])
 def test_library_writers_never_leave_a_half_written_file(tmp_path, monkeypatch, write):
     """A crash at the rename leaves the old file whole under its name, and no temporary file."""
-    import granwave.io.files as F
+    import granwave.files as F
 
     path = tmp_path / "out.csv"
     path.write_text("old\n")

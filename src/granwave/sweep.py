@@ -260,7 +260,7 @@ def run_point(scenario_data: dict, base_dir: str, spec_json: str, folder: str) -
     measurements.json under ``error`` (the same scenario would be refused again).
     """
     from granwave.analysis.waves import run_waves
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.io.results import write_outputs
 
     folder = Path(folder)
@@ -352,7 +352,7 @@ def run(sw: Sweep, out: str | Path, scheduler: str | None = None, workers: int =
             if cluster is not None:
                 cluster.close()
     table = gather(sw, folders)
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     atomic_write(out / "table.nc", lambda p: table.to_netcdf(p, engine="h5netcdf"))
     return table, len(todo)
 

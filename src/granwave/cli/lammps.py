@@ -28,7 +28,7 @@ def import_lammps(folder: Path = typer.Argument(..., help="a folder written by e
     """Read LAMMPS's dumps into granwave's results, for render, the wave analysis and the figures."""
     from granwave.analysis.waves import run_waves
     from granwave.io import lammps as L
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.io.results import write_outputs
     from granwave.cli.main import _fail, _out_folder
 

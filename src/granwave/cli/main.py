@@ -74,7 +74,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
     from granwave.analysis.waves import run_waves
     from granwave.dem.simulation import read_checkpoint
     from granwave.io import scenario as scn
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.io.results import write_outputs
 
     _out_folder(out)
@@ -260,7 +260,7 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
             console.print(f"ratio granwave/LAMMPS on one core, {law}: {figures['ratio_vs_lammps_1core']:.2f}")
         summary["laws"][law] = figures
     if json_out:
-        from granwave.io.files import atomic_write
+        from granwave.files import atomic_write
         atomic_write(json_out, lambda p: p.write_text(json.dumps(summary, indent=1)))
 
 
@@ -359,7 +359,7 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         ul, us, ua = from_si(1.0, length_unit), from_si(1.0, speed_unit), from_si(1.0, accel_unit)
     except ValueError as exc:
         _fail(str(exc))
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     atomic_write(out / "profile.csv", lambda p: np.savetxt(
         p, np.column_stack([x * ul, local * us, avg * us, amp * ua]), delimiter=",", comments="",
         header=f"depth [{length_unit}],local_speed [{speed_unit}],average_speed [{speed_unit}],"
@@ -393,7 +393,7 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
            field: str = typer.Option("dark", help="dark or light field circular polariscope"),
            white: bool = typer.Option(False, help="white light instead of monochromatic")):
     """Synthetic high-speed camera: the run's isochromatics as PNG frames and an animation."""
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.io.results import load
     from granwave.photoelastic import camera
 
@@ -491,7 +491,7 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
                                source_direction=ld.direction, superpose=superpose, duration=curve)
     except ValueError as exc:
         _fail(str(exc))
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     atomic_write(out / "peaks.csv", lambda p: np.savetxt(p, np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
                  header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"]))
     console.print(f"{a.n} disks, {len(pred.peaks)} contacts; largest predicted peak {pred.peaks.max():.4g} N; "

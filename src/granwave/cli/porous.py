@@ -119,7 +119,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
     import xarray as xr
     from rich.progress import Progress
 
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.photoelastic import camera
     from granwave.porous import measure as Me
     from granwave.porous import mesh as M

@@ -49,7 +49,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
            thickness: str = typer.Option("12.7 mm", help="disk thickness for the load inversion")):
     """Read a strain-gauge record: arrival and peak at each gauge, wave speed with its uncertainty, attenuation,
     pulse duration and wavelength; optionally the contact loads.  Writes OUT/summary.json and two figures."""
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.rock import gauges as G, hertz_gauge
     from granwave.rock.marble import CALCITE
 
@@ -103,7 +103,7 @@ def brazil(data: Path = typer.Argument(..., help="CSV, one row per specimen grou
            thickness: str = typer.Option("12.7 mm", help="disk thickness T of eq. 5")):
     """Brazilian (tensile splitting) tests: sigma_t = 2 P_max / (pi D T) (Paper I eq. 5), averages and scatter per
     group, and the data checks (printed averages against their entries).  Writes OUT/summary.json and a figure."""
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
     from granwave.rock import brazil as B
 
     d, t = _length(diameter, "--diameter"), _length(thickness, "--thickness")

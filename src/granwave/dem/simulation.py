@@ -743,7 +743,7 @@ class Simulation:
         """
         import json
 
-        from granwave.io.files import atomic_write
+        from granwave.files import atomic_write
 
         data = {k: getattr(self, k) for k in self._STATE}
         data.update(granwave_checkpoint=np.array(CHECKPOINT_FORMAT), metadata=np.array(json.dumps(metadata or {})),

@@ -40,7 +40,7 @@ import numpy as np
 
 from granwave.dem import kernels as K
 from granwave.io import scenario as scn
-from granwave.io.files import atomic_write
+from granwave.files import atomic_write
 
 DECK, DATA, META = "in.granwave", "data.granwave", "granwave.json"
 CONTACT_DUMP, DISK_DUMP = "contacts.dump", "disks.dump"

@@ -11,7 +11,7 @@ import xarray as xr
 
 import granwave
 from granwave.results import SimulationResult
-from granwave.io.files import atomic_write
+from granwave.files import atomic_write
 
 
 def to_dataset(res: SimulationResult) -> xr.Dataset:

@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 
 from granwave.photoelastic import detect, inversion
 from granwave.photoelastic.detect import Disks
-from granwave.io.files import atomic_write
+from granwave.files import atomic_write
 
 
 @dataclass(frozen=True)

@@ -211,7 +211,7 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
     """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided).
 
     ``notes``: what a run limited by ``--only`` left out or added (:attr:`run.notes`), under the header."""
-    from granwave.io.files import atomic_write
+    from granwave.files import atomic_write
 
     out.mkdir(parents=True, exist_ok=True)
     js = out / "reproduce.json"

@@ -38,7 +38,7 @@ from scipy import signal, stats
 
 from granwave import units
 from granwave.analysis import waves
-from granwave.io.files import atomic_write
+from granwave.files import atomic_write
 
 STRAIN_UNITS = {"1": 1.0, "strain": 1.0, "microstrain": 1e-6, "ustrain": 1e-6, "ue": 1e-6}
 TIME_COLUMNS = {"time_s": "s", "time_ms": "ms", "time_us": "us"}

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import barycentric_interpolate
 
-from granwave.io.files import atomic_write
+from granwave.files import atomic_write
 
 COLUMNS = ("j", "theta1_deg", "theta2_deg", "theta3_deg", "C")
 _KEY_DIGITS = 9  # angles equal to 1e-9 degree are the same tabulated angle
