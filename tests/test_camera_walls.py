@@ -8,7 +8,7 @@ import pytest
 
 from granwave.assembly.core import Assembly
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, Wall, set_threads
-from granwave.io.results import load, to_dataset
+from granwave.io.results import load
 from granwave.materials import HOMALITE_100 as H
 from granwave.photoelastic import camera, detect, network
 from granwave.photoelastic import disk as pdisk
@@ -30,7 +30,7 @@ def one_thread():
 
 
 def round_trip(res, path):
-    to_dataset(res).to_netcdf(path, engine="h5netcdf")
+    res.dataset.to_netcdf(path, engine="h5netcdf")
     back = load(path)
     for name in WALL_FIELDS:
         assert np.array_equal(getattr(res, name), getattr(back, name), equal_nan=True), name
@@ -91,7 +91,7 @@ def test_disks_on_a_floor_record_their_weight_across_rebuilds_in_one_order_and_t
     assert sim.pos[sim.rank[1], 0] > 3 * sim.skin                   # disk 3 slid well beyond the skin
     round_trip(res, tmp_path / "results.nc")
     old = tmp_path / "old.nc"
-    to_dataset(res).drop_dims("recorded_wall_contact").to_netcdf(old, engine="h5netcdf")
+    res.dataset.drop_dims("recorded_wall_contact").to_netcdf(old, engine="h5netcdf")
     back = load(old)
     assert back.wall_contact_pairs.shape == (0, 2) and back.wall_contact_normal.shape == (res.contact_time.size, 0)
     t = res.contact_time[-1]

@@ -1,66 +1,33 @@
 """What a run recorded: contact and disk histories, peaks, the energy budget (SI, user disk ids).
 
-Engine-free: analysis, the camera, the report and readers of ``results.nc`` use it without loading numba.
+:class:`SimulationResult` is a thin object over one :class:`xarray.Dataset` with the layout of
+``results.nc``; the engine, the LAMMPS import and a restored checkpoint all build it through the
+same constructor.  Engine-free: analysis, the camera, the report and readers of ``results.nc`` use it
+without loading numba.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict
+from functools import cached_property
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import xarray as xr
 
 if TYPE_CHECKING:
     from granwave.assembly.core import Assembly
     from granwave.dem.loads import Loading
 
-
-@dataclass
-class SimulationResult:
-    """Everything a run recorded, in the user's disk ids (SI units)."""
-
-    contact_pairs: np.ndarray
-    contact_time: np.ndarray
-    contact_normal: np.ndarray
-    contact_tangential: np.ndarray
-    peak_pairs: np.ndarray
-    peak_normal: np.ndarray
-    peak_time: np.ndarray
-    wall_peak_pairs: np.ndarray             # (W, 2): disk id, wall index (order of Loading.walls)
-    wall_peak_normal: np.ndarray
-    wall_peak_time: np.ndarray
-    disk_ids: np.ndarray
-    disk_time: np.ndarray
-    disk_position: np.ndarray
-    disk_velocity: np.ndarray
-    disk_omega: np.ndarray
-    disk_rotation: np.ndarray
-    energy_time: np.ndarray
-    energy: dict[str, np.ndarray]
-    assembly: Assembly
-    parameters: dict
-    loading: Loading | None = None
-    # disk-wall histories at contact_time (Simulation.record_contacts(walls=True)) of every disk-wall contact
-    # that carried force, by (disk id, wall) ascending; the force on the disk is -(F_n n + F_t t), at the rim
-    # point centre + R n, n the unit vector from its centre to the wall ((0, 0) while open), t = (n_y, -n_x)
-    wall_contact_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))  # disk id, wall
-    wall_contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))           # (T, W) N
-    wall_contact_tangential: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))       # (T, W) N
-    wall_contact_direction: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))     # (T, W, 2)
-
-    def history(self, disk_a: int, disk_b: int) -> np.ndarray:
-        """Normal force history of the contact between two disks (ids)."""
-        for k, (a, b) in enumerate(self.contact_pairs):
-            if {int(a), int(b)} == {disk_a, disk_b}:
-                return self.contact_normal[:, k]
-        raise KeyError(f"contact {disk_a}-{disk_b} was not recorded; pass it to record_contacts(pairs=...)")
-
-    def peak(self, disk_a: int, disk_b: int) -> tuple[float, float]:
-        """(peak normal force N, time of peak s) of a contact; (0, nan) if it never closed."""
-        for k, (a, b) in enumerate(self.peak_pairs):
-            if {int(a), int(b)} == {disk_a, disk_b}:
-                return float(self.peak_normal[k]), float(self.peak_time[k])
-        return 0.0, float("nan")
+# keyword fields of the constructor that are arrays, with their empty value
+_EMPTY = {
+    "wall_contact_pairs": lambda nt: np.zeros((0, 2), np.int64),
+    "wall_contact_normal": lambda nt: np.zeros((nt, 0)),
+    "wall_contact_tangential": lambda nt: np.zeros((nt, 0)),
+    "wall_contact_direction": lambda nt: np.zeros((nt, 0, 2)),
+}
 
 
 def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
@@ -77,3 +44,287 @@ def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
         if den < 0:
             return float(t[k] + 0.5 * (f[k - 1] - f[k + 1]) / den * (t[k + 1] - t[k]))
     return float(t[k])
+
+
+def _pulses_json(loading) -> str:
+    if loading is None:
+        return "[]"
+    return json.dumps([
+        {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(pl).items() if k != "table"}
+        | {"table": None if pl.table is None else [list(map(float, c)) for c in pl.table]}
+        for pl in loading.pulses])
+
+
+class SimulationResult:
+    """Everything a run recorded, in the user's disk ids (SI units), over one Dataset (``.dataset``).
+
+    Built from arrays by keyword (the names below are also its attributes), or from a Dataset
+    with :meth:`from_dataset` / :meth:`open`.  Disk-wall histories (``wall_contact_*``, at
+    ``contact_time``) hold every disk-wall contact that carried force, by (disk id, wall)
+    ascending; the force on the disk is -(F_n n + F_t t) at the rim point centre + R n, n the unit
+    vector from its centre to the wall ((0, 0) while open), t = (n_y, -n_x).
+    """
+
+    def __init__(self, *, contact_pairs, contact_time, contact_normal, contact_tangential, peak_pairs, peak_normal,
+                 peak_time, wall_peak_pairs, wall_peak_normal, wall_peak_time, disk_ids, disk_time, disk_position,
+                 disk_velocity, disk_omega, disk_rotation, energy_time, energy, assembly: Assembly, parameters: dict,
+                 loading: Loading | None = None, **walls):
+        import granwave
+
+        unknown = set(walls) - set(_EMPTY)
+        if unknown:
+            raise TypeError(f"SimulationResult: unknown fields {sorted(unknown)}")
+        nt = np.asarray(contact_time).size
+        w = {k: np.asarray(walls[k]) if k in walls else make(nt) for k, make in _EMPTY.items()}
+        a = assembly
+        pairs = np.asarray(contact_pairs, np.int64).reshape(-1, 2)
+        peaks = np.asarray(peak_pairs, np.int64).reshape(-1, 2)
+        wpeaks = np.asarray(wall_peak_pairs, np.int64).reshape(-1, 2)
+        wrec = w["wall_contact_pairs"].astype(np.int64).reshape(-1, 2)
+        nw = wrec.shape[0]
+        ds = xr.Dataset(
+            coords={
+                "disk": ("disk", a.ids, {"long_name": "disk id from the assembly"}),
+                "contact": ("contact", np.arange(pairs.shape[0]),
+                            {"long_name": "recorded contact, ordered by (disk_a, disk_b) ascending, disk_a < disk_b"}),
+                "time": ("time", np.asarray(contact_time, float), {"units": "s", "long_name": "time of contact record"}),
+                "peak_contact": ("peak_contact", np.arange(peaks.shape[0]),
+                                 {"long_name": "contact that closed, ordered by (disk_a, disk_b) ascending as in "
+                                               "summary.json"}),
+                "wall_contact": ("wall_contact", np.arange(wpeaks.shape[0]), {"long_name": "disk-wall contact that closed"}),
+                "recorded_wall_contact": ("recorded_wall_contact", np.arange(nw),
+                                          {"long_name": "disk-wall contact that carried force at a recorded time, "
+                                                        "ordered by (disk, wall) ascending"}),
+            },
+            attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
+                   "conventions": "SI units; contact normal force >= 0 (compression)",
+                   "parameters": json.dumps(parameters), "materials": json.dumps([asdict(m) for m in a.materials]),
+                   "pulses": _pulses_json(loading)},
+        )
+        ds["x"] = ("disk", a.positions[:, 0], {"units": "m", "long_name": "initial x of disk centre"})
+        ds["y"] = ("disk", a.positions[:, 1], {"units": "m", "long_name": "initial y of disk centre"})
+        ds["radius"] = ("disk", a.radii, {"units": "m"})
+        ds["thickness"] = ("disk", a.thickness, {"units": "m"})
+        ds["material"] = ("disk", np.array([a.materials[m].name for m in a.material]))
+        ds["disk_a"] = ("contact", pairs[:, 0])
+        ds["disk_b"] = ("contact", pairs[:, 1])
+        c = pairs.shape[0]
+        ds["normal_force"] = (("time", "contact"), np.asarray(contact_normal, float).reshape(nt, c),
+                              {"units": "N", "long_name": "contact normal force"})
+        ds["tangential_force"] = (("time", "contact"), np.asarray(contact_tangential, float).reshape(nt, c),
+                                  {"units": "N", "long_name": "contact tangential force (along t = (n_y, -n_x))"})
+        ds["peak_disk_a"] = ("peak_contact", peaks[:, 0])
+        ds["peak_disk_b"] = ("peak_contact", peaks[:, 1])
+        ds["peak_normal_force"] = ("peak_contact", np.asarray(peak_normal, float), {"units": "N"})
+        ds["time_of_peak"] = ("peak_contact", np.asarray(peak_time, float), {"units": "s"})
+        ds["wall_contact_disk"] = ("wall_contact", wpeaks[:, 0])
+        ds["wall_contact_wall"] = ("wall_contact", wpeaks[:, 1],
+                                   {"long_name": "wall index, in the order the walls were given"})
+        ds["wall_peak_normal_force"] = ("wall_contact", np.asarray(wall_peak_normal, float), {"units": "N"})
+        ds["wall_time_of_peak"] = ("wall_contact", np.asarray(wall_peak_time, float), {"units": "s"})
+        ds["recorded_wall_disk"] = ("recorded_wall_contact", wrec[:, 0])
+        ds["recorded_wall_wall"] = ("recorded_wall_contact", wrec[:, 1],
+                                    {"long_name": "wall index, in the order the walls were given"})
+        ds["wall_normal_force"] = (("time", "recorded_wall_contact"), w["wall_contact_normal"].reshape(nt, nw),
+                                   {"units": "N", "long_name": "disk-wall normal force (>= 0: compression)"})
+        ds["wall_tangential_force"] = (("time", "recorded_wall_contact"),
+                                       w["wall_contact_tangential"].reshape(nt, nw),
+                                       {"units": "N", "long_name": "disk-wall tangential force (along t = (n_y, -n_x))"})
+        ds["wall_direction"] = (("time", "recorded_wall_contact", "xy"), w["wall_contact_direction"].reshape(nt, nw, 2),
+                                {"long_name": "unit vector n from the disk centre to the wall ((0, 0) while open); "
+                                              "the force on the disk is -(F_n n + F_t t) at centre + R n"})
+        disk_time = np.asarray(disk_time, float)
+        if disk_time.size:
+            nd = np.asarray(disk_ids).size
+            ds = ds.assign_coords(disk_time=("disk_time", disk_time, {"units": "s"}),
+                                  recorded_disk=("recorded_disk", np.asarray(disk_ids, np.int64)))
+            ds["position"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_position).reshape(-1, nd, 2),
+                              {"units": "m"})
+            ds["velocity"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_velocity).reshape(-1, nd, 2),
+                              {"units": "m/s"})
+            ds["spin"] = (("disk_time", "recorded_disk"), np.asarray(disk_omega).reshape(-1, nd), {"units": "rad/s"})
+            ds["rotation"] = (("disk_time", "recorded_disk"), np.asarray(disk_rotation).reshape(-1, nd),
+                              {"units": "rad"})
+        energy_time = np.asarray(energy_time, float)
+        if energy_time.size:
+            ds = ds.assign_coords(energy_time=("energy_time", energy_time, {"units": "s"}))
+            for k, v in energy.items():
+                ds[f"energy_{k}"] = ("energy_time", np.asarray(v, float), {"units": "J"})
+        self.dataset, self.assembly, self.loading = ds, assembly, loading
+
+    @classmethod
+    def from_dataset(cls, ds: xr.Dataset, assembly: Assembly | None = None,
+                     loading: Loading | None = None) -> SimulationResult:
+        """A result over an existing Dataset of this layout; the assembly and pulses are rebuilt from it
+        unless given."""
+        self = cls.__new__(cls)
+        self.dataset = ds
+        self.assembly = assembly if assembly is not None else _assembly_of(ds)
+        self.loading = loading if loading is not None else _loading_of(ds)
+        return self
+
+    @classmethod
+    def open(cls, path: str | Path) -> SimulationResult:
+        """A result back from its results.nc (or the run folder holding it)."""
+        path = Path(path)
+        if path.is_dir():
+            path = path / "results.nc"
+        if not path.is_file():
+            raise ValueError(f"{path}: no such results file; give a run's folder (granwave run --out) or its results.nc")
+        try:
+            ds = xr.load_dataset(path, engine="h5netcdf")
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path}: not a granwave results file ({exc})") from None
+        if "normal_force" not in ds or "materials" not in ds.attrs:
+            raise ValueError(f"{path}: not a granwave results file (no contact forces or materials in it)")
+        if "wall_normal_force" not in ds:       # files written before wall histories were recorded have none
+            nt = ds.sizes["time"]
+            ds = ds.assign_coords(recorded_wall_contact=("recorded_wall_contact", np.zeros(0, np.int64)))
+            ds["recorded_wall_disk"] = ("recorded_wall_contact", np.zeros(0, np.int64))
+            ds["recorded_wall_wall"] = ("recorded_wall_contact", np.zeros(0, np.int64))
+            ds["wall_normal_force"] = (("time", "recorded_wall_contact"), np.zeros((nt, 0)))
+            ds["wall_tangential_force"] = (("time", "recorded_wall_contact"), np.zeros((nt, 0)))
+            ds["wall_direction"] = (("time", "recorded_wall_contact", "xy"), np.zeros((nt, 0, 2)))
+        return cls.from_dataset(ds)
+
+    def to_netcdf(self, path: str | Path) -> Path:
+        """Write ``results.nc`` (netCDF4/HDF5) atomically."""
+        from granwave.files import atomic_write
+
+        path = Path(path)
+        atomic_write(path, lambda p: self.dataset.to_netcdf(p, engine="h5netcdf"))
+        return path
+
+    # ---------------------------------------------------------------- the arrays, by their historic names
+    def _v(self, name, empty_shape=(0,), dtype=float):
+        ds = self.dataset
+        return ds[name].values if name in ds else np.zeros(empty_shape, dtype)
+
+    @cached_property
+    def parameters(self) -> dict:
+        return json.loads(self.dataset.attrs["parameters"])
+
+    @property
+    def contact_pairs(self) -> np.ndarray:
+        return np.stack([self._v("disk_a", dtype=np.int64), self._v("disk_b", dtype=np.int64)], 1)
+
+    @property
+    def contact_time(self) -> np.ndarray:
+        return self.dataset["time"].values
+
+    @property
+    def contact_normal(self) -> np.ndarray:
+        return self.dataset["normal_force"].values
+
+    @property
+    def contact_tangential(self) -> np.ndarray:
+        return self.dataset["tangential_force"].values
+
+    @property
+    def peak_pairs(self) -> np.ndarray:
+        return np.stack([self._v("peak_disk_a", dtype=np.int64), self._v("peak_disk_b", dtype=np.int64)], 1)
+
+    @property
+    def peak_normal(self) -> np.ndarray:
+        return self._v("peak_normal_force")
+
+    @property
+    def peak_time(self) -> np.ndarray:
+        return self._v("time_of_peak")
+
+    @property
+    def wall_peak_pairs(self) -> np.ndarray:
+        return np.stack([self._v("wall_contact_disk", dtype=np.int64),
+                         self._v("wall_contact_wall", dtype=np.int64)], 1)
+
+    @property
+    def wall_peak_normal(self) -> np.ndarray:
+        return self._v("wall_peak_normal_force")
+
+    @property
+    def wall_peak_time(self) -> np.ndarray:
+        return self._v("wall_time_of_peak")
+
+    @property
+    def wall_contact_pairs(self) -> np.ndarray:
+        return np.stack([self._v("recorded_wall_disk", dtype=np.int64),
+                         self._v("recorded_wall_wall", dtype=np.int64)], 1)
+
+    @property
+    def wall_contact_normal(self) -> np.ndarray:
+        return self.dataset["wall_normal_force"].values
+
+    @property
+    def wall_contact_tangential(self) -> np.ndarray:
+        return self.dataset["wall_tangential_force"].values
+
+    @property
+    def wall_contact_direction(self) -> np.ndarray:
+        return self.dataset["wall_direction"].values
+
+    @property
+    def disk_ids(self) -> np.ndarray:
+        return self._v("recorded_disk", dtype=np.int64)
+
+    @property
+    def disk_time(self) -> np.ndarray:
+        return self._v("disk_time")
+
+    @property
+    def disk_position(self) -> np.ndarray:
+        return self._v("position", (0, 0, 2))
+
+    @property
+    def disk_velocity(self) -> np.ndarray:
+        return self._v("velocity", (0, 0, 2))
+
+    @property
+    def disk_omega(self) -> np.ndarray:
+        return self._v("spin", (0, 0))
+
+    @property
+    def disk_rotation(self) -> np.ndarray:
+        return self._v("rotation", (0, 0))
+
+    @property
+    def energy_time(self) -> np.ndarray:
+        return self._v("energy_time")
+
+    @property
+    def energy(self) -> dict[str, np.ndarray]:
+        return {k.removeprefix("energy_"): self.dataset[k].values for k in self.dataset.data_vars
+                if k.startswith("energy_")}
+
+    def history(self, disk_a: int, disk_b: int) -> np.ndarray:
+        """Normal force history of the contact between two disks (ids)."""
+        for k, (a, b) in enumerate(self.contact_pairs):
+            if {int(a), int(b)} == {disk_a, disk_b}:
+                return self.contact_normal[:, k]
+        raise KeyError(f"contact {disk_a}-{disk_b} was not recorded; pass it to record_contacts(pairs=...)")
+
+    def peak(self, disk_a: int, disk_b: int) -> tuple[float, float]:
+        """(peak normal force N, time of peak s) of a contact; (0, nan) if it never closed."""
+        for k, (a, b) in enumerate(self.peak_pairs):
+            if {int(a), int(b)} == {disk_a, disk_b}:
+                return float(self.peak_normal[k]), float(self.peak_time[k])
+        return 0.0, float("nan")
+
+
+def _assembly_of(ds: xr.Dataset) -> Assembly:
+    from granwave.assembly.core import Assembly
+    from granwave.materials import Material
+
+    mats = [Material(**m) for m in json.loads(ds.attrs["materials"])]
+    names = [m.name for m in mats]
+    return Assembly(np.stack([ds.x.values, ds.y.values], 1), ds.radius.values, ds.thickness.values,
+                    np.array([names.index(str(n)) for n in ds.material.values]), mats, ds.disk.values)
+
+
+def _loading_of(ds: xr.Dataset) -> Loading:
+    from granwave.dem.loads import Loading, Pulse
+
+    pulses = []
+    for pl in json.loads(ds.attrs.get("pulses", "[]")):
+        table = pl.pop("table")
+        pulses.append(Pulse(**pl, table=None if table is None else tuple(np.array(c) for c in table)))
+    return Loading(pulses=pulses)

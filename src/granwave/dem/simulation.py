@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numba
 import numpy as np
 
 from granwave.assembly.core import Assembly
 from granwave.dem import kernels as K
+from granwave.dem import loop as L
+from granwave.dem import threads
+from granwave.dem.recorders import (ContactRecorder, DiskRecorder, EnergyRecorder, PeakRecorder, Recorder,
+                                     WallContactRecorder)
 from granwave.dem.contact import ContactLaw
 from granwave.dem.loads import Loading
 from granwave.materials import get as get_material
-from granwave.results import SimulationResult, parabolic_peak_time
+from granwave.errors import GranwaveError
+from granwave.results import SimulationResult
 
 
 class UnstableTimeStep(ValueError):
@@ -28,74 +31,8 @@ CHECKPOINT_FORMAT = 1           # version of the npz checkpoint layout
 
 
 def set_threads(n: int) -> None:
-    """Number of threads the kernels use (results do not depend on it)."""
-    if n < 1 or n > numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads = {n}: give 1..{numba.config.NUMBA_NUM_THREADS}")
-    numba.set_num_threads(n)
-
-
-@dataclass
-class ContactRecord:
-    """Histories of chosen contacts (user disk ids) and, if ``walls``, of the disk-wall contacts.
-
-    Disk-wall contacts close and open during a run, so each sample keeps the
-    (disk id, wall index) keys of the ones that carry force; :meth:`wall_histories`
-    aligns them.
-    """
-
-    pairs: np.ndarray                      # (C, 2) user ids, disk_a < disk_b
-    time: list = field(default_factory=list)
-    normal: list = field(default_factory=list)
-    tangential: list = field(default_factory=list)
-    walls: bool = False
-    wall_keys: list = field(default_factory=list)          # per sample (k, 2): disk id, wall index
-    wall_normal: list = field(default_factory=list)        # per sample (k,)
-    wall_tangential: list = field(default_factory=list)    # per sample (k,)
-    wall_direction: list = field(default_factory=list)     # per sample (k, 2)
-
-    def clear(self) -> None:
-        for series in (self.time, self.normal, self.tangential, self.wall_keys, self.wall_normal,
-                       self.wall_tangential, self.wall_direction):
-            series.clear()
-
-    def wall_histories(self):
-        """(pairs (W, 2), normal (T, W), tangential (T, W), direction (T, W, 2)) of every disk-wall contact that
-        carried force at a sample, ordered by disk id, then wall index; zero force and a zero direction where it
-        was open."""
-        nt = len(self.time)
-        keys, fn_all, ft_all, n_all = self.wall_samples()
-        pairs, col = np.unique(keys, axis=0, return_inverse=True)     # rows sorted by (disk id, wall index)
-        row = np.repeat(np.arange(nt), [k.shape[0] for k in self.wall_keys])
-        w = pairs.shape[0]
-        fn, ft = np.zeros((nt, w)), np.zeros((nt, w))
-        direction = np.zeros((nt, w, 2))      # zero while open: no NaN in any output
-        fn[row, col.reshape(-1)] = fn_all
-        ft[row, col.reshape(-1)] = ft_all
-        direction[row, col.reshape(-1)] = n_all
-        return pairs, fn, ft, direction
-
-    def wall_samples(self):
-        """The wall samples concatenated: keys (N, 2), F_n (N,), F_t (N,), direction (N, 2)."""
-        return (np.concatenate(self.wall_keys + [np.zeros((0, 2), np.int64)]),
-                np.concatenate(self.wall_normal + [np.zeros(0)]),
-                np.concatenate(self.wall_tangential + [np.zeros(0)]),
-                np.concatenate(self.wall_direction + [np.zeros((0, 2))]))
-
-
-def _keep_max(table: dict, key, peak) -> None:
-    """Keep the larger (peak, time) of a contact that left the neighbour list."""
-    prev = table.get(key)
-    if prev is None or peak[0] > prev[0]:
-        table[key] = peak.copy()
-
-
-def _peak_list(retired: dict, keys, peaks) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted (keys, (peak, time)) of the retired contacts and the live ones."""
-    table = {k: v.copy() for k, v in retired.items()}
-    for key, pk in zip(keys, peaks):
-        _keep_max(table, key, pk)
-    keys = sorted(table)
-    return np.array(keys, np.int64).reshape(-1, 2), np.array([table[k] for k in keys]).reshape(-1, 2)
+    """Number of threads the kernels use (results do not depend on it); overrides the choice by size."""
+    threads.set_threads(n)
 
 
 def _peak_table(m: int) -> np.ndarray:
@@ -116,6 +53,12 @@ class Simulation:
         self.contact = contact
         self.loading = loading or Loading()
         a = assembly
+        self._sc = np.zeros(L.N_SCALARS)     # time, travel, work of loads, dissipation, first-step flag
+        self._ic = np.zeros(L.N_INTS, np.int64)
+        self._sc[L.S_FIRST] = 1.0
+        self.global_damping = float(contact.global_damping)
+        self.peak_rec = PeakRecorder()
+        self.recorders: list[Recorder] = []
         # spatial sort (cells of one diameter, row-major) for cache locality
         cell = 2.0 * a.radii.max()
         cxy = np.floor((a.positions - a.positions.min(axis=0)) / cell).astype(np.int64)
@@ -168,8 +111,7 @@ class Simulation:
         self.state[:, 6] = self.inv_mass
         self.state[:, 7] = self.inv_inertia
         self.theta = np.zeros(a.n)
-        self.time = 0.0
-        self.step_count = 0
+        self._vel_full, self._omega_full = np.zeros((a.n, 2)), np.zeros(a.n)   # the loop's scratch
         # external loads: static part plus the pulses, rewritten each step
         g = np.asarray(self.loading.gravity, float)
         self.fext_static = np.where(fixed[:, None], 0.0, mass[:, None] * g[None, :])
@@ -177,6 +119,7 @@ class Simulation:
             idx = self.rank[a.index_of(s.disks)]
             self.fext_static[idx] += np.asarray(s.force, float)
         self.pulse_idx = [self.rank[a.index_of(p.disks)] for p in self.loading.pulses]
+        self._pulses = self._pulse_arrays(self.loading.pulses, self.pulse_idx)
         self.fext = self.fext_static.copy()
         self.has_ext = bool(self.loading.pulses) or bool(np.any(self.fext_static))
         # walls
@@ -189,12 +132,8 @@ class Simulation:
             raise ValueError(f"skin = {skin!r} must be > 0 (m)")
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
-        self.retired: dict[tuple[int, int], np.ndarray] = {}       # (disk id, disk id) -> peak, time
-        self.wall_retired: dict[tuple[int, int], np.ndarray] = {}  # (disk id, wall index) -> peak, time
         self._rebuild()
         self._check_physics()
-        self.dissipated = {"local_damping": 0.0, "friction": 0.0, "global_damping": 0.0}
-        self.work_loads = 0.0
         self.dt_critical = self.critical_time_step()
         if dt is None:
             if not np.isfinite(self.dt_critical):
@@ -210,11 +149,8 @@ class Simulation:
                 f"{self.dt_critical:.4g} s (stiffest contact, lightest disk); use dt <= {self.dt_critical:.4g} s")
         self.dt = float(dt)
         self._check_pulses()
-        self._first = True
-        self._contact_rec: ContactRecord | None = None
-        self._contact_stride = 0
-        self._disk_rec = None
-        self._energy_rec = None
+        self._mid = False                  # a step half done: the loop left it for a list rebuild
+        self._checkpoints = (0, {})       # pieces written, and each recorder's samples in them
         self._evaluate(0.0)
 
     # ------------------------------------------------------------- neighbour list
@@ -237,7 +173,7 @@ class Simulation:
         K.merge_history(self.row_ptr, self.cj, self.peak, row_ptr, cj, peak, matched)
         if self.ci.size:
             for k in np.nonzero(~matched & (self.peak[:, 0] > 0))[0]:
-                _keep_max(self.retired, self._pair_key(self.ci[k], self.cj[k]), self.peak[k])
+                self.peak_rec.retire(self.pair_key(self.ci[k], self.cj[k]), self.peak[k])
         self.row_ptr, self.ci, self.cj = row_ptr, ci, cj
         self.ft_spring = ft.reshape(-1)
         self.peak = peak
@@ -258,7 +194,7 @@ class Simulation:
                     wpeak[k] = self.wall_peak[k_old]
             for (d, w), k in lookup.items():          # wall contacts that left the list keep their peak
                 if self.wall_peak[k, 0] > 0:
-                    _keep_max(self.wall_retired, (int(self.ids[d]), int(w)), self.wall_peak[k])
+                    self.peak_rec.retire((int(self.ids[d]), int(w)), self.wall_peak[k], wall=True)
         self.wall_state = (cand_d, cand_w)
         self.ft_wall = hist
         self.wall_peak = wpeak
@@ -266,6 +202,9 @@ class Simulation:
         self.wtorque = np.zeros(cand_d.size)
         self.wall_force_disk = np.zeros_like(self.pos)
         self.wall_torque_disk = np.zeros(self.pos.shape[0])
+        contacts = self.recorder(ContactRecorder)
+        if contacts is not None:
+            self._contact_slots(contacts)
 
     def _check_physics(self):
         """Refuse what no run can mean: disks overlapping at the start, walls through disks, K_n = 0."""
@@ -320,7 +259,7 @@ class Simulation:
         self.dt = float(dt)
         self._check_pulses()
 
-    def _pair_key(self, i, j) -> tuple[int, int]:
+    def pair_key(self, i, j) -> tuple[int, int]:
         return tuple(sorted((int(self.ids[i]), int(self.ids[j]))))
 
     # ------------------------------------------------------------- stability
@@ -358,7 +297,7 @@ class Simulation:
             return np.inf
         zeta = (p[..., K.P_CN][used].max() * 2 / m_min) / (2 * omega)
         dt = 2.0 / omega / (np.hypot(1.0, zeta) + zeta)     # = 2/omega (sqrt(1+z^2) - z), without overflow
-        cg = self.contact.global_damping
+        cg = self.global_damping
         if cg > 0:
             # explicit global damping on the spin, dw = -2 Cg dt / m w, is stable for Cg dt < m
             dt = min(dt, m_min / cg)
@@ -374,13 +313,6 @@ class Simulation:
         return (disk[:, None] & disk[None, :]) | (disk[:, None] & wall[None, :]) | (wall[:, None] & disk[None, :])
 
     # ------------------------------------------------------------- stepping
-    def _apply_pulses(self, t):
-        if not self.loading.pulses:
-            return
-        self.fext[:] = self.fext_static
-        for pulse, idx in zip(self.loading.pulses, self.pulse_idx):
-            self.fext[idx] += pulse.amplitude(t) * np.asarray(pulse.direction)
-
     def max_overlap(self) -> float:
         return float(K.max_overlap(self.pos, self.radius, self.ci, self.cj))
 
@@ -405,7 +337,57 @@ class Simulation:
                       self.law, self.ft_spring, fn, ft)
         return fn, ft
 
+    # ------------------------------------------------------------- scalar state (in the loop's arrays)
+    time = property(lambda self: float(self._sc[L.S_TIME]))
+    step_count = property(lambda self: int(self._ic[L.I_STEP]))
+    work_loads = property(lambda self: float(self._sc[L.S_WORK]))
+
+    @property
+    def travel(self) -> float:
+        """Bound on any disk's displacement since the last list rebuild."""
+        return float(self._sc[L.S_TRAVEL])
+
+    @travel.setter
+    def travel(self, value: float) -> None:
+        self._sc[L.S_TRAVEL] = value
+
+    @property
+    def dissipated(self) -> dict[str, float]:
+        """Energy lost so far to local damping, friction slip and global damping (J)."""
+        sc = self._sc
+        return {"local_damping": float(sc[L.S_LOCAL]), "friction": float(sc[L.S_FRICTION]),
+                "global_damping": float(sc[L.S_GLOBAL])}
+
+    def _reset_clock(self) -> None:
+        self._sc[:] = 0.0
+        self._sc[L.S_FIRST] = 1.0
+        self._ic[L.I_STEP] = 0
+
+    # ------------------------------------------------------------- loads
+    @staticmethod
+    def _pulse_arrays(pulses, pulse_idx):
+        """The pulses as the loop's arrays: kind, (peak, duration, rise, start), direction, tables, disks."""
+        kinds = {"triangular": L.TRIANGULAR, "half-sine": L.HALF_SINE, "table": L.TABLE}
+        kind = np.array([kinds[p.shape] for p in pulses], np.int64)
+        val = np.array([(p.peak, p.duration, p.duration / 2 if p.rise is None else p.rise, p.start)
+                        for p in pulses], float).reshape(-1, 4)
+        direction = np.array([p.direction for p in pulses], float).reshape(-1, 2)
+        tabs = [p.table if p.table is not None else (np.zeros(0), np.zeros(0)) for p in pulses]
+        tab_ptr = np.concatenate([[0], np.cumsum([t.size for t, _ in tabs])]).astype(np.int64)
+        tab_t = np.concatenate([np.zeros(0)] + [np.asarray(t, float) for t, _ in tabs])
+        tab_f = np.concatenate([np.zeros(0)] + [np.asarray(f, float) for _, f in tabs])
+        disk_ptr = np.concatenate([[0], np.cumsum([i.size for i in pulse_idx])]).astype(np.int64)
+        disks = np.concatenate([np.zeros(0, np.int64)] + [np.asarray(i, np.int64) for i in pulse_idx])
+        return kind, val, direction, tab_ptr, tab_t, tab_f, disk_ptr, disks, np.zeros((disks.size, 2))
+
+    def _apply_pulses(self, t: float) -> None:
+        if self.loading.pulses:
+            L.apply_pulses(t, self.fext_static, self.fext, *self._pulses[:8])
+
+    # ------------------------------------------------------------- forces
     def _evaluate(self, dt):
+        """Forces at the current state (the loop does this each step; here for the start and after edits)."""
+        sc = self._sc
         dd, df = K.disk_forces(self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe,
                                self.pair_params, self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1],
                                self.time, self.force.reshape(-1))
@@ -413,40 +395,157 @@ class Simulation:
             wd, wf = K.wall_forces(self.pos, self.vel, self.omega, self.radius, self.material, self.wall_a,
                                    self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1],
                                    self.pair_params, self.law, dt, self.ft_wall, self.wforce, self.wtorque,
-                                   self.wall_peak, self.time, numba.get_num_threads())
+                                   self.wall_peak, self.time, L.WALL_CHUNKS)
             K.scatter_wall(self.wall_state[0], self.wforce, self.wtorque, self.wall_force_disk,
                            self.wall_torque_disk)
             dd += wd
             df += wf
-        self.dissipated["local_damping"] += dd
-        self.dissipated["friction"] += df
+        sc[L.S_LOCAL] += dd
+        sc[L.S_FRICTION] += df
 
+    def full_step_velocities(self):
+        """Velocities at the force time: v_n = v_(n-1/2) + dt/2 a_n (for recorders and energy)."""
+        v, w = np.empty_like(self.vel), np.empty_like(self.omega)
+        h = 0.0 if self._sc[L.S_FIRST] else 0.5 * self.dt
+        L.full_step_velocities(self.state, self.force, self.fext, self.wall_state[0].size > 0, self.wall_force_disk,
+                               self.wall_torque_disk, self.global_damping, h, v, w)
+        return v, w
+
+    def elastic_energy(self) -> float:
+        e = K.elastic_energy(self.law, self.pos, self.radius, self.material, self.row_ptr, self.cj,
+                             self.ft_spring, self.pair_params)
+        if self.wall_state[0].size:
+            e += K.wall_elastic_energy(self.law, self.pos, self.radius, self.material, self.wall_a, self.wall_b,
+                                       self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall,
+                                       self.pair_params)
+        return e
+
+    # ------------------------------------------------------------- stepping
     def step(self):
-        """Advance one time step."""
-        dt = self.dt
-        cg = self.contact.global_damping
-        fext_prev = [self.fext[idx] for idx in self.pulse_idx]   # fancy indexing copies
-        vmax2, work, dglob = K.advance(self._state_flat, self.theta, self.force.reshape(-1), self.stripe,
-                                       self.wall_state[0].size > 0, self.wall_force_disk, self.wall_torque_disk,
-                                       self.has_ext, self.fext, cg, dt, 0.5 if self._first else 1.0)
-        self._first = False
-        self.work_loads += work
-        self.dissipated["global_damping"] += dglob
-        if not vmax2 < np.inf:
-            self._overflowed()
-        self.step_count += 1
-        self.time = self.step_count * dt
-        self.travel += np.sqrt(vmax2) * dt
-        if self.travel > 0.5 * self.skin:
-            self._rebuild()
-        if self.law == K.LAW_HERTZ and self.step_count % 50 == 0:
-            self._check_running_dt()      # Hertz contacts stiffen as they load
-        self._apply_pulses(self.time)
-        # trapezoidal work of the pulses: the kernel took F_n . v_(n+1/2) dt, add half the change
-        for idx, prev in zip(self.pulse_idx, fext_prev):
-            self.work_loads += 0.5 * dt * float(np.sum((self.fext[idx] - prev) * self.vel[idx]))
-        self._evaluate(dt)
-        self._record()
+        """Advance one time step (the compiled loop with one step: the same bits as a long run)."""
+        self._advance(1)
+
+    def run(self, duration: float | None = None, steps: int | None = None, progress=None, every: int = 200,
+            callback=None):
+        """Run for ``duration`` seconds or ``steps`` steps.
+
+        ``progress(done, total)`` is called every ``every`` steps.  Steps run inside one compiled call
+        between those, unless ``callback(sim)`` is given: it is called after every step.
+        """
+        if (duration is None) == (steps is None):
+            raise GranwaveError("run: give exactly one of duration (s) or steps", "duration")
+        if steps is None:
+            if not (np.isfinite(duration) and duration > 0):
+                raise GranwaveError(f"run duration = {duration!r} must be a positive time in s", "duration")
+            steps = int(round(duration / self.dt))
+        every = max(int(every), 1)
+        done = 0
+        while done < steps:
+            n = 1 if callback is not None else steps - done
+            if progress is not None:
+                n = min(n, every - done % every)
+            self._advance(n)
+            done += n
+            if callback is not None:
+                callback(self)
+            if progress is not None and (done % every == 0 or done == steps):
+                progress(done, steps)
+        return self
+
+    def _advance(self, steps: int) -> None:
+        """``steps`` whole steps through the compiled loop, leaving it for rebuilds, Python recorders and the
+        Hertz stability check."""
+        nthreads = threads.threads_for(self.pos.shape[0], self.ci.size)
+        kernel = L.loop_kernel(self.law, self.pair_params.shape[0] == 1, nthreads > 1)
+        left = steps
+        while left > 0:
+            m = left
+            if self.law == K.LAW_HERTZ:
+                m = min(m, 50 - self.step_count % 50)       # Hertz contacts stiffen as they load: check dt
+            python = [r for r in self.recorders if r.slot is None]
+            for r in python:
+                m = min(m, r.stride - self.step_count % r.stride)
+            args, sync = self._loop_args(m)
+            with threads.using(nthreads):
+                done, status = kernel(m, self._mid, self.dt, self.global_damping, self.skin, self._sc, self._ic,
+                                      *args)
+            sync()
+            if status == L.OVERFLOW:
+                self._overflowed()
+            if status == L.REBUILD:
+                with threads.using(nthreads):
+                    self._rebuild()
+                self._mid = True
+                left -= done
+                continue
+            self._mid = False
+            left -= done
+            for r in python:
+                if self.step_count % r.stride == 0:
+                    r.sample(self)
+            if self.law == K.LAW_HERTZ and self.step_count % 50 == 0:
+                self._check_running_dt()
+
+    def _loop_args(self, m: int):
+        """The loop's arrays after the scalars, with recorder buffers reserved for ``m`` steps; and a function
+        that takes the samples back."""
+        first = self.step_count + (0 if self._mid else 1)
+
+        def due(stride):       # samples at steps first .. first + m - 1
+            return (first + m - 1) // stride - (first - 1) // stride
+
+        contacts, walls = self.recorder(ContactRecorder), self.recorder(WallContactRecorder)
+        disks, energy = self.recorder(DiskRecorder), self.recorder(EnergyRecorder)
+        nw = self.wall_state[0].size
+        if contacts is not None:
+            k = due(contacts.stride)
+            rows = contacts.rows
+            c_args = (contacts.stride, contacts.i, contacts.j, self._rec_kidx, rows["time"].reserve(k),
+                      rows["normal"].reserve(k), rows["tangential"].reserve(k))
+            self._ic[L.I_NCONTACT] = n0 = contacts.count
+        else:
+            k = n0 = 0
+            c_args = (0, self._none_i, self._none_i, self._none_i, self._none_f, self._none_f2, self._none_f2)
+            self._ic[L.I_NCONTACT] = 0
+        wall_block = np.zeros((k if walls is not None else 0, nw, 4))
+        if disks is not None:
+            kd = due(disks.stride)
+            r = disks.rows
+            d_args = (disks.stride, disks.idx, r["time"].reserve(kd), r["pos"].reserve(kd), r["vel"].reserve(kd),
+                      r["omega"].reserve(kd), r["theta"].reserve(kd))
+            self._ic[L.I_NDISK] = disks.count
+        else:
+            d_args = (0, self._none_i, self._none_f, self._none_f3, self._none_f3, self._none_f2, self._none_f2)
+        if energy is not None:
+            e_args = (energy.stride, energy.rows["energy"].reserve(due(energy.stride)))
+            self._ic[L.I_NENERGY] = energy.count
+        else:
+            e_args = (0, self._none_f2)
+        args = (self.state, self.theta, self.force, self.material, self.mass, self.fixed, self.row_ptr, self.ci,
+                self.cj, self.stripe, self.pair_params, self.ft_spring, self.peak, self.wall_a, self.wall_b,
+                self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall, self.wforce, self.wtorque,
+                self.wall_peak, self.wall_force_disk, self.wall_torque_disk, self.has_ext, self.fext,
+                self.fext_static, *self._pulses, *c_args, walls is not None, wall_block, *d_args, *e_args,
+                self._vel_full, self._omega_full)
+
+        def sync():
+            if contacts is not None:
+                n1 = int(self._ic[L.I_NCONTACT])
+                for key in ("time", "normal", "tangential"):
+                    contacts.rows[key].n = n1
+                if walls is not None:
+                    walls.add_block(self, wall_block[:n1 - n0])
+            if disks is not None:
+                for rr in disks.rows.values():
+                    rr.n = int(self._ic[L.I_NDISK])
+            if energy is not None:
+                energy.rows["energy"].n = int(self._ic[L.I_NENERGY])
+        return args, sync
+
+    _none_i = np.zeros(0, np.int64)
+    _none_f = np.zeros(0)
+    _none_f2 = np.zeros((0, 0))
+    _none_f3 = np.zeros((0, 0, 2))
 
     def _overflowed(self):
         loads = ", ".join(f"load.{k}.peak = {p.max_force:.4g} N" for k, p in enumerate(self.loading.pulses))
@@ -461,20 +560,6 @@ class Simulation:
             raise UnstableTimeStep(f"at t = {self.time:.4g} s the Hertz contacts have stiffened: dt = {self.dt:.4g} s "
                                    f"now exceeds the critical step {crit:.4g} s; rerun with dt <= {crit:.4g} s")
 
-    def run(self, duration: float | None = None, steps: int | None = None, progress=None, every: int = 200):
-        """Run for ``duration`` seconds or ``steps`` steps; ``progress(done, total)`` is called every ``every`` steps."""
-        if (duration is None) == (steps is None):
-            raise ValueError("run: give exactly one of duration (s) or steps")
-        if steps is None:
-            if not (np.isfinite(duration) and duration > 0):
-                raise ValueError(f"run duration = {duration!r} must be a positive time in s")
-            steps = int(round(duration / self.dt))
-        for s in range(steps):
-            self.step()
-            if progress is not None and ((s + 1) % every == 0 or s + 1 == steps):
-                progress(s + 1, steps)
-        return self
-
     def settle(self, damping_ratio: float = 1.0, tolerance: float = 1e-6, max_steps: int = 200000):
         """Static equilibrium under the static loads and gravity before the pulse (e.g. a prestress).
 
@@ -484,51 +569,61 @@ class Simulation:
         """
         m_mean = self.mass[~self.fixed].mean()
         kn = self.pair_params[..., K.P_KN][self._pair_mask()].max()
-        saved = self.contact.global_damping, self.loading.pulses
+        saved = self.global_damping, self._pulses, self.recorders
         # critical damping of one contact, kept within the explicit limit Cg dt < m / 2
-        self.contact.global_damping = min(damping_ratio * 2 * np.sqrt(kn * m_mean),
-                                          0.5 * self.mass[~self.fixed].min() / self.dt)
-        self.loading.pulses = []
+        self.global_damping = min(damping_ratio * 2 * np.sqrt(kn * m_mean), 0.5 * self.mass[~self.fixed].min() / self.dt)
+        self._pulses = self._pulse_arrays([], [])
+        self.recorders = []
         self.fext[:] = self.fext_static
         converged = False
         try:
-            for s in range(max_steps):
-                self.step()
-                if s % 50 == 49:
-                    ke = 0.5 * np.sum(self.mass[:, None] * self.vel ** 2)
-                    if ke <= tolerance * max(self.work_loads, 1e-300):
-                        converged = True
-                        break
+            for _ in range(0, max_steps, 50):
+                self._advance(50)
+                ke = 0.5 * np.sum(self.mass[:, None] * self.vel ** 2)
+                if ke <= tolerance * max(self.work_loads, 1e-300):
+                    converged = True
+                    break
         finally:
-            self.contact.global_damping, self.loading.pulses = saved
+            self.global_damping, self._pulses, self.recorders = saved
         if not converged:
-            raise RuntimeError(f"settle: no static equilibrium within {max_steps} steps; "
-                               "check the supports (a free body under load cannot settle) or raise max_steps")
+            raise GranwaveError(f"settle: no static equilibrium within {max_steps} steps; check the supports (a free "
+                                "body under load cannot settle) or raise max_steps", "settle")
         self.vel[:] = 0.0
         self.omega[:] = 0.0
-        self.time = 0.0
-        self.step_count = 0
-        self._first = True
+        self._reset_clock()
         self.peak[:] = 0.0
         self.wall_peak[:] = 0.0
-        self.retired.clear()
-        self.wall_retired.clear()
+        self.peak_rec.clear()
         self.prestress_energy = self.elastic_energy()
-        self.work_loads = 0.0
-        for k in self.dissipated:
-            self.dissipated[k] = 0.0
-        if self._contact_rec is not None:
-            self._contact_rec.clear()
-        for rec in (self._disk_rec, self._energy_rec):
-            for v in (rec or {}).values():
-                if isinstance(v, list):
-                    v.clear()
         self._apply_pulses(0.0)
         self._evaluate(0.0)
-        self._record()
+        self._sc[L.S_LOCAL] = self._sc[L.S_FRICTION] = 0.0
+        for r in self.recorders:
+            r.clear()
+            r.sample(self)
         return self
 
     # ------------------------------------------------------------- recorders
+    def recorder(self, kind: type):
+        """The attached recorder of a kind, or None."""
+        return next((r for r in self.recorders if type(r) is kind), None)
+
+    def attach(self, rec: Recorder) -> Recorder:
+        """Attach a recorder (one of a kind: a new one replaces the old) and take its first sample now."""
+        self.recorders = [r for r in self.recorders if type(r) is not type(rec)] + [rec]
+        rec.bind(self)
+        if isinstance(rec, ContactRecorder):
+            self._contact_slots(rec)
+        rec.sample(self)
+        return rec
+
+    def _contact_slots(self, rec: ContactRecorder) -> None:
+        """Each recorded pair's place in the current neighbour list (-1 where it is not listed)."""
+        keys = rec.i * self.pos.shape[0] + rec.j
+        k = np.minimum(np.searchsorted(self.pair_keys, keys), max(self.pair_keys.size - 1, 0))
+        self._rec_kidx = (np.where(self.pair_keys[k] == keys, k, -1) if self.pair_keys.size
+                          else np.full(keys.size, -1)).astype(np.int64)
+
     def record_contacts(self, pairs=None, stride: int = 1, walls: bool = True):
         """Record normal and tangential force histories every ``stride`` steps.
 
@@ -538,184 +633,43 @@ class Simulation:
         closes): its normal and tangential force and its direction
         (``SimulationResult.wall_contact_*``).
         """
-        self._check_stride(stride)
-        if pairs is None:
-            internal = np.stack([self.ci, self.cj], axis=1).astype(np.int64)
-        else:
-            p = np.asarray(pairs, np.int64).reshape(-1, 2)
-            a = self.rank[self.assembly.index_of(p[:, 0])]
-            b = self.rank[self.assembly.index_of(p[:, 1])]
-            internal = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
-        pairs_ids = np.sort(np.stack([self.ids[internal[:, 0]], self.ids[internal[:, 1]]], 1), axis=1)
-        order = np.lexsort((pairs_ids[:, 1], pairs_ids[:, 0]))    # one order everywhere: (disk_a, disk_b) ascending
-        internal = internal[order]
-        self._rec_internal = (internal[:, 0].copy(), internal[:, 1].copy())
-        self._contact_rec = ContactRecord(pairs=pairs_ids[order], walls=bool(walls))
-        self._contact_stride = stride
-        self._record(force=True, only="contacts")
+        self.attach(ContactRecorder(pairs, stride))
+        self.recorders = [r for r in self.recorders if type(r) is not WallContactRecorder]
+        if walls:
+            self.attach(WallContactRecorder(stride))
         return self
 
     def record_disks(self, disks=None, stride: int = 1):
         """Record position, velocity, spin and rotation of chosen disks (ids; None = all), in the assembly's order."""
-        self._check_stride(stride)
-        user = np.arange(self.pos.shape[0]) if disks is None else np.sort(self.assembly.index_of(disks))
-        idx = self.rank[user]
-        self._disk_rec = {"idx": idx, "stride": stride, "time": [], "pos": [], "vel": [], "omega": [], "theta": []}
-        self._record(force=True, only="disks")
+        self.attach(DiskRecorder(disks, stride))
         return self
 
     def record_energy(self, stride: int = 1):
         """Record the energy budget: kinetic, elastic, work of loads, dissipation."""
-        self._check_stride(stride)
-        self._energy_rec = {"stride": stride, "time": [], "kinetic": [], "elastic": [], "work_of_loads": [],
-                            "local_damping": [], "friction": [], "global_damping": []}
-        self._record(force=True, only="energy")
+        self.attach(EnergyRecorder(stride))
         return self
-
-    @staticmethod
-    def _check_stride(stride):
-        if int(stride) != stride or stride < 1:
-            raise ValueError(f"stride = {stride!r} must be a whole number of steps >= 1")
-
-    def full_step_velocities(self):
-        """Velocities at the force time: v_n = v_(n-1/2) + dt/2 a_n (for recorders and energy)."""
-        f = self.force[:, :2] + self.fext - self.contact.global_damping * self.vel
-        tq = self.force[:, 2] - self.contact.global_damping * self.radius ** 2 * self.omega
-        if self.wall_state[0].size:
-            f = f + self.wall_force_disk
-            tq = tq + self.wall_torque_disk
-        h = 0.0 if self._first else 0.5 * self.dt
-        return self.vel + h * f * self.inv_mass[:, None], self.omega + h * tq * self.inv_inertia
-
-    def elastic_energy(self) -> float:
-        e = K.elastic_energy(self.law, self.pos, self.radius, self.material, self.row_ptr, self.cj,
-                             self.ft_spring, self.pair_params)
-        if self.wall_state[0].size:
-            e += K.wall_elastic_energy(self.law, self.pos, self.radius, self.material, self.wall_a, self.wall_b,
-                                       self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall,
-                                       self.pair_params)
-        return e
-
-    def _record(self, force=False, only=None):
-        s = self.step_count
-        rec = self._contact_rec
-        if rec is not None and only in (None, "contacts") and (force or s % self._contact_stride == 0):
-            fn, ft = self.contact_forces(self._rec_internal)
-            rec.time.append(self.time)
-            rec.normal.append(fn)
-            rec.tangential.append(ft)
-            if rec.walls:
-                self._record_walls(rec)
-        dr = self._disk_rec
-        er = self._energy_rec
-        need_disk = dr is not None and only in (None, "disks") and (force or s % dr["stride"] == 0)
-        need_energy = er is not None and only in (None, "energy") and (force or s % er["stride"] == 0)
-        if not (need_disk or need_energy):
-            return
-        v, w = self.full_step_velocities()
-        if need_disk:
-            i = dr["idx"]
-            dr["time"].append(self.time)
-            dr["pos"].append(self.pos[i].copy())
-            dr["vel"].append(v[i])
-            dr["omega"].append(w[i])
-            dr["theta"].append(self.theta[i].copy())
-        if need_energy:
-            inertia = np.where(self.fixed, 0.0, 0.5 * self.mass * self.radius ** 2)
-            ke = 0.5 * float(np.sum(np.where(self.fixed, 0.0, self.mass) * (v ** 2).sum(axis=1))
-                             + np.sum(inertia * w ** 2))
-            er["time"].append(self.time)
-            er["kinetic"].append(ke)
-            er["elastic"].append(self.elastic_energy())
-            er["work_of_loads"].append(self.work_loads)
-            for key in ("local_damping", "friction", "global_damping"):
-                er[key].append(self.dissipated[key])
-
-    def _record_walls(self, rec: ContactRecord) -> None:
-        """One sample of the disk-wall contacts that carry force: F_n, F_t of the force ``wforce`` the step
-        applied (``kernels.wall_forces``: -(F_n n + F_t t)) and n, the unit vector from the centre to the wall.
-
-        Only loaded contacts, so that the record does not depend on the neighbour skin or on when the list
-        was rebuilt."""
-        on = np.flatnonzero((self.wforce[:, 0] != 0.0) | (self.wforce[:, 1] != 0.0))
-        d, w = self.wall_state[0][on], self.wall_state[1][on]
-        a, b = self.wall_a[w], self.wall_b[w]
-        c = self.pos[d]
-        ab = b - a
-        s = np.clip(np.sum((c - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
-        v = a + s[:, None] * ab - c
-        n = v / np.hypot(v[:, 0], v[:, 1])[:, None]          # a loaded disk's centre is off the wall
-        f = self.wforce[on]
-        rec.wall_keys.append(np.stack([self.ids[d], w], axis=1).astype(np.int64))
-        rec.wall_normal.append(-(f[:, 0] * n[:, 0] + f[:, 1] * n[:, 1]))
-        rec.wall_tangential.append(-(f[:, 0] * n[:, 1] - f[:, 1] * n[:, 0]))
-        rec.wall_direction.append(n)
 
     # ------------------------------------------------------------- results and checkpoints
     def peaks(self):
         """Per-contact peak normal force and its time, for every pair that ever closed."""
-        live = np.nonzero(self.peak[:, 0] > 0)[0]
-        return _peak_list(self.retired, [self._pair_key(self.ci[k], self.cj[k]) for k in live], self.peak[live])
+        return self.peak_rec.pairs(self)
 
     def wall_peaks(self):
         """((disk id, wall index) pairs, (peak normal force, time)) of every disk-wall contact that ever closed."""
-        live = np.nonzero(self.wall_peak[:, 0] > 0)[0]
-        d, w = self.wall_state
-        return _peak_list(self.wall_retired, [(int(self.ids[d[k]]), int(w[k])) for k in live], self.wall_peak[live])
+        return self.peak_rec.walls(self)
 
     def result(self) -> SimulationResult:
-        rec = self._contact_rec
-        dr = self._disk_rec
-        er = self._energy_rec
-        pairs, vals = self.peaks()
-        if rec is not None and self._contact_stride == 1 and len(rec.time) >= 3:
-            vals = self._refine_peak_times(pairs, vals)
-        wpairs, wvals = self.wall_peaks()
-        nd = 0 if dr is None else dr["idx"].size
-        nt = 0 if rec is None else len(rec.time)
-        walls = rec.wall_histories() if rec is not None and rec.walls else (
-            np.zeros((0, 2), np.int64), np.zeros((nt, 0)), np.zeros((nt, 0)), np.zeros((nt, 0, 2)))
-        return SimulationResult(
-            contact_pairs=np.zeros((0, 2), np.int64) if rec is None else rec.pairs,
-            contact_time=np.array([] if rec is None else rec.time),
-            contact_normal=np.zeros((0, 0)) if rec is None else np.array(rec.normal).reshape(len(rec.time), -1),
-            contact_tangential=np.zeros((0, 0)) if rec is None else np.array(rec.tangential).reshape(len(rec.time), -1),
-            peak_pairs=pairs, peak_normal=vals[:, 0], peak_time=vals[:, 1],
-            wall_peak_pairs=wpairs, wall_peak_normal=wvals[:, 0], wall_peak_time=wvals[:, 1],
-            disk_ids=np.zeros(0, np.int64) if dr is None else self.ids[dr["idx"]],
-            disk_time=np.array([] if dr is None else dr["time"]),
-            disk_position=np.zeros((0, nd, 2)) if dr is None else np.array(dr["pos"]).reshape(-1, nd, 2),
-            disk_velocity=np.zeros((0, nd, 2)) if dr is None else np.array(dr["vel"]).reshape(-1, nd, 2),
-            disk_omega=np.zeros((0, nd)) if dr is None else np.array(dr["omega"]).reshape(-1, nd),
-            disk_rotation=np.zeros((0, nd)) if dr is None else np.array(dr["theta"]).reshape(-1, nd),
-            energy_time=np.array([] if er is None else er["time"]),
-            energy={} if er is None else {k: np.array(v) for k, v in er.items() if k not in ("stride", "time")},
-            assembly=self.assembly,
-            parameters=self.parameters(),
-            loading=self.loading,
-            wall_contact_pairs=walls[0], wall_contact_normal=walls[1], wall_contact_tangential=walls[2],
-            wall_contact_direction=walls[3],
-        )
-
-    def _refine_peak_times(self, pairs, vals):
-        """Peak times between steps: a parabola through the three recorded samples around each maximum.
-
-        Only for contacts recorded at every step whose recorded maximum is the peak the
-        kernel kept; the peak force stays the largest force the run reached.
-        """
-        rec = self._contact_rec
-        t = np.asarray(rec.time)
-        fn = np.asarray(rec.normal).reshape(t.size, -1)
-        where = {(int(a), int(b)): k for k, (a, b) in enumerate(rec.pairs)}
-        out = vals.copy()
-        for n, (a, b) in enumerate(pairs):
-            k = where.get((int(a), int(b)))
-            if k is None:
-                continue
-            j = int(np.argmax(fn[:, k]))
-            if fn[j, k] == vals[n, 0] and abs(t[j] - vals[n, 1]) <= 0.5 * self.dt:
-                out[n, 1] = parabolic_peak_time(t, fn[:, k])
-        return out
+        """What the run recorded, as a :class:`granwave.results.SimulationResult`."""
+        fields = self.peak_rec.fields(self, self.recorder(ContactRecorder))
+        empty = {"contact_pairs": np.zeros((0, 2), np.int64), "contact_time": np.zeros(0),
+                 "contact_normal": np.zeros((0, 0)), "contact_tangential": np.zeros((0, 0)),
+                 "disk_ids": np.zeros(0, np.int64), "disk_time": np.zeros(0), "disk_position": np.zeros((0, 0, 2)),
+                 "disk_velocity": np.zeros((0, 0, 2)), "disk_omega": np.zeros((0, 0)),
+                 "disk_rotation": np.zeros((0, 0)), "energy_time": np.zeros(0), "energy": {}}
+        fields = empty | fields
+        for r in self.recorders:
+            fields.update(r.fields(self))
+        return SimulationResult(**fields, assembly=self.assembly, parameters=self.parameters(), loading=self.loading)
 
     def parameters(self) -> dict:
         c = self.contact
@@ -727,137 +681,27 @@ class Simulation:
             "normal_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KN]),
             "tangential_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KT]),
             "friction": c.friction, "cohesion_N": c.cohesion, "normal_damping_N_s_per_m": c.normal_damping,
-            "tangential_damping_N_s_per_m": c.tangential_damping, "global_damping_N_s_per_m": c.global_damping,
+            "tangential_damping_N_s_per_m": c.tangential_damping, "global_damping_N_s_per_m": self.global_damping,
             "n_disks": int(self.pos.shape[0]), "materials": [m.name for m in self.materials],
-            "threads": numba.get_num_threads(),
+            "threads": threads.threads_for(self.pos.shape[0], self.ci.size),
         }
 
-    _STATE = ("state", "theta", "ft_spring", "peak", "ft_wall", "wall_peak", "fext")
-
     def save_checkpoint(self, path, metadata: dict | None = None) -> None:
-        """Write the whole state and the recorders to an npz file (data only, no pickle), atomically.
+        """Write the state, and what the recorders took since the last checkpoint (append-only); see
+        :mod:`granwave.dem.checkpoint`."""
+        from granwave.dem import checkpoint
 
-        ``metadata`` (JSON-serialisable, e.g. the scenario) is stored beside the state and
-        returned by :func:`checkpoint_metadata`.  The file is written under a temporary name
-        and renamed, so a crash never leaves a half-written checkpoint under ``path``.
-        """
-        import json
-
-        from granwave.files import atomic_write
-
-        data = {k: getattr(self, k) for k in self._STATE}
-        data.update(granwave_checkpoint=np.array(CHECKPOINT_FORMAT), metadata=np.array(json.dumps(metadata or {})),
-                    time=np.array(self.time), step_count=np.array(self.step_count), first=np.array(self._first),
-                    work_loads=np.array(self.work_loads), travel=np.array(self.travel), row_ptr=self.row_ptr,
-                    ci=self.ci, cj=self.cj, wall_d=self.wall_state[0], wall_w=self.wall_state[1])
-        for k, v in self.dissipated.items():
-            data[f"dissipated_{k}"] = np.array(v)
-        for name, table in (("retired", self.retired), ("wall_retired", self.wall_retired)):
-            keys = sorted(table)
-            data[f"{name}_keys"] = np.array(keys, np.int64).reshape(-1, 2)
-            data[f"{name}_values"] = np.array([table[k] for k in keys], float).reshape(-1, 2)
-        rec = self._contact_rec
-        if rec is not None:
-            c = rec.pairs.shape[0]
-            data.update(contact_pairs=rec.pairs, contact_time=np.array(rec.time), contact_stride=np.array(
-                self._contact_stride), contact_i=self._rec_internal[0], contact_j=self._rec_internal[1],
-                contact_normal=np.array(rec.normal, float).reshape(len(rec.time), c),
-                contact_tangential=np.array(rec.tangential, float).reshape(len(rec.time), c))
-            if rec.walls:      # ragged: each sample's contacts, concatenated, with their counts
-                data["wall_rec_counts"] = np.array([k.shape[0] for k in rec.wall_keys], np.int64)
-                data.update(zip(("wall_rec_keys", "wall_rec_normal", "wall_rec_tangential", "wall_rec_direction"),
-                                rec.wall_samples()))
-        dr = self._disk_rec
-        if dr is not None:
-            nd, nt = dr["idx"].size, len(dr["time"])
-            data.update(disk_idx=dr["idx"], disk_stride=np.array(dr["stride"]), disk_time=np.array(dr["time"]),
-                        disk_pos=np.array(dr["pos"], float).reshape(nt, nd, 2),
-                        disk_vel=np.array(dr["vel"], float).reshape(nt, nd, 2),
-                        disk_omega=np.array(dr["omega"], float).reshape(nt, nd),
-                        disk_theta=np.array(dr["theta"], float).reshape(nt, nd))
-        er = self._energy_rec
-        if er is not None:
-            data.update({f"energy_{k}": np.array(v) for k, v in er.items()})
-
-        def write(tmp):
-            with open(tmp, "wb") as fh:      # a handle: savez would add .npz to a name without it
-                np.savez(fh, **data)
-        atomic_write(path, write)
+        checkpoint.save(self, path, metadata)
 
     def load_checkpoint(self, path) -> dict:
         """Restore a state written by :meth:`save_checkpoint` for the same scenario; returns its metadata."""
-        data = read_checkpoint(path)
-        if data["state"].shape != self.state.shape:
-            raise ValueError(f"checkpoint {path}: it holds {data['state'].shape[0]} disks, the scenario "
-                             f"{self.pos.shape[0]}; resume with the scenario that wrote it")
-        self.row_ptr, self.ci, self.cj = data["row_ptr"], data["ci"], data["cj"]
-        self.wall_state = (data["wall_d"], data["wall_w"])
-        m = self.ci.size
-        self.pair_keys = self.ci.astype(np.int64) * self.pos.shape[0] + self.cj
-        self.stripe = int((self.cj - self.ci).max()) + 1 if m else max(1, self.pos.shape[0])
-        nwc = self.wall_state[0].size
-        self.wforce, self.wtorque = np.zeros((nwc, 2)), np.zeros(nwc)
-        self.state[:] = data["state"]      # in place: pos, vel and omega are views of it
-        self.theta, self.ft_spring, self.ft_wall = data["theta"], data["ft_spring"], data["ft_wall"]
-        self.fext, self.wall_peak = data["fext"], data["wall_peak"]
-        self.peak = _peak_table(m)          # by column, as the kernel reads it
-        self.peak[:] = data["peak"]
-        self.force = np.zeros((self.pos.shape[0], 4))
-        self.travel = float(data["travel"]) if "travel" in data else 0.0   # so lists rebuild when they would have
-        self.time, self.step_count = float(data["time"]), int(data["step_count"])
-        self._first, self.work_loads = bool(data["first"]), float(data["work_loads"])
-        self.dissipated = {k: float(data[f"dissipated_{k}"]) for k in self.dissipated}
-        self.retired = {tuple(map(int, k)): v.copy() for k, v in zip(data["retired_keys"], data["retired_values"])}
-        self.wall_retired = {tuple(map(int, k)): v.copy()
-                             for k, v in zip(data["wall_retired_keys"], data["wall_retired_values"])}
-        if "contact_pairs" in data:
-            rec = ContactRecord(pairs=data["contact_pairs"], time=list(data["contact_time"]),
-                                normal=list(data["contact_normal"]), tangential=list(data["contact_tangential"]),
-                                walls="wall_rec_counts" in data)
-            if rec.walls:
-                cut = np.cumsum(data["wall_rec_counts"])
-                rec.wall_keys, rec.wall_normal, rec.wall_tangential, rec.wall_direction = (
-                    np.split(data[f"wall_rec_{k}"], cut)[:-1] for k in ("keys", "normal", "tangential", "direction"))
-            self._contact_rec, self._contact_stride = rec, int(data["contact_stride"])
-            self._rec_internal = (data["contact_i"], data["contact_j"])
-        if "disk_idx" in data:
-            self._disk_rec = {"idx": data["disk_idx"], "stride": int(data["disk_stride"]),
-                              "time": list(data["disk_time"]), "pos": list(data["disk_pos"]),
-                              "vel": list(data["disk_vel"]), "omega": list(data["disk_omega"]),
-                              "theta": list(data["disk_theta"])}
-        if "energy_stride" in data:
-            self._energy_rec = {"stride": int(data["energy_stride"])} | {
-                k: list(data[f"energy_{k}"]) for k in ("time", "kinetic", "elastic", "work_of_loads",
-                                                       "local_damping", "friction", "global_damping")}
-        # forces at the restored state without a tangential increment (they were stored before the save)
-        saved = [a.copy() for a in (self.ft_spring, self.peak, self.ft_wall, self.wall_peak)]
-        self._evaluate(0.0)
-        for a, b in zip((self.ft_spring, self.peak, self.ft_wall, self.wall_peak), saved):
-            a[:] = b
-        return data["metadata"]
+        from granwave.dem import checkpoint
+
+        return checkpoint.load(self, path)
 
 
 def read_checkpoint(path) -> dict:
-    """The arrays of a granwave checkpoint (npz, loaded without pickle), or a ValueError saying what the file is not."""
-    import json
-    import zipfile
+    """The arrays of a granwave checkpoint's state file, or a GranwaveError saying what the file is not."""
+    from granwave.dem import checkpoint
 
-    data = None
-    try:
-        z = np.load(path, allow_pickle=False)
-        if isinstance(z, np.lib.npyio.NpzFile):
-            with z:
-                data = {k: z[k] for k in z.files}
-    except FileNotFoundError:
-        raise ValueError(f"checkpoint {path}: no such file") from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise ValueError(f"checkpoint {path}: not a granwave checkpoint (an npz file written by granwave run): "
-                         f"{exc}; delete it and run again without --resume") from None
-    if data is None or "granwave_checkpoint" not in data:
-        raise ValueError(f"checkpoint {path}: not a granwave checkpoint (no granwave_checkpoint entry); delete it "
-                         "and run again without --resume")
-    if int(data["granwave_checkpoint"]) != CHECKPOINT_FORMAT:
-        raise ValueError(f"checkpoint {path}: format {int(data['granwave_checkpoint'])}, this granwave reads "
-                         f"{CHECKPOINT_FORMAT}; run again without --resume")
-    data["metadata"] = json.loads(str(data["metadata"]))
-    return data
+    return checkpoint.read(path)
