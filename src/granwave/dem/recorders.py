@@ -11,7 +11,8 @@ The protocol, for a new recorded quantity (one class in one file):
 
 * ``stride``, and ``slot`` (the loop's sampler that fills it, or None);
 * ``bind(sim)`` once, when attached; ``sample(sim)`` takes one sample now;
-* ``clear()``; ``fields(sim)`` its slice of the result;
+* ``clear()``; ``fields(sim)`` its slice of the result: keyword fields of
+  ``SimulationResult``, or an ``xarray.Dataset`` merged into the result's;
 * ``count``; ``piece(start)`` the samples from ``start`` on, as named arrays
   (an append-only checkpoint writes only what is new), and
   ``restore(pieces)`` joins them back.

@@ -667,9 +667,17 @@ class Simulation:
                  "disk_velocity": np.zeros((0, 0, 2)), "disk_omega": np.zeros((0, 0)),
                  "disk_rotation": np.zeros((0, 0)), "energy_time": np.zeros(0), "energy": {}}
         fields = empty | fields
+        extra = []
         for r in self.recorders:
-            fields.update(r.fields(self))
-        return SimulationResult(**fields, assembly=self.assembly, parameters=self.parameters(), loading=self.loading)
+            part = r.fields(self)
+            if isinstance(part, dict):
+                fields.update(part)
+            else:                       # a recorder of its own kind gives a Dataset to merge
+                extra.append(part)
+        res = SimulationResult(**fields, assembly=self.assembly, parameters=self.parameters(), loading=self.loading)
+        for part in extra:
+            res.dataset = res.dataset.merge(part)
+        return res
 
     def parameters(self) -> dict:
         c = self.contact
