@@ -73,6 +73,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
 
     from granwave.analysis.waves import run_waves
     from granwave.dem.simulation import read_checkpoint
+    from granwave.errors import GranwaveError
     from granwave.io import scenario as scn
     from granwave.files import atomic_write
     from granwave.io.results import write_outputs
@@ -123,7 +124,8 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
                 sim.run(steps=n, progress=tick, every=20)
                 sim.save_checkpoint(ckpt, meta)
     except (ValueError, RuntimeError) as exc:      # mid-run: Hertz contacts stiffened, or an overflow
-        _fail(f"{exc} (the last checkpoint, {ckpt}, is from before it)" if ckpt.exists() else str(exc))
+        msg = scn.toml_message(exc) if isinstance(exc, GranwaveError) else str(exc)
+        _fail(f"{msg} (the last checkpoint, {ckpt}, is from before it)" if ckpt.exists() else msg)
     except _Stopped:
         sim.save_checkpoint(ckpt, meta)
         _fail(f"stopped by {stop[0]} at step {sim.step_count} of {total} (t = {sim.time * 1e6:.6g} us); "

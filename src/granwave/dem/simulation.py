@@ -18,11 +18,11 @@ from granwave.errors import GranwaveError
 from granwave.results import SimulationResult
 
 
-class UnstableTimeStep(ValueError):
+class UnstableTimeStep(GranwaveError):
     """The requested time step exceeds the critical one."""
 
 
-class Overflow(ValueError):
+class Overflow(GranwaveError):
     """The motion left double precision: loads or stiffnesses of no real experiment."""
 
 
@@ -97,10 +97,10 @@ class Simulation:
         bad = ~(np.isfinite(mass) & (mass > 0) & np.isfinite(inertia))   # positions: checked by Assembly
         if np.any(bad):
             k = int(np.argmax(bad))       # radii of 1e300 m square to an infinite mass
-            raise ValueError(
+            raise GranwaveError(
                 f"assembly: disk {self.ids[k]} (radius {self.radius[k]:.4g} m at {self.pos[k].tolist()} m) has "
                 f"mass {mass[k]:.4g} kg, not a finite positive number; give the diameter and thickness in "
-                "metres of a real disk, e.g. diameter = '12.7 mm'")
+                "metres of a real disk, e.g. diameter = '12.7 mm'", "assembly")
         self.mass = mass
         fixed = np.zeros(a.n, bool)
         if self.loading.fixed:
@@ -129,7 +129,7 @@ class Simulation:
         self.wall_mat = np.array(wall_mat, np.int64)
         self.skin = 0.25 * self.radius.min() if skin is None else float(skin)
         if not self.skin > 0:
-            raise ValueError(f"skin = {skin!r} must be > 0 (m)")
+            raise GranwaveError(f"skin = {skin!r} must be > 0 (m)", "skin")
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
         self._rebuild()
@@ -137,16 +137,16 @@ class Simulation:
         self.dt_critical = self.critical_time_step()
         if dt is None:
             if not np.isfinite(self.dt_critical):
-                raise ValueError("run.dt: nothing bounds the time step of this assembly (every disk is fixed, or no "
-                                 "contact is stiff), so there is no critical step to take a fraction of; give run.dt, "
-                                 "e.g. '1 us'")
+                raise GranwaveError("dt: nothing bounds the time step of this assembly (every disk is fixed, or no "
+                                    "contact is stiff), so there is no critical step to take a fraction of; give dt, "
+                                    "e.g. '1 us'", "dt")
             dt = safety * self.dt_critical
         if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt = {dt!r} must be a positive time step in s")
+            raise GranwaveError(f"dt = {dt!r} must be a positive time step in s", "dt")
         if dt > self.dt_critical:
             raise UnstableTimeStep(
                 f"dt = {dt:.4g} s is unstable: the critical time step of this assembly is "
-                f"{self.dt_critical:.4g} s (stiffest contact, lightest disk); use dt <= {self.dt_critical:.4g} s")
+                f"{self.dt_critical:.4g} s (stiffest contact, lightest disk); use dt <= {self.dt_critical:.4g} s", "dt")
         self.dt = float(dt)
         self._check_pulses()
         self._mid = False                  # a step half done: the loop left it for a list rebuild
@@ -216,11 +216,11 @@ class Simulation:
             k = int(np.argmax(rel))
             if rel[k] > MAX_INITIAL_OVERLAP:
                 ov = rel[k] * min(ri[k], rj[k])
-                raise ValueError(
+                raise GranwaveError(
                     f"assembly: disks {ids[self.ci[k]]} and {ids[self.cj[k]]} overlap by {ov * 1e3:.4g} mm "
                     f"({rel[k]:.1%} of the smaller radius) at the start, the worst pair of "
                     f"{int(np.sum(rel > MAX_INITIAL_OVERLAP))}; the engine allows {MAX_INITIAL_OVERLAP:.0%}: "
-                    "move the disks apart or make them smaller")
+                    "move the disks apart or make them smaller", "assembly")
         cand_d, cand_w = self.wall_state
         if cand_d.size:
             a, b = self.wall_a[cand_w], self.wall_b[cand_w]
@@ -233,10 +233,11 @@ class Simulation:
             k = int(np.argmax(rel))
             if rel[k] > MAX_INITIAL_OVERLAP:
                 w = int(cand_w[k])
-                raise ValueError(
+                raise GranwaveError(
                     f"wall {w} (from {self.wall_a[w].tolist()} to {self.wall_b[w].tolist()} m) cuts through disk "
                     f"{ids[cand_d[k]]} by {(r[k] - gap[k]) * 1e3:.4g} mm ({rel[k]:.1%} of its radius; the engine "
-                    f"allows {MAX_INITIAL_OVERLAP:.0%}): move the wall out to touch the disks, not cross them")
+                    f"allows {MAX_INITIAL_OVERLAP:.0%}): move the wall out to touch the disks, not cross them",
+                    "walls")
         if self.law == K.LAW_LINEAR and (self.ci.size or cand_d.size):
             kn = self.pair_params[..., K.P_KN][self._pair_mask()]
             if not np.all(kn > 0):
@@ -248,14 +249,14 @@ class Simulation:
         """A pulse shorter than two time steps is never applied as written: refuse it."""
         for k, p in enumerate(self.loading.pulses):
             if p.duration < 2 * self.dt:
-                raise ValueError(f"load.{k}.duration = {p.duration:.4g} s spans fewer than two time steps of "
-                                 f"dt = {self.dt:.4g} s, so the run would miss the pulse; give a longer pulse "
-                                 f"or run.dt <= {p.duration / 10:.3g} s")
+                raise GranwaveError(f"pulses[{k}].duration = {p.duration:.4g} s spans fewer than two time steps of "
+                                    f"dt = {self.dt:.4g} s, so the run would miss the pulse; give a longer pulse "
+                                    f"or dt <= {p.duration / 10:.3g} s", f"pulses[{k}].duration", ("dt",))
 
     def set_time_step(self, dt: float) -> None:
         """Change the time step (e.g. so that a whole number of steps ends at a duration); refused above critical."""
         if not (np.isfinite(dt) and 0 < dt <= self.dt_critical * (1 + 1e-12)):
-            raise UnstableTimeStep(f"dt = {dt!r} s: give 0 < dt <= {self.dt_critical:.4g} s (critical)")
+            raise UnstableTimeStep(f"dt = {dt!r} s: give 0 < dt <= {self.dt_critical:.4g} s (critical)", "dt")
         self.dt = float(dt)
         self._check_pulses()
 
@@ -548,17 +549,18 @@ class Simulation:
     _none_f3 = np.zeros((0, 0, 2))
 
     def _overflowed(self):
-        loads = ", ".join(f"load.{k}.peak = {p.max_force:.4g} N" for k, p in enumerate(self.loading.pulses))
+        names = [f"pulses[{k}].peak" for k in range(len(self.loading.pulses))]
+        loads = ", ".join(f"{n} = {p.max_force:.4g} N" for n, p in zip(names, self.loading.pulses))
         raise Overflow(
             f"at t = {self.time:.4g} s a disk's speed overflowed double precision: "
             f"the loads ({loads or 'none'}) or contact constants are beyond what it can "
-            "follow on these disks; give the loads and stiffnesses of a real experiment")
+            "follow on these disks; give the loads and stiffnesses of a real experiment", "pulses", tuple(names))
 
     def _check_running_dt(self):
         crit = self.critical_time_step()
         if self.dt > crit:
             raise UnstableTimeStep(f"at t = {self.time:.4g} s the Hertz contacts have stiffened: dt = {self.dt:.4g} s "
-                                   f"now exceeds the critical step {crit:.4g} s; rerun with dt <= {crit:.4g} s")
+                                   f"now exceeds the critical step {crit:.4g} s; rerun with dt <= {crit:.4g} s", "dt")
 
     def settle(self, damping_ratio: float = 1.0, tolerance: float = 1e-6, max_steps: int = 200000):
         """Static equilibrium under the static loads and gravity before the pulse (e.g. a prestress).

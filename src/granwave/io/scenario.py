@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
@@ -20,6 +21,7 @@ from granwave import materials as mat
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
+from granwave.errors import GranwaveError
 from granwave.units import to_si
 
 
@@ -295,10 +297,26 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
                              f"more than {MAX_STEPS:.0e}: shorten the run or soften the stiffest contact")
         # a whole number of steps ends at the duration: the step is the largest such one <= the stable dt
         sim.set_time_step(sc.run.duration / int(steps))
+    except GranwaveError as exc:
+        raise ScenarioError(f"scenario field {toml_name(exc.field or '')}: {toml_message(exc)}") from None
     except ValueError as exc:
-        field = "run.dt: " if str(exc).startswith("dt ") else ""     # the engine's other messages name their field
-        raise ScenarioError(f"scenario field {field}{exc}") from None
+        raise ScenarioError(f"scenario field {exc}") from None
     return sim
+
+
+def toml_name(field: str) -> str:
+    """The scenario's name of an engine field: dt -> run.dt, pulses[0].peak -> load.0.peak, walls -> wall."""
+    if field == "dt":
+        return "run.dt"
+    m = re.fullmatch(r"pulses\[(\d+)\](\.\w+)?", field)
+    if m:
+        return f"load.{m.group(1)}{m.group(2) or ''}"
+    return {"walls": "wall", "pulses": "load"}.get(field, field)
+
+
+def toml_message(exc: GranwaveError) -> str:
+    """An engine refusal in the scenario's words."""
+    return exc.renamed(toml_name)
 
 
 def attach_recorders(sim: Simulation, sc: Scenario) -> None:
