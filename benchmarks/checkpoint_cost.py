@@ -2,9 +2,11 @@
 
     python benchmarks/checkpoint_cost.py
 
-A 3 x 3 HCP block of 1 um disks with two voids runs 133,374 steps at its default dt; each
-checkpoint rewrites the whole record so far, so the cost grows with the step count and a run with
-checkpoint_every = 9 spends almost all of its time writing checkpoints.
+A 3 x 3 HCP block of 1 um disks with two voids runs 133,374 steps at its default dt with
+checkpoint_every = 9.  At three points of the run it times the steady cost: 9 more steps, then one
+checkpoint, as the run itself does.  Checkpoints are append-only (dem/checkpoint.py): the state file
+plus a piece with the 9 steps' samples, so the cost stays flat as the record grows.  (Before, each
+checkpoint rewrote the whole record: 0.65 s a checkpoint at step 133,374.)
 """
 
 import tempfile
@@ -37,17 +39,22 @@ def main():
         print(f"{total} steps of {sim.dt:.3g} s; checkpoint_every = {sc.run.checkpoint_every} asks for "
               f"{total // sc.run.checkpoint_every} checkpoints")
         done, run_s = 0, 0.0
-        for target in (total // 13, total * 3 // 10, total):
+        every = sc.run.checkpoint_every
+        for target in (total // 13, total * 3 // 10, total - 2 * every):
             t = time.perf_counter()
             sim.run(steps=target - done)
             run_s += time.perf_counter() - t
-            done = target
-            t = time.perf_counter()
-            sim.save_checkpoint(Path(d) / "c.npz")
-            ck = time.perf_counter() - t
-            print(f"step {done}: run so far {run_s:.2f} s; one checkpoint {ck:.3f} s, "
-                  f"{(Path(d) / 'c.npz').stat().st_size / 1e6:.1f} MB")
-
+            sim.save_checkpoint(Path(d) / "c.npz")            # everything so far, once
+            costs = []
+            for _ in range(2):                                 # then the steady cost, as the run pays it
+                sim.run(steps=every)
+                t = time.perf_counter()
+                sim.save_checkpoint(Path(d) / "c.npz")
+                costs.append(time.perf_counter() - t)
+            done = target + 2 * every
+            parts = sum(f.stat().st_size for f in (Path(d) / "c.npz.parts").glob("*.npz"))
+            print(f"step {done}: run so far {run_s:.2f} s; one checkpoint after {every} steps {min(costs) * 1e3:.2f} ms; "
+                  f"state {(Path(d) / 'c.npz').stat().st_size / 1e3:.1f} kB, pieces {parts / 1e6:.1f} MB in all")
 
 if __name__ == "__main__":
     main()
