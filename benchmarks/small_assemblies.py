@@ -2,14 +2,11 @@
 
     python benchmarks/small_assemblies.py [--steps 40000] [--repeat 3] [--busy] [--json out.json]
 
-Both cases are scenario files (benchmarks/cases/); LAMMPS runs the deck that
-``granwave export-lammps`` writes for them, without its dumps, on one rank
-through the ``lammps`` module (the ``bench`` extra), timed around ``run N``
-only.  granwave runs the same scenario from ``io.scenario.build_simulation``,
-timed around ``Simulation.run`` after a short warm-up (compilation excluded on
-both sides), in three ways: with no recorder (as the LAMMPS deck without dumps),
-with every contact recorded at every step and the energy every 10 (what the
-report's studies keep), and with the default threads against one thread.
+The cases and how each side runs them are in ``granwave.bench`` (the same as
+``granwave bench --case chain|hcp``).  granwave is timed in three ways: with no
+recorder (as the LAMMPS deck without dumps), with every contact recorded at
+every step and the energy every 10 (what the report's studies keep), and with
+the default threads against one thread.
 
 ``--busy`` starts a second process that spins on one core for the whole run,
 as on a shared machine, and times granwave with the default thread count and
@@ -21,64 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
-import os
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-HERE = Path(__file__).parent
-CASES = {"chain": HERE / "cases" / "chain20.toml", "hcp": HERE / "cases" / "hcp10x11.toml"}
-
-
-def granwave_run(case: str, steps: int, record: bool, threads: int | None) -> float:
-    """Seconds per step of a granwave run of the case."""
-    from granwave.dem import threads as T
-    from granwave.io import scenario as scn
-
-    T.set_threads(threads)
-    try:
-        sc, base = scn.load(CASES[case])
-        sim = scn.build_simulation(sc, base)
-        if record:
-            sim.record_contacts(stride=1)
-            sim.record_energy(stride=10)
-        sim.run(steps=200)                       # compiled and warm
-        t0 = time.perf_counter()
-        sim.run(steps=steps)
-        return (time.perf_counter() - t0) / steps
-    finally:
-        T.set_threads(None)
-
-
-def lammps_run(case: str, steps: int) -> float:
-    """Seconds per step of LAMMPS running granwave's exported deck, dumps removed."""
-    from granwave.dem.benchmark import _preload_mpi
-    from granwave.io import lammps as glmp
-
-    _preload_mpi()
-    from lammps import lammps
-
-    with tempfile.TemporaryDirectory() as tmp:
-        glmp.export(CASES[case], tmp)
-        deck = [ln for ln in (Path(tmp) / glmp.DECK).read_text().splitlines()
-                if not ln.startswith(("dump", "run ", "compute", "thermo"))]
-        lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            for line in deck:
-                lmp.command(line)
-            lmp.command("thermo 0")
-            lmp.command("run 200")
-            t0 = time.perf_counter()
-            lmp.command(f"run {steps}")
-            wall = time.perf_counter() - t0
-        finally:
-            os.chdir(cwd)
-            lmp.close()
-    return wall / steps
+from granwave.bench import granwave_case, lammps_case
 
 
 def _spin(stop):
@@ -101,10 +46,10 @@ def main(argv=None) -> dict:
     out = {"date": time.strftime("%Y-%m-%d"), "steps": args.steps, "cases": {}}
     for case in args.cases.split(","):
         row = {}
-        runs = {"lammps_1rank": lambda: lammps_run(case, args.steps),
-                "granwave_1thread": lambda: granwave_run(case, args.steps, False, 1),
-                "granwave_default": lambda: granwave_run(case, args.steps, False, None),
-                "granwave_1thread_recording": lambda: granwave_run(case, args.steps, True, 1)}
+        runs = {"lammps_1rank": lambda: lammps_case(case, args.steps),
+                "granwave_1thread": lambda: granwave_case(case, args.steps, 1),
+                "granwave_default": lambda: granwave_case(case, args.steps, None),
+                "granwave_1thread_recording": lambda: granwave_case(case, args.steps, 1, record=True)}
         for name, fn in runs.items():
             row[name] = spread([fn() * 1e6 for _ in range(args.repeat)])
         if args.busy:
@@ -112,11 +57,11 @@ def main(argv=None) -> dict:
             spinner = mp.Process(target=_spin, args=(stop,))
             spinner.start()
             try:
-                row["busy_granwave_default"] = spread([granwave_run(case, args.steps, False, None) * 1e6
+                row["busy_granwave_default"] = spread([granwave_case(case, args.steps, None) * 1e6
                                                        for _ in range(args.repeat)])
-                row["busy_granwave_2threads"] = spread([granwave_run(case, args.steps, False, 2) * 1e6
+                row["busy_granwave_2threads"] = spread([granwave_case(case, args.steps, 2) * 1e6
                                                         for _ in range(args.repeat)])
-                row["busy_granwave_1thread"] = spread([granwave_run(case, args.steps, False, 1) * 1e6
+                row["busy_granwave_1thread"] = spread([granwave_case(case, args.steps, 1) * 1e6
                                                        for _ in range(args.repeat)])
             finally:
                 stop.set()

@@ -35,6 +35,11 @@ def set_threads(n: int | None) -> None:
     _chosen = None if n is None else int(n)
 
 
+def chosen() -> int | None:
+    """The fixed thread count, or None while the engine chooses by size."""
+    return _chosen
+
+
 def threads_for(n_disks: int, n_pairs: int = 0) -> int:
     """Threads for a run of this size: the user's choice, else 1 below PARALLEL_MIN_DISKS, else all."""
     if _chosen is not None:
