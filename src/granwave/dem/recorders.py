@@ -46,7 +46,8 @@ class Rows:
         self.n += 1
 
     def extend(self, rows) -> None:
-        rows = np.asarray(rows, self.dtype).reshape(-1, *self.shape)
+        rows = np.asarray(rows, self.dtype)
+        rows = rows.reshape((rows.shape[0] if rows.ndim > len(self.shape) else 1, *self.shape))   # (k, 0) too
         self.reserve(rows.shape[0])[self.n:self.n + rows.shape[0]] = rows
         self.n += rows.shape[0]
 
