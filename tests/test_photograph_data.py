@@ -258,3 +258,38 @@ def test_polariscope_and_render_of_one_disk(generator):
     i0 = np.percentile(green, 99.5)
     assert np.median(np.abs(green - i0 * np.sin(np.pi * order) ** 2)) < 0.03
     assert visible[0] == pytest.approx(1.0, abs=0.01)
+
+
+def test_static_solve_of_a_small_packing(generator):
+    """The generator's own force solve on a small stack built by hand (three disks on the floor between the walls,
+    two in their pockets, touching, under the platen): balanced disks, no tension, Coulomb, the platen load as asked, and
+    friction in use."""
+    g = generator
+    rng = np.random.default_rng(5)
+    r = 40.0
+    centres = np.array([[r, r], [3 * r, r], [5 * r, r], [2 * r, r + np.sqrt(3) * r], [4 * r, r + np.sqrt(3) * r]])
+    radii = np.full(5, r)
+    pk = g.Packing(centres, radii, 6 * r, 2 * r + np.sqrt(3) * r)
+    contacts = g.find_contacts(pk)
+    assert len(contacts) == 14
+    px = 1e-4
+    fn, ft, weight = g.static_forces(pk, contacts, 10.0, px, rng)
+    assert fn.min() >= 0 and np.all(np.abs(ft) <= g.MU * fn * (1 + 1e-9) + 1e-12)
+    assert np.mean(np.abs(ft) > 0.1 * fn) > 0.2
+    force = np.zeros((radii.size, 2))
+    force[:, 1] = -weight
+    moment = np.zeros(radii.size)
+    platen = 0.0
+    for (i, j, u, _), n, t in zip(contacts, fn, ft):
+        f = g.force_on_a(u, n, t)
+        point = pk.centres[i] + pk.radii[i] * u
+        for disk, sign in ((i, 1.0), (j, -1.0)):
+            if isinstance(disk, str):
+                continue
+            arm = (point - pk.centres[disk]) * px
+            force[disk] += sign * f
+            moment[disk] += sign * (arm[0] * f[1] - arm[1] * f[0])
+        platen += -f[1] if j == "platen" else 0.0
+    assert np.abs(force).max() < 1e-7 * fn.max()
+    assert np.abs(moment).max() < 1e-7 * fn.max() * radii.max() * px
+    assert platen == pytest.approx(10.0, rel=1e-9)

@@ -178,12 +178,14 @@ def static_forces(pk: Packing, contacts, platen_load, px_m, rng, mu=MU):
     b_eq[1:3 * n:3] = weight
     for k, (i, j, u, _) in enumerate(contacts):
         t = np.array([-u[1], u[0]])
+        # the contact point is on a's rim; b's arm to it differs from b's radius by what is left of the gap
+        arms = [pk.radii[i], 0.0 if isinstance(j, str) else np.hypot(*(pk.centres[j] - pk.centres[i])) - pk.radii[i]]
         for disk, sign in ((i, 1.0), (j, -1.0)):
             if isinstance(disk, str):
                 continue
             a_eq[3 * disk:3 * disk + 2, k] = -sign * u          # force on the disk: sign (-F_n u + F_t t)
             a_eq[3 * disk:3 * disk + 2, c + k] = sign * t
-            a_eq[3 * disk + 2, c + k] = pk.radii[disk] * px_m  # the moment is +R F_t on both disks
+            a_eq[3 * disk + 2, c + k] = arms[disk == j] * px_m   # the moment is +arm F_t on both disks
         if j == "platen":
             a_eq[3 * n, k] = 1.0
     b_eq[3 * n] = platen_load
@@ -224,7 +226,8 @@ def static_forces(pk: Packing, contacts, platen_load, px_m, rng, mu=MU):
             break
         held.append(int(np.argmin(ratio)) % c)
     z = z * platen_load
-    return z[:c], z[c:], weight
+    open_ = z[:c] < 1e-12 * platen_load    # rounding: no tension, no friction without load
+    return np.where(open_, 0.0, z[:c]), np.where(open_, 0.0, z[c:]), weight
 
 
 # ---------------------------------------------------------------- one disk: plane-stress finite elements
@@ -441,7 +444,6 @@ def build(fam: Family):
     load = (fam.peak_fringe_order / _estimated_peak_order(fn, pk, contacts, fam.pixel_size)) ** 2
     rng.bit_generator.state = state     # the same tangential targets at the real load
     fn, ft, weight = static_forces(pk, contacts, load, fam.pixel_size, rng)
-    fn = np.where(fn > 1e-9 * load, fn, 0.0)
     stresses = []
     for d in range(radii.size):
         ang, nrm, tan, wid = [], [], [], []
