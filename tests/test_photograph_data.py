@@ -262,8 +262,8 @@ def test_polariscope_and_render_of_one_disk(generator):
 
 def test_static_solve_of_a_small_packing(generator):
     """The generator's own force solve on a small stack built by hand (three disks on the floor between the walls,
-    two in their pockets, touching, under the platen): balanced disks, no tension, Coulomb, the platen load as asked, and
-    friction in use."""
+    two in their pockets, touching, under the platen): balanced disks, no tension, Coulomb, the platen load as
+    asked, and friction in use."""
     g = generator
     rng = np.random.default_rng(5)
     r = 40.0

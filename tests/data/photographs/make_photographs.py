@@ -459,7 +459,7 @@ def build(fam: Family):
                                         None if isinstance(other, str) else radii[other] * fam.pixel_size))
         stresses.append(solve_disk(radii[d] * fam.pixel_size, ang, nrm, tan, wid,
                                    body_force=(0.0, -DENSITY * GRAVITY)))
-    return pk, contacts, fn, ft, weight, stresses, load
+    return pk, contacts, fn, ft, weight, stresses
 
 
 def _frame_geometry(fam: Family, pk: Packing):
@@ -587,12 +587,13 @@ def horizontal_cuts(pk: Packing, contacts, fn, ft, weight, heights):
                 platen -= fy
             elif not isinstance(j, str) and above[i] != above[j]:
                 load += fy if above[i] else -fy
-        out.append(dict(height_px=float(h), disk_load_N=load, platen_N=platen, weight_above_N=float(weight[above].sum()),
+        out.append(dict(height_px=float(h), disk_load_N=load, platen_N=platen,
+                        weight_above_N=float(weight[above].sum()),
                         side_friction_above_N=friction))
     return out
 
 
-def truth(fam: Family, pk, contacts, fn, ft, weight, visible, max_order, centre_order, stresses, image):
+def truth(fam: Family, pk, contacts, fn, ft, weight, visible, max_order, centre_order, stresses):
     """The ground truth of one photograph as a JSON-ready dict (conventions in this module's docstring)."""
     cols, rows, ox, oy = _frame_geometry(fam, pk)
     to_px = lambda p: [float(ox + p[0]), float(oy - p[1])]           # noqa: E731 (world px, y up -> col, row)
@@ -660,13 +661,13 @@ def make(fam: Family, folder: Path = HERE):
     """Write ``photo.png`` and ``truth.json`` of one family under ``folder / fam.name``."""
     from PIL import Image
 
-    pk, contacts, fn, ft, weight, stresses, _ = build(fam)
+    pk, contacts, fn, ft, weight, stresses = build(fam)
     rng = np.random.default_rng(fam.seed + 1000)
     image, visible, max_order, centre_order = render(fam, pk, stresses, rng)
     out = folder / fam.name
     out.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image).save(out / "photo.png", optimize=True)
-    data = truth(fam, pk, contacts, fn, ft, weight, visible, max_order, centre_order, stresses, image)
+    data = truth(fam, pk, contacts, fn, ft, weight, visible, max_order, centre_order, stresses)
     (out / "truth.json").write_text(json.dumps(data, indent=1) + "\n")
     return out
 
