@@ -192,3 +192,44 @@ def test_straight_line_arrival_is_a_circular_front_and_breaks_equal_path_ties():
     assert (path.peaks == 0).sum() > (line.peaks == 0).sum()
     with pytest.raises(ValueError, match="arrival"):
         predict(a, src, 1.0, label_free, arrival="euclid")
+
+
+def _polydisperse(n=400, seed=7):
+    """Disks on a jittered grid, radii varied, so some pairs touch, some nearly do and some overlap."""
+    rng = np.random.default_rng(seed)
+    g = int(np.ceil(np.sqrt(n)))
+    xy = np.stack(np.meshgrid(np.arange(g), np.arange(g)), -1).reshape(-1, 2)[:n] * 0.02
+    r = 0.01 * (1 + 0.1 * rng.uniform(-1, 1, n))
+    xy = xy + rng.normal(0, 1e-3, xy.shape)
+    xy[:20, 0] = xy[20:40, 0] + r[:20] + r[20:40]        # twenty pairs exactly at touching distance
+    xy[:20, 1] = xy[20:40, 1]
+    return Assembly.from_arrays(xy, r)
+
+
+def test_touching_pairs_are_the_brute_force_pairs_in_ascending_order():
+    from granwave.analysis.fabric import touching_pairs
+
+    a = _polydisperse()
+    for tol in (1e-6, 0.05):
+        i, j = np.triu_indices(a.n, 1)
+        d = np.hypot(*(a.positions[j] - a.positions[i]).T)
+        keep = d <= (a.radii[i] + a.radii[j]) * (1 + tol)
+        want = np.stack([i[keep], j[keep]], axis=1)        # triu_indices come in ascending (i, j) order
+        got = touching_pairs(a, tol)
+        assert got.dtype == np.int64 and len(want) > 20
+        np.testing.assert_array_equal(got, want)
+
+
+def test_prediction_does_not_depend_on_how_the_disks_are_numbered():
+    """Renumbering the disks (ids out of order) gives each contact, named by ids, the same peak and arrival."""
+    a = asm.hcp(9, 9)
+    src = a.tags["charge"][0]
+    c = lambda j, t1, t2, t3: 0.5 * np.cos(np.radians(np.choose(j - 1, [t1, t2, t3])))  # noqa: E731
+    base = predict(a, src, 1000.0, c)
+    ids = np.random.default_rng(3).permutation(a.n) + 100
+    b = Assembly.from_arrays(a.positions, a.radii, ids=ids)
+    got = predict(b, int(ids[list(a.ids).index(src)]), 1000.0, c)
+    assert np.all(np.diff(got.pairs[:, 0]) >= 0) and np.all(got.pairs[:, 0] < got.pairs[:, 1])
+    for (p, q), peak in zip(base.pairs, base.peaks):
+        assert got.peak(ids[p], ids[q]) == peak
+    np.testing.assert_array_equal(got.arrival, base.arrival)

@@ -42,7 +42,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from granwave.analysis.fabric import touching_pairs
+from granwave.analysis.fabric import touching_branches
 from granwave.assembly.core import Assembly
 from granwave.transfer import kernels
 
@@ -114,9 +114,8 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
     src = int(src[0])
     pos, n = assembly.positions, assembly.n
 
-    pairs = touching_pairs(assembly, touch_tol)
+    pairs, branch, length = touching_branches(assembly, touch_tol)
     m = pairs.shape[0]
-    length = np.hypot(*(pos[pairs[:, 1]] - pos[pairs[:, 0]]).T)
     graph = csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     dist = dijkstra(graph, directed=False, indices=src)
     if arrival == "straight":           # the same reach (a disk no path gets to stays unreached)
@@ -131,7 +130,7 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
     h_from = h_from[by_disk]
     h_to = np.concatenate([pairs[:, 1], pairs[:, 0]])[by_disk]
     h_contact = np.concatenate([np.arange(m), np.arange(m)])[by_disk]
-    step = pos[h_to] - pos[h_from]
+    step = np.concatenate([branch, 0.0 - branch])[by_disk]     # pos[h_to] - pos[h_from] exactly (+0, not -0)
     h_angle = np.degrees(np.arctan2(step[:, 1], step[:, 0]))
     degree = np.bincount(h_from, minlength=n)
     first = np.concatenate([[0], np.cumsum(degree)[:-1]])
@@ -173,6 +172,8 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
         group_ptr = np.concatenate([np.flatnonzero(np.diff(out_c, prepend=-1)), [out_c.size]])
         peak = kernels.accumulate_time(group_ptr, in_c, out_c, weight, start, tau, peak0)
 
+    if np.all(np.diff(assembly.ids) > 0):       # ids ascend with the index: the pairs are already in id order
+        return Prediction(assembly.ids[pairs], peak[:m], assembly.ids.copy(), dist / speed)
     id_pairs = np.sort(assembly.ids[pairs], axis=1)
     rows = np.lexsort((id_pairs[:, 1], id_pairs[:, 0]))
     return Prediction(id_pairs[rows], peak[:m][rows], assembly.ids.copy(), dist / speed)
