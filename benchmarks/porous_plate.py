@@ -12,9 +12,9 @@ import argparse
 import time
 
 from granwave.porous import geometry as G
-from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
+from granwave.report.photoelastic import paper_g_camera_times
 
 
 def main():
@@ -29,7 +29,7 @@ def main():
     t1 = time.perf_counter()
     model = S.assemble(pm, plate)
     t2 = time.perf_counter()
-    r = S.run(model, S.Charge(), 150e-6, frame_times=Me.camera_times())
+    r = S.run(model, S.Charge(), 150e-6, frame_times=paper_g_camera_times())
     t3 = time.perf_counter()
     steps = r.probe_time.size - 1
     print(f"plate 254 x 305 mm, geometry {args.geometry}, 12.7 mm pitch, {args.diameter_mm} mm holes "

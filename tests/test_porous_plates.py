@@ -114,7 +114,8 @@ def test_hole_fringe_orders_fall_down_the_column(runs):
 
 
 def test_camera_times_follow_paper_g_captions():
-    t = Me.camera_times()
+    from granwave.report.photoelastic import paper_g_camera_times
+    t = paper_g_camera_times()
     assert t.size == 20
     assert t[6] == pytest.approx(51e-6, abs=2e-6) and t[9] == pytest.approx(68.6e-6, abs=6e-6)
 

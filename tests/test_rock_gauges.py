@@ -63,7 +63,8 @@ def test_shipped_dem_record_round_trip():
     assert again.strain == pytest.approx(rec.strain, rel=1e-4, abs=1e-10)
     an = gauges.analyse(rec)
     assert abs(an.speed - speed_in) < 2 * an.speed_error
-    assert speed_in == pytest.approx(marble.GRADES["A"].target_speed, rel=0.02)
+    from granwave.report.rock import GRADES
+    assert speed_in == pytest.approx(GRADES["A"].target_speed, rel=0.02)
 
 
 def write(tmp_path, text):

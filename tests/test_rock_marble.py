@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from granwave.dem import dynamic_stiffness
-from granwave.rock import gauges, marble
+from granwave.rock import calcite, gauges, marble
 
 
 def isotropic(e, nu):
@@ -17,7 +17,7 @@ def isotropic(e, nu):
 
 
 def test_hill_average_of_an_isotropic_crystal_is_itself():
-    assert marble.hill_average(isotropic(70e9, 0.28)) == pytest.approx((70e9, 0.28), rel=1e-12)
+    assert calcite.hill_average(isotropic(70e9, 0.28)) == pytest.approx((70e9, 0.28), rel=1e-12)
 
 
 def test_hill_average_of_a_cubic_crystal():
@@ -29,7 +29,7 @@ def test_hill_average_of_a_cubic_crystal():
     c[np.arange(3, 6), np.arange(3, 6)] = c44
     k = (c11 + 2 * c12) / 3
     g = ((c11 - c12 + 3 * c44) / 5 + 5 * (c11 - c12) * c44 / (4 * c44 + 3 * (c11 - c12))) / 2
-    assert marble.hill_average(c) == pytest.approx((9 * k * g / (3 * k + g), (3 * k - 2 * g) / (2 * (3 * k + g))))
+    assert calcite.hill_average(c) == pytest.approx((9 * k * g / (3 * k + g), (3 * k - 2 * g) / (2 * (3 * k + g))))
 
 
 VOIGT = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
@@ -49,14 +49,14 @@ def rotate_voigt(c, angle):
 
 
 def test_trigonal_stiffness_has_the_three_fold_axis():
-    c = marble.trigonal_stiffness(**{k: v * 1e9 for k, v in marble.CALCITE_CIJ.items()})
+    c = calcite.trigonal_stiffness(**{k: v * 1e9 for k, v in calcite.CALCITE_CIJ.items()})
     assert rotate_voigt(c, 2 * np.pi / 3) == pytest.approx(c, abs=1e-6 * np.abs(c).max())
 
 
 def test_calcite_aggregate_lies_between_its_bounds():
-    c = marble.trigonal_stiffness(**{k: v * 1e9 for k, v in marble.CALCITE_CIJ.items()})
+    c = calcite.trigonal_stiffness(**{k: v * 1e9 for k, v in calcite.CALCITE_CIJ.items()})
     assert np.all(np.linalg.eigvalsh(c) > 0)                 # a stable crystal: the C14 signs are right
-    e, nu = marble.hill_average(c)
+    e, nu = calcite.hill_average(c)
     assert 60e9 < e < 100e9 and 0.25 < nu < 0.35
     assert (e, nu) == pytest.approx((marble.CALCITE.youngs_modulus, marble.CALCITE.poisson_ratio))
 
@@ -81,7 +81,7 @@ def test_gauge_record_of_the_dem_follows_the_contact_force():
 
 
 def test_calibration_to_marble_a():
-    kn, cn, cal = marble.calibrate_chain(1210.0)
+    kn, cn, cal = marble.calibrate_chain(1210.0, 0.75)
     assert cal.speed == pytest.approx(1210.0, rel=2e-3)
     assert cal.drop == pytest.approx(0.75, rel=2e-3)
     speed, drop = marble.chain_measure(kn, cn)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwave.dem.simulation import SimulationResult
+from granwave.results import SimulationResult
 
 
 def _plt():

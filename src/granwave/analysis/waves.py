@@ -17,7 +17,7 @@ from granwave.results import parabolic_peak_time
 
 if TYPE_CHECKING:
     from granwave.assembly.core import Assembly
-    from granwave.dem.simulation import SimulationResult
+    from granwave.results import SimulationResult
 
 
 def arrival_time(t: np.ndarray, force: np.ndarray, fraction: float | None = None) -> float:

@@ -124,6 +124,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
     from granwave.porous import measure as Me
     from granwave.porous import mesh as M
     from granwave.porous import solver as S
+    from granwave.report.photoelastic import paper_g_camera_times
 
     try:
         pl, charge, run = load(plate)
@@ -131,7 +132,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
         _fail(str(exc))
     from granwave.cli.main import _out_folder
     _out_folder(out)
-    times = Me.camera_times()
+    times = paper_g_camera_times()
     with Progress() as prog:
         task = prog.add_task("meshing", total=1)
         try:

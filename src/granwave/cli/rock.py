@@ -51,7 +51,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
     pulse duration and wavelength; optionally the contact loads.  Writes OUT/summary.json and two figures."""
     from granwave.io.files import atomic_write
     from granwave.rock import gauges as G, hertz_gauge
-    from granwave.rock.marble import CALCITE
+    from granwave.rock.calcite import CALCITE
 
     if front not in ("peak", "arrival"):
         _fail(f"--front {front!r}: use 'peak' or 'arrival'")

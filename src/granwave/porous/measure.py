@@ -1,7 +1,8 @@
 """Paper G's measurements on a simulated plate: isochromatic frames, front speeds, hole fringe orders, k.
 
 * Frames: the fringe order N = h (sigma_1 - sigma_2) / f_sigma (Paper B eq. 9) of
-  the whole plate (the half model mirrored) at the camera's 20 frame times, as
+  the whole plate (the half model mirrored) at the run's frame times (the report's
+  camera: ``granwave.report.photoelastic.paper_g_camera_times``), as
   ``photoelastic.camera.Frame`` images (nan in holes and water), so
   ``camera.save_sequence`` draws them and ``analysis.fringes`` reads them.
 * Speed: the leading edge of the first visible (half-order) fringe along a ray at
@@ -25,16 +26,8 @@ from skfem import Basis, ElementTriP0
 from granwave.analysis import fringes
 from granwave.photoelastic.camera import Frame
 from granwave.porous.solver import Result, rim_elements
-from granwave.report.photoelastic import PX_PER_M
 
-# (frame, time s) printed in Paper G's captions: Fig. 5 (dry) and Fig. 16 (saturated)
-PAPER_G_FRAMES = [(7, 52.0e-6), (10, 69.5e-6), (15, 106.0e-6), (7, 49.5e-6), (10, 63.0e-6), (14, 91.5e-6)]
-
-
-def camera_times(n: int = 20) -> np.ndarray:
-    """The 20 frame times of Paper G's camera: the least-squares line of its printed (frame, time) pairs."""
-    slope, t0 = np.polyfit(*np.array(PAPER_G_FRAMES).T, 1)
-    return t0 + slope * np.arange(1, n + 1)
+PX_PER_M = 2000.0       # 0.5 mm pixels: four across a 2 mm element, several across the thinnest ligament's fringes
 
 
 def _nodal(mesh, weight: np.ndarray, n_el: np.ndarray) -> np.ndarray:

@@ -20,6 +20,14 @@ from granwave.photoelastic import camera
 PRINTED_FRAMES = {"Paper C": [(1, 131e-6), (6, 158e-6), (11, 188e-6), (19, 233e-6)],
                   "Paper F": [(3, 55.5e-6), (9, 93.5e-6), (14, 133e-6), (19, 164.5e-6)]}
 PX_PER_M = 2000.0          # 0.5 mm pixels: a 3 x 3 patch of the half-order fringe marks a contact of ~20 N
+# (frame, time s) printed in Paper G's captions: Fig. 5 (dry) and Fig. 16 (saturated)
+PAPER_G_FRAMES = [(7, 52.0e-6), (10, 69.5e-6), (15, 106.0e-6), (7, 49.5e-6), (10, 63.0e-6), (14, 91.5e-6)]
+
+
+def paper_g_camera_times(n: int = 20) -> np.ndarray:
+    """The 20 frame times of Paper G's camera: the least-squares line of its printed (frame, time) pairs."""
+    slope, t0 = np.polyfit(*np.array(PAPER_G_FRAMES).T, 1)
+    return t0 + slope * np.arange(1, n + 1)
 
 
 def frame_interval() -> float:

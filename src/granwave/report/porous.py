@@ -22,6 +22,7 @@ from granwave.porous import geometry as G
 from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
+from granwave.report.photoelastic import paper_g_camera_times
 from granwave.report.reproduce import asked
 
 MESH_SIZE = 2e-3          # ~10 elements per P wavelength of the 10 us pulse; docs/porous.md compares 1.5 and 1 mm
@@ -100,7 +101,7 @@ def simulate(spec: Spec, keep_frames: bool = False, size: float = MESH_SIZE) -> 
     plate = spec.plate()
     pm = M.build(plate, size)
     model = S.assemble(pm, plate)
-    times = Me.camera_times()
+    times = paper_g_camera_times()
     r = S.run(model, S.Charge(), times[-1] + 1e-7, frame_times=times)
     frames = Me.frame_images(r)
     out = dict(spec=spec, porosity=plate.porosity, nodes=pm.mesh.p.shape[1], dt=r.dt,

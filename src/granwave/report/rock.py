@@ -9,6 +9,7 @@ in each row.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,21 @@ H_THICKNESS = 6.35e-3      # "a 6.35 mm thick sheet of Homalite 100"
 H_RAYLEIGH_PRINTED = 110.0
 INCH = 0.0254
 GAUGE_HEIGHTS = (1e-3, 2e-3, 4e-3, 7e-3)
+
+
+@dataclass(frozen=True)
+class Grade:
+    name: str
+    target_speed: float | None        # m/s, Paper I (calibration target)
+    grain_size: float | None = None   # m, where the text gives it
+
+
+# Paper I's figures the marble chains are calibrated to
+GRADES = {"A": Grade("A", 1210.0, 0.32e-3), "B": Grade("B", None), "C": Grade("C", 1425.0), "D": Grade("D", 1525.0)}
+NINE_DISK_DROP = 1 - 0.25             # "attenuates to 25% of its peak value in the next nine disks"
+UNDAMAGED_SPEED = 1080.0              # the repeated-loading chain before its first shock
+SPEED_AFTER_FIRST = 1400.0
+TERMINAL_SPEED = 1450.0
 
 
 def _contact(out: dict) -> None:
@@ -125,10 +141,10 @@ def _brazil(out: dict, figs: dict) -> None:
 def _chains(out: dict, figs: dict, progress) -> None:
     measured = measured_values()
     grades = {}
-    for name, g in marble.GRADES.items():
+    for name, g in GRADES.items():
         if g.target_speed is None:
             continue
-        kn, cn, cal = marble.calibrate_chain(g.target_speed)
+        kn, cn, cal = marble.calibrate_chain(g.target_speed, NINE_DISK_DROP)
         res = marble.simulate(kn, cn)
         allg = gauges.analyse(marble.gauge_record(res, range(marble.ATTENUATION_OVER + 2)))
         four = gauges.analyse(marble.gauge_record(res))
@@ -136,13 +152,13 @@ def _chains(out: dict, figs: dict, progress) -> None:
                         "speed_error": four.speed_error, "duration": four.duration, "drop": cal.drop,
                         "positions": allg.positions, "normalized_peaks": allg.normalized_peaks}
         progress()
-    law, info = marble.calibrate_compaction()
+    law, info = marble.calibrate_compaction(UNDAMAGED_SPEED, SPEED_AFTER_FIRST, TERMINAL_SPEED, NINE_DISK_DROP)
     speeds = marble.repeated_loading(law)
     progress()
     duration = float(np.mean([g["duration"] for g in grades.values()]))
-    mean_speed = float(np.mean([g.target_speed for g in marble.GRADES.values() if g.target_speed]))
+    mean_speed = float(np.mean([g.target_speed for g in GRADES.values() if g.target_speed]))
     printed = measured["rock.wavelength"]
-    stated = ", ".join(f"{k} {g.target_speed:g}" for k, g in marble.GRADES.items() if g.target_speed)
+    stated = ", ".join(f"{k} {g.target_speed:g}" for k, g in GRADES.items() if g.target_speed)
     out["rock.wavelength"] = dict(
         computed=mean_speed * marble.PULSE_DURATION,
         measure="average of the report's grade speeds (A, C, D) x the report's 75 us pulse duration at the contact",
@@ -151,12 +167,12 @@ def _chains(out: dict, figs: dict, progress) -> None:
                                                                               "speed_error", "duration")}
                                                     for k, v in grades.items()}},
         variants={**{f"marble {k} (1 of 3 speeds) x 75 us": g.target_speed * marble.PULSE_DURATION
-                     for k, g in marble.GRADES.items() if g.target_speed},
-                  "undamaged repeated-loading chain, 1080 m/s x 75 us": marble.UNDAMAGED_SPEED * marble.PULSE_DURATION,
+                     for k, g in GRADES.items() if g.target_speed},
+                  "undamaged repeated-loading chain, 1080 m/s x 75 us": UNDAMAGED_SPEED * marble.PULSE_DURATION,
                   "DEM: mean gauge speed x mean gauge pulse duration": float(
                       np.mean([g["speed"] for g in grades.values()])) * duration},
         reason=f"the printed 95 mm implies {printed / marble.PULSE_DURATION:.0f} m/s, none of the report's speeds "
-               f"({stated}, undamaged {marble.UNDAMAGED_SPEED:g}); the DEM chains' own gauge pulses last "
+               f"({stated}, undamaged {UNDAMAGED_SPEED:g}); the DEM chains' own gauge pulses last "
                f"{1e6 * duration:.0f} us (75 us triangle in), their speeds are calibration targets")
     out["rock.speed_after_first_loading"] = dict(
         computed=float(speeds[1]), status="calibration_target",
@@ -169,7 +185,7 @@ def _chains(out: dict, figs: dict, progress) -> None:
                        "K1/K0 against (1400/1080)^2": (info["k1"] / law.k0, (1400 / 1080) ** 2),
                        "speeds after 0..6 loadings": [float(s) for s in speeds]},
         reason=f"fitted to 1400 and 1450 m/s, so agreement is by construction; what the law predicts is the approach: "
-               f"{speeds[2]:.0f} m/s after two loadings, within {abs(speeds[2] - marble.TERMINAL_SPEED):.0f} m/s of "
+               f"{speeds[2]:.0f} m/s after two loadings, within {abs(speeds[2] - TERMINAL_SPEED):.0f} m/s of "
                "the terminal speed the text says the speed undulates about. The later fall (micro-cracking) is not "
                "modelled: the text gives no speed for it (docs/rock.md)")
     figs["grades"] = grades
@@ -205,7 +221,7 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
     parts = [part for names, part in PARTS if asked(ids, *names)]
     chains = asked(ids, *CHAINS)
     # the chains step once per calibrated grade, then for the compaction law
-    total = len(parts) + chains * (sum(g.target_speed is not None for g in marble.GRADES.values()) + 1)
+    total = len(parts) + chains * (sum(g.target_speed is not None for g in GRADES.values()) + 1)
     done = [0]
 
     def step():
@@ -279,8 +295,8 @@ def figures(extras: dict, folder) -> list[Path]:
         ax[0].legend(fontsize=7)
         s = figs["loadings"]
         ax[1].plot(np.arange(len(s)), s, "o-", label="DEM, compaction law")
-        ax[1].plot([0, 1], [marble.UNDAMAGED_SPEED, marble.SPEED_AFTER_FIRST], "r*", ms=10, label="report")
-        ax[1].axhline(marble.TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
+        ax[1].plot([0, 1], [UNDAMAGED_SPEED, SPEED_AFTER_FIRST], "r*", ms=10, label="report")
+        ax[1].axhline(TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
         ax[1].set_xlabel("number of loadings")
         ax[1].set_ylabel("wave speed (m/s)")
         ax[1].set_title("Paper I Fig. 8 (the fall with cracking not modelled)", fontsize=9)

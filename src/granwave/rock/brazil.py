@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwave.rock.marble import CALCITE
+from granwave.rock.calcite import CALCITE
 
 DIAMETER = 31.75e-3    # Paper I: 1.25 in disks
 THICKNESS = 12.7e-3    # 0.5 in

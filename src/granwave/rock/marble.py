@@ -2,23 +2,16 @@
 
 Disks 31.75 mm in diameter and 12.7 mm thick (Paper I, "Experimental procedure").
 
-Elastic properties.  White Vermont marble is nearly pure calcite (the Shelburne
-marble is 97 % calcite: USGS Open-File Report 87-447, 1987).  Its moduli here are
-the Voigt-Reuss-Hill average of calcite's single-crystal constants (Peselnick &
-Robie, J. Appl. Phys. 33, 2889, 1962: C11 = 137, C33 = 81.1, C44 = 35.0, C12 = 48.2,
-C13 = 56.8, C14 = -20.0 GPa), computed by :func:`hill_average`: E = 81.5 GPa,
-nu = 0.315 for a crack-free aggregate, and calcite's density 2712 kg/m^3 (Deer,
-Howie & Zussman, An Introduction to the Rock-Forming Minerals).  Real marble is
-softer (grain-boundary cracks; granwave.materials.MARBLE's typical 50 GPa); the
-four grades differ in microstructure, not mineral, so they share these constants
-and differ in contact stiffness, which is calibrated.
+Elastic properties: calcite's (:mod:`granwave.rock.calcite`, engine-free, so the
+Brazilian tests read their weights without the DEM).  The four grades differ in
+microstructure, not mineral, so they share these constants and differ in contact
+stiffness, which is calibrated.
 
 Contact stiffness.  K_n = alpha pi h E1 E2 / (2 (E1 + E2)) (Paper C eq. 2.10,
 :func:`granwave.dem.dynamic_stiffness`); alpha is calibrated per grade to the
-report's speeds (1210, 1425, 1525 m/s for A, C, D; B has none) and the report's
-attenuation (the peak after the first contact "attenuates to 25 % ... in the next
-nine disks") with :func:`granwave.analysis.calibration.calibrate`.  Those speeds
-are calibration targets, not predictions.
+report's speeds and attenuation (the targets live in :mod:`granwave.report.rock`) with
+:func:`granwave.analysis.calibration.calibrate`.  Those speeds are calibration
+targets, not predictions.
 
 Speeds are measured as the report measured them: strain gauges 7 mm above the
 contacts of the first, second, fourth and seventh disks, the peaks of the strain
@@ -41,6 +34,7 @@ from granwave.dem import ContactLaw, Loading, Pulse, Simulation, dynamic_stiffne
 from granwave.dem.simulation import set_threads
 from granwave.materials import Material
 from granwave.rock import gauges, hertz_gauge
+from granwave.rock.calcite import CALCITE
 
 DIAMETER = 31.75e-3
 THICKNESS = 12.7e-3
@@ -48,59 +42,12 @@ RADIUS = DIAMETER / 2
 GAUGE_HEIGHT = 7e-3                 # "strain gages mounted 7mm from the contact point"
 GAUGE_DISKS = (1, 2, 4, 7)          # "the first, second, fourth and the seventh disks"
 PULSE_DURATION = 75e-6              # "a typical duration of the pulse at the contact was 75 microseconds"
-ATTENUATION_OVER = 9                # "attenuates to 25% of its peak value in the next nine disks"
-ATTENUATION_TO = 0.25
+ATTENUATION_OVER = 9                # the drop is read over "the next nine disks" (its 25 % is the report's figure)
 PEAK = 5000.0                       # input scale, N; the chain is linear so speeds and drops do not depend on it
 DT = 2e-6                           # the records' sampling: 37 samples over the pulse, under the critical step
 EXAMPLE_RECORD = "marble_A_gauge_record.csv"   # in granwave/data/rock, made by examples/make_marble_gauge_record.py
 N_DISKS = 13                        # the gauges of the nine-disk drop, and one disk more before the free end
 
-# Peselnick & Robie (1962), calcite at 25 C, GPa
-CALCITE_CIJ = {"c11": 137.0, "c33": 81.1, "c44": 35.0, "c12": 48.2, "c13": 56.8, "c14": -20.0}
-CALCITE_DENSITY = 2712.0
-
-
-def trigonal_stiffness(c11, c33, c44, c12, c13, c14) -> np.ndarray:
-    """6x6 Voigt stiffness of a trigonal (3m) crystal."""
-    c = np.zeros((6, 6))
-    c[0, 0] = c[1, 1] = c11
-    c[2, 2] = c33
-    c[3, 3] = c[4, 4] = c44
-    c[5, 5] = (c11 - c12) / 2
-    c[0, 1] = c[1, 0] = c12
-    c[0, 2] = c[2, 0] = c[1, 2] = c[2, 1] = c13
-    c[0, 3] = c[3, 0] = c[4, 5] = c[5, 4] = c14
-    c[1, 3] = c[3, 1] = -c14
-    return c
-
-
-def hill_average(c: np.ndarray) -> tuple[float, float]:
-    """(E, nu) of a random aggregate: the Voigt-Reuss-Hill average of the bulk and shear moduli."""
-    s = np.linalg.inv(c)
-    kv = (np.trace(c[:3, :3]) + 2 * (c[0, 1] + c[0, 2] + c[1, 2])) / 9
-    gv = (np.trace(c[:3, :3]) - (c[0, 1] + c[0, 2] + c[1, 2]) + 3 * np.trace(c[3:, 3:])) / 15
-    kr = 1 / (np.trace(s[:3, :3]) + 2 * (s[0, 1] + s[0, 2] + s[1, 2]))
-    gr = 15 / (4 * np.trace(s[:3, :3]) - 4 * (s[0, 1] + s[0, 2] + s[1, 2]) + 3 * np.trace(s[3:, 3:]))
-    k, g = (kv + kr) / 2, (gv + gr) / 2
-    return float(9 * k * g / (3 * k + g)), float((3 * k - 2 * g) / (2 * (3 * k + g)))
-
-
-_E, _NU = hill_average(trigonal_stiffness(**{k: v * 1e9 for k, v in CALCITE_CIJ.items()}))
-CALCITE = Material("vermont_marble", _E, _NU, CALCITE_DENSITY,
-                   source="Voigt-Reuss-Hill average of calcite, Peselnick & Robie (1962); density of calcite")
-
-
-@dataclass(frozen=True)
-class Grade:
-    name: str
-    target_speed: float | None        # m/s, Paper I (calibration target)
-    grain_size: float | None = None   # m, where the text gives it
-
-
-GRADES = {"A": Grade("A", 1210.0, 0.32e-3), "B": Grade("B", None), "C": Grade("C", 1425.0), "D": Grade("D", 1525.0)}
-UNDAMAGED_SPEED = 1080.0              # the repeated-loading chain before its first shock
-SPEED_AFTER_FIRST = 1400.0
-TERMINAL_SPEED = 1450.0
 
 
 def chain(n: int = N_DISKS):
@@ -158,7 +105,7 @@ def chain_measure(kn: float, cn: float) -> tuple[float, float]:
     return speed, float(1 - peaks[1] / peaks[0])
 
 
-def calibrate_chain(target_speed: float, target_drop: float = 1 - ATTENUATION_TO, start_damping: float = 150.0):
+def calibrate_chain(target_speed: float, target_drop: float, start_damping: float = 150.0):
     """Fit (K_n, C_n) of the marble chain to a speed and the nine-disk drop (granwave.analysis.calibration).
 
     ``calibrate`` bounds K_n and C_n for Homalite disks (0.5-50 MN/m, 0-500 N s/m);
@@ -195,15 +142,15 @@ class CompactionLaw:
         return self.k0 * (1 + self.a * (1 - np.exp(-np.asarray(k, float) / self.kc)))
 
 
-def calibrate_compaction(undamaged: float = UNDAMAGED_SPEED, first: float = SPEED_AFTER_FIRST,
-                         terminal: float = TERMINAL_SPEED) -> tuple[CompactionLaw, dict]:
-    """The repeated-loading experiment's law fitted to 1080 -> 1400 -> 1450 m/s (Paper I, Fig. 8).
+def calibrate_compaction(undamaged: float, first: float, terminal: float, drop: float) -> tuple[CompactionLaw, dict]:
+    """The repeated-loading experiment's law fitted to the speeds undamaged -> after one shock -> terminal (Paper I,
+    Fig. 8: 1080 -> 1400 -> 1450 m/s).
 
-    K0 and C_n from :func:`calibrate_chain` at the undamaged speed; K1 and K_inf,
+    K0 and C_n from :func:`calibrate_chain` at the undamaged speed and the nine-disk ``drop``; K1 and K_inf,
     the stiffnesses of the DEM chain at the speeds after one shock and the terminal
     speed (C_n held); then a = K_inf / K0 - 1 and exp(-1/k_c) = 1 - (K1/K0 - 1) / a.
     """
-    k0, cn, cal = calibrate_chain(undamaged)
+    k0, cn, cal = calibrate_chain(undamaged, drop)
     k1 = stiffness_for_speed(first, cn, k0 * (first / undamaged) ** 2)
     kinf = stiffness_for_speed(terminal, cn, k0 * (terminal / undamaged) ** 2)
     a = kinf / k0 - 1
