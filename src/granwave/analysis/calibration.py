@@ -69,14 +69,15 @@ def calibrate(measure: Callable[[float, float], tuple[float, float]], target_spe
     return Calibration(fit.x[0] * 1e6, fit.x[1], target_speed, target_drop, speed, drop, fit.fun, fit.nfev, history)
 
 
-def plot(cal: Calibration, path, peaks: np.ndarray | None = None):
-    """The fit: speed and drop of every evaluation, and (if given) the chain's peaks / input with the fit."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def plot(cal: Calibration, peaks: np.ndarray | None = None):
+    """The fit: speed and drop of every evaluation, and (if given) the chain's peaks / input with the fit.
+
+    Returns a ``matplotlib.figure.Figure`` made without pyplot (no backend chosen, nothing left open)."""
+    from matplotlib.figure import Figure
 
     h = np.array(cal.history)
-    fig, ax = plt.subplots(1, 2 if peaks is not None else 1, figsize=(9, 3.4), squeeze=False)
+    fig = Figure(figsize=(9, 3.4), dpi=110)
+    ax = fig.subplots(1, 2 if peaks is not None else 1, squeeze=False)
     ax = ax[0]
     ax[0].scatter(h[:, 2], h[:, 3], c=np.arange(len(h)), cmap="viridis", s=12, label="evaluations")
     ax[0].plot([cal.target_speed], [cal.target_drop], "r*", ms=12, label="target")
@@ -91,5 +92,4 @@ def plot(cal: Calibration, path, peaks: np.ndarray | None = None):
         ax[1].set_title(f"Kn = {cal.normal_stiffness:.3g} N/m, Cn = {cal.normal_damping:.3g} N s/m, "
                         f"residual {np.hypot(*cal.residual):.2g}", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig

@@ -1,23 +1,19 @@
-"""The report's figures from any result: peak loads drawn on the assembly, branch-angle curves."""
+"""The report's figures from any result: peak loads drawn on the assembly, branch-angle curves.
+
+Each function returns a ``matplotlib.figure.Figure`` made without pyplot, so it chooses no backend and
+leaves no figure open: a notebook shows it, ``fig.savefig(path)`` writes it at its own dpi.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
+from matplotlib.figure import Figure
 
 from granwave.results import SimulationResult
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, label_above: float = 0.1,
-                      title: str = "", max_labels: int = 12) -> Path:
+def peaks_on_assembly(res: SimulationResult, input_peak: float, label_above: float = 0.1, title: str = "",
+                      max_labels: int = 12) -> Figure:
     """Normalized peak contact loads drawn on the assembly (Paper B Figs. 4-5, Paper C Figs. 7-11, Paper E Fig. 12).
 
     Each contact is a bar between the disk centres, its width and colour the peak
@@ -27,9 +23,9 @@ def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, labe
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
 
-    plt = _plt()
     a = res.assembly
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig = Figure(figsize=(6, 6), dpi=130)
+    ax = fig.subplots()
     for (x, y), r, m in zip(a.positions, a.radii, a.material):
         ax.add_patch(Circle((x, y), r, fill=False, lw=0.6, color="0.3" if a.materials[m].name != "steel" else "k"))
     if res.peak_pairs.shape[0]:
@@ -52,15 +48,13 @@ def peaks_on_assembly(res: SimulationResult, path: Path, input_peak: float, labe
     ax.set_axis_off()
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return fig
 
 
-def branch_curves(grid: dict, path: Path) -> Path:
+def branch_curves(grid: dict) -> Figure:
     """Transfer ratio P2/P1 and contact duration vs branch angle theta2 for each theta1 (Paper F Figs. 11-12)."""
-    plt = _plt()
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.6))
+    fig = Figure(figsize=(9, 3.6), dpi=110)
+    ax = fig.subplots(1, 2)
     for t1 in sorted({k[0] for k in grid}):
         t2 = sorted(k[1] for k in grid if k[0] == t1)
         ax[0].plot(t2, [grid[(t1, t)]["P2/P1"] for t in t2], "o-", label=f"theta1 = {t1}")
@@ -72,6 +66,4 @@ def branch_curves(grid: dict, path: Path) -> Path:
         x.grid(alpha=0.3)
     ax[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig

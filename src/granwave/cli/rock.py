@@ -49,6 +49,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
            thickness: str = typer.Option("12.7 mm", help="disk thickness for the load inversion")):
     """Read a strain-gauge record: arrival and peak at each gauge, wave speed with its uncertainty, attenuation,
     pulse duration and wavelength; optionally the contact loads.  Writes OUT/summary.json and two figures."""
+    from granwave.io.figures import save
     from granwave.io.files import atomic_write
     from granwave.rock import gauges as G, hertz_gauge
     from granwave.rock.calcite import CALCITE
@@ -89,7 +90,7 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
         summary["gauges"].append(row)
     _folder(out)
     atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2)))
-    figs = G.plot(rec, an, out)
+    figs = save({f"gauges_{k}.png": f for k, f in G.plot(rec, an).items()}, out)
     typer.echo(f"speed {an.speed:.1f} +- {an.speed_error:.1f} m/s over {len(rec.names)} gauges, pulse "
                f"{1e6 * an.duration:.1f} us, wavelength {1e3 * an.wavelength:.1f} mm; wrote {out / 'summary.json'}, "
                + ", ".join(str(p) for p in figs))
@@ -131,16 +132,16 @@ def brazil(data: Path = typer.Argument(..., help="CSV, one row per specimen grou
     _folder(out)
     atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps(
         {"file": str(data), "diameter_m": d, "thickness_m": t, "groups": av, "checks": notes}, indent=2)))
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(5, 3.4))
+    from matplotlib.figure import Figure
+
+    from granwave.io.figures import save
+    fig = Figure(figsize=(5, 3.4), dpi=110)
+    ax = fig.subplots()
     names = list(av)
     ax.bar(names, [av[g]["mean"] for g in names], yerr=[av[g]["std"] for g in names], capsize=4)
     ax.set_ylabel("tensile splitting strength (mean +- sd)")
     fig.tight_layout()
-    fig.savefig(out / "brazil.png", dpi=110)
-    plt.close(fig)
+    save({"brazil.png": fig}, out)
     for g in names:
         typer.echo(f"{g}: {av[g]['mean']:.4g} +- {av[g]['std']:.2g} (n = {av[g]['n']})")
     for n in notes:

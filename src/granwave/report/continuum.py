@@ -82,18 +82,16 @@ def plot_figures(folder, kinds=None):
     """Figs. 2-8 of Paper A as PNG files (speed or amplitude vs depth in inches); returns the paths.
 
     ``kinds``: only the figures of these constitutive kinds (None: every figure)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from pathlib import Path
+    from matplotlib.figure import Figure
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    from granwave.io.figures import save
+
+    drawn = {}
     for fig, kind, family, a0 in figure_cases():
         if kinds is not None and kind not in kinds:
             continue
-        f, ax = plt.subplots(figsize=(5, 3.4))
+        f = Figure(figsize=(5, 3.4), dpi=110)
+        ax = f.subplots()
         for label, params in family:
             if a0 is None:
                 x, avg, _ = speed_profile(kind, **params)
@@ -109,11 +107,8 @@ def plot_figures(folder, kinds=None):
         ax.set_title(f"Paper A {fig}: {kind}", fontsize=9)
         ax.legend(fontsize=7)
         f.tight_layout()
-        p = folder / f"paperA_{fig}.png"
-        f.savefig(p, dpi=110)
-        plt.close(f)
-        paths.append(p)
-    return paths
+        drawn[f"paperA_{fig}.png"] = f
+    return save(drawn, folder)
 
 
 def _rel_steps(values):

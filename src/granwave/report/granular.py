@@ -816,6 +816,7 @@ def figures(extras: dict, folder) -> list:
     from pathlib import Path
 
     from granwave.analysis import figures as F
+    from granwave.io.figures import save
     from granwave.io.results import plot_histories
 
     folder = Path(folder)
@@ -826,27 +827,26 @@ def figures(extras: dict, folder) -> list:
     if info["calibration"] is not None:
         res, chain = cal["chain"]
         pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
-        paths.append(folder / "calibration.png")
-        calibration.plot(info["calibration"], paths[-1], peaks=pk)
+        paths += save({"calibration.png": calibration.plot(info["calibration"], peaks=pk)}, folder)
     if "chain" in report:
         res, chain = report["chain"]
         paths.append(folder / "chain_contact_loads.png")
         plot_histories(res, paths[-1], pairs=list(zip(chain[:6], chain[1:7])))
+    drawn = {}
     if "hcp" in report:
-        paths.append(F.peaks_on_assembly(report["hcp"], folder / "hcp_peaks.png", REPORT.peak,
-                                         title="HCP: peak load / input (DEM, report set)"))
+        drawn["hcp_peaks.png"] = F.peaks_on_assembly(report["hcp"], REPORT.peak,
+                                                     title="HCP: peak load / input (DEM, report set)")
     for count in (1, 3):
         for name in ("void", "inclusion"):
             if f"hcp_{count}_{name}" in report:
-                paths.append(F.peaks_on_assembly(report[f"hcp_{count}_{name}"],
-                                                 folder / f"hcp_{count}_{name}_peaks.png", REPORT.peak,
-                                                 title=f"HCP with {count} centreline {name}"
-                                                 f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)"))
+                drawn[f"hcp_{count}_{name}_peaks.png"] = F.peaks_on_assembly(
+                    report[f"hcp_{count}_{name}"], REPORT.peak, title=f"HCP with {count} centreline {name}"
+                    f"{'s' if count > 1 else ''}: peak load / input (DEM, report set)")
     if "random" in report:
-        paths.append(F.peaks_on_assembly(report["random"], folder / "random_peaks.png", REPORT.peak,
-                                         title="random deposit: peak load / input (DEM, report set)"))
+        drawn["random_peaks.png"] = F.peaks_on_assembly(report["random"], REPORT.peak,
+                                                        title="random deposit: peak load / input (DEM, report set)")
     if "branch_grid" in report:
-        paths.append(F.branch_curves(report["branch_grid"], folder / "branch_angle.png"))
+        drawn["branch_angle.png"] = F.branch_curves(report["branch_grid"])
     if "branch_grid" in cal:
-        paths.append(F.branch_curves(cal["branch_grid"], folder / "branch_angle_calibrated.png"))
-    return paths
+        drawn["branch_angle_calibrated.png"] = F.branch_curves(cal["branch_grid"])
+    return paths + save(drawn, folder)

@@ -288,10 +288,9 @@ def _attenuation_rows(runs, ids) -> dict[str, dict]:
 
 def figures(extras: dict, folder) -> list[Path]:
     """Paper G, Figs. 5, 9, 11, 16 (isochromatics), 7/10/13/18 (speed vs porosity), 8/14 (angle), 20-23 (k)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
+    from granwave.io.figures import save
     from granwave.photoelastic import camera
 
     data = extras.get("_porous_figures")
@@ -299,40 +298,35 @@ def figures(extras: dict, folder) -> list[Path]:
         return []
     runs = data["runs"]
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    drawn = {}
     # each figure whose plates ran
     for fig, spec, picks in (("fig05", A95, FIGURE_FRAMES), ("fig11", B95, FIGURE_FRAMES),
                              ("fig16", WET[1], (7, 10, 14))):
         if spec.name not in runs:
             continue
         fr = runs[spec.name]["frames"]
-        f, axs = plt.subplots(1, len(picks), figsize=(4 * len(picks), 5))
-        for ax, k in zip(axs, picks):
+        f = Figure(figsize=(4 * len(picks), 5), dpi=90)
+        for ax, k in zip(f.subplots(1, len(picks)), picks):
             ax.imshow(camera.to_rgb(fr[k - 1]), extent=np.array(fr[k - 1].extent) * 1e3)
             ax.set_title(f"frame {k}, t = {fr[k - 1].time * 1e6:.1f} us")
             ax.set_xlabel("x (mm)")
         f.suptitle(f"Paper G {fig.replace('fig0', 'Fig. ').replace('fig', 'Fig. ')}: {spec.name}")
-        p = folder / f"porous_{fig}_{spec.name}.png"
-        f.savefig(p, dpi=90)
-        plt.close(f)
-        paths.append(p)
+        drawn[f"porous_{fig}_{spec.name}.png"] = f
     if all(spec.name in runs for spec in PITCH):
-        f, axs = plt.subplots(1, 3, figsize=(12, 5))
-        for ax, spec in zip(axs, PITCH):
+        f = Figure(figsize=(12, 5), dpi=90)
+        for ax, spec in zip(f.subplots(1, 3), PITCH):
             fr = runs[spec.name]["frames"][9]
             ax.imshow(camera.to_rgb(fr), extent=np.array(fr.extent) * 1e3)
             ax.set_title(f"pitch {spec.pitch_mm} mm, t = {fr.time * 1e6:.1f} us")
-        p = folder / "porous_fig09_pitches.png"
-        f.savefig(p, dpi=90)
-        plt.close(f)
-        paths.append(p)
+        drawn["porous_fig09_pitches.png"] = f
+    paths = save(drawn, folder)
     if A95.name in runs:
         paths += camera.save_sequence(runs[A95.name]["frames"], folder / "porous_A_12.7_9.5_frames")
     if not any(r["spec"].geometry for r in runs.values()):
         return paths            # no plate with holes: no speeds or attenuation to draw
     v0 = runs["unflawed"]["speeds"]
-    f, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.5))
+    f = Figure(figsize=(15, 4.5), dpi=90)
+    a1, a2, a3 = f.subplots(1, 3)
     groups = {}
     for r in runs.values():
         s = r["spec"]
@@ -357,9 +351,5 @@ def figures(extras: dict, folder) -> list[Path]:
                         "o-", label=f"{s.name}: k = {at['k'] * 1e-3:.4f}/mm")
     a3.set(xlabel="y (mm)", ylabel="N_max sqrt(y), normalised", title="Figs. 20, 22 (A, 12.7 mm)")
     a3.legend(fontsize=7)
-    p = folder / "porous_speeds_attenuation.png"
     f.tight_layout()
-    f.savefig(p, dpi=90)
-    plt.close(f)
-    paths.append(p)
-    return paths
+    return paths + save({"porous_speeds_attenuation.png": f}, folder)

@@ -241,28 +241,27 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
 
 def figures(extras: dict, folder) -> list[Path]:
     """Paper I Figs. 4, 5, 7, 8 and the example gauge record; Tables B-C; Paper H's a(t)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from granwave.io.figures import save as save_all
 
     figs = extras.get("_rock_figures")
     if not figs:
         return []
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    drawn = {}
+
+    def new(*grid):
+        fig = Figure(figsize=(9, 3.4) if grid else (5, 3.4), dpi=110)
+        return fig, fig.subplots(*grid)
 
     def save(fig, name):
         fig.tight_layout()
-        p = folder / name
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        drawn[name] = fig
 
     # each figure of the parts that ran
     if "averaging" in figs:
         av = figs["averaging"]
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         zs, prof = av["profiles"]
         for bb, e in prof.items():
             ax[0].plot(1e3 * zs, -1e6 * e, label=f"2b = {2e3 * bb:g} mm")
@@ -283,9 +282,9 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "example" in figs:      # the marble chains ran
         rec, an = figs["example"]
-        paths += gauges.plot(rec, an, folder, stem="rock_example_gauges")
+        drawn |= {f"rock_example_gauges_{k}.png": f for k, f in gauges.plot(rec, an).items()}
 
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         for name, g in figs["grades"].items():
             ax[0].plot(1e3 * g["positions"], g["normalized_peaks"], "o-", ms=3,
                        label=f"marble {name} (DEM, calibrated)")
@@ -305,7 +304,7 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "brazil" in figs:
         ser = figs["brazil"]["series"]
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         for key, axis, label in (("loadings", ax[0], "number of loadings (Table B)"),
                                  ("charge", ax[1], "lead azide, mg (Table C)")):
             for disk, (x, y) in ser[key].items():
@@ -317,7 +316,7 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "contact" in figs:
         t, curves = figs["contact"]
-        fig, ax = plt.subplots(figsize=(5, 3.4))
+        fig, ax = new()
         for label, a in curves.items():
             ax.plot(1e6 * t, a, label=label)
         ax.set_xlabel("time after the pulse reaches the contact (us)")
@@ -325,4 +324,4 @@ def figures(extras: dict, folder) -> list[Path]:
         ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
         ax.legend(fontsize=7)
         save(fig, "contact_size.png")
-    return paths
+    return save_all(drawn, folder)

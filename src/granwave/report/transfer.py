@@ -266,12 +266,9 @@ def figures(extras: dict, folder) -> list:
     from pathlib import Path
 
     from granwave.analysis import figures as F
+    from granwave.io.figures import save
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, (dem, hybrid) in extras.get("_transfer_figures", {}).items():
-        for label, res in (("DEM", dem), ("hybrid", hybrid)):
-            paths.append(F.peaks_on_assembly(res, folder / f"transfer_{name}_{label.lower()}.png", G.REPORT.peak,
-                                             title=f"{name}: peak load / input, {label} (report set)"))
-    return paths
+    return save({f"transfer_{name}_{label.lower()}.png": F.peaks_on_assembly(
+        res, G.REPORT.peak, title=f"{name}: peak load / input, {label} (report set)")
+        for name, (dem, hybrid) in extras.get("_transfer_figures", {}).items()
+        for label, res in (("DEM", dem), ("hybrid", hybrid))}, folder)

@@ -288,15 +288,14 @@ def analyse(rec: GaugeRecord, front: str = "peak", fraction: float = 0.1, noise_
                     drop, duration, float(fit.slope * duration))
 
 
-def plot(rec: GaugeRecord, an: Analysis, folder: Path | str, stem: str = "gauges") -> list[Path]:
-    """Strain against time per gauge (peaks and arrivals marked) and position against time with the fitted line."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def plot(rec: GaugeRecord, an: Analysis) -> dict:
+    """Strain against time per gauge (peaks and arrivals marked) and position against time with the fitted line.
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    Returns {"strain": Figure, "front": Figure}, made without pyplot (no backend chosen, nothing left open)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 3.6), dpi=110)
+    ax = fig.subplots()
     for g, (name, r) in enumerate(zip(rec.names, an.readings)):
         line, = ax.plot(1e6 * rec.time, 1e6 * rec.strain[:, g], lw=0.8,
                         label=f"{name} ({1e3 * rec.positions[g]:.4g} mm)")
@@ -306,11 +305,10 @@ def plot(rec: GaugeRecord, an: Analysis, folder: Path | str, stem: str = "gauges
     ax.set_ylabel("strain (microstrain)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    p1 = folder / f"{stem}_strain.png"
-    fig.savefig(p1, dpi=110)
-    plt.close(fig)
+    strain = fig
     times = np.array([r.peak_time if an.front == "peak" else r.arrival for r in an.readings])
-    fig, ax = plt.subplots(figsize=(5, 3.6))
+    fig = Figure(figsize=(5, 3.6), dpi=110)
+    ax = fig.subplots()
     ax.plot(1e6 * times, 1e3 * an.positions, "o", label=f"{an.front} of each gauge")
     tt = np.linspace(times.min(), times.max(), 2)
     ax.plot(1e6 * tt, 1e3 * (an.speed * tt + an.intercept), "-",
@@ -319,7 +317,4 @@ def plot(rec: GaugeRecord, an: Analysis, folder: Path | str, stem: str = "gauges
     ax.set_ylabel("front position (mm)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    p2 = folder / f"{stem}_front.png"
-    fig.savefig(p2, dpi=110)
-    plt.close(fig)
-    return [p1, p2]
+    return {"strain": strain, "front": fig}
