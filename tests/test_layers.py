@@ -32,7 +32,8 @@ MAY_IMPORT = {
     "transfer": BASE | {"analysis", "assembly", "results", "io", "dem"},      # dem: transfer.calibration only
     "rock": BASE | {"analysis", "assembly", "results", "photoelastic", "io", "dem"},   # dem: rock.marble only
     "io": BASE | {"assembly", "results", "dem"},                 # scenarios build simulations; LAMMPS decks
-    "sweep": BASE | {"assembly", "results", "io", "analysis"},
+    "pipeline": BASE | {"assembly", "results", "dem", "io", "analysis"},
+    "sweep": BASE | {"assembly", "results", "io", "analysis", "pipeline"},
 }
 TOP = {"report", "cli"}
 MAY_IMPORT["report"] = set(UNITS) - {"report", "cli"}

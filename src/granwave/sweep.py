@@ -259,9 +259,8 @@ def run_point(scenario_data: dict, base_dir: str, spec_json: str, folder: str) -
     A scenario the engine refuses is a finished point too: its message goes into
     measurements.json under ``error`` (the same scenario would be refused again).
     """
-    from granwave.analysis.waves import run_waves
+    from granwave import pipeline
     from granwave.io.files import atomic_write
-    from granwave.io.results import write_outputs
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -269,19 +268,14 @@ def run_point(scenario_data: dict, base_dir: str, spec_json: str, folder: str) -
     spec = MeasureSpec.model_validate_json(spec_json)
     try:
         sc = scn.parse(scenario_data)
-        sim = scn.build_simulation(sc, base)
-        if sc.run.settle:
-            sim.settle()
-        scn.attach_recorders(sim, sc)
+        sim = pipeline.prepare(sc, base)
         sim.run(steps=scn.n_steps(sim, sc))
         res = sim.result()
         result = measure(res, sim.assembly, spec)
     except (ValueError, RuntimeError) as exc:
         result = {"error": " ".join(str(exc).split())}
     else:
-        wv = run_waves(res)
-        write_outputs(res, folder, extra={"waves": wv})
-        atomic_write(folder / "waves.json", lambda p: p.write_text(json.dumps(wv, indent=1)))
+        pipeline.write_run(res, folder)
     atomic_write(folder / "scenario.json", lambda p: p.write_text(json.dumps(scenario_data, indent=1)))
     atomic_write(folder / "measurements.json", lambda p: p.write_text(json.dumps(result, indent=1)))
     return result

@@ -71,19 +71,14 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
     """Run a DEM scenario; write results.nc, summary.json, waves.json, vtk/ and contact_forces.png into OUT."""
     import signal
 
-    from granwave.analysis.waves import run_waves
+    from granwave import pipeline
     from granwave.dem.simulation import read_checkpoint
     from granwave.io import scenario as scn
-    from granwave.io.files import atomic_write
-    from granwave.io.results import write_outputs
 
     _out_folder(out)
     try:
         sc, base = scn.load(scenario)
-        sim = scn.build_simulation(sc, base)
-        if sc.run.settle:
-            sim.settle()
-        scn.attach_recorders(sim, sc)
+        sim = pipeline.prepare(sc, base)
         meta = scn.fingerprint(sc, base)
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
@@ -132,10 +127,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
         for sig, h in handlers.items():
             signal.signal(sig, h)
     res = sim.result()
-    waves = run_waves(res)
-    paths = write_outputs(res, out, extra={"waves": waves})
-    paths["waves"] = out / "waves.json"
-    atomic_write(paths["waves"], lambda p: p.write_text(json.dumps(waves, indent=1)))
+    paths, waves = pipeline.write_run(res, out)
     crit = f"critical step {sim.dt_critical:.3g} s" if np.isfinite(sim.dt_critical) else "nothing bounds the step"
     console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.4g} s to t = {sim.time:.4g} s ({crit})")
     _print_peaks(res)

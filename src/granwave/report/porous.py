@@ -22,6 +22,7 @@ from granwave.porous import geometry as G
 from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
+from granwave.porous.experiment import run_plate
 from granwave.report.photoelastic import paper_g_camera_times
 from granwave.report.reproduce import asked
 
@@ -97,27 +98,25 @@ def specs(ids=None) -> list[Spec]:
 
 
 def simulate(spec: Spec, keep_frames: bool = False, size: float = MESH_SIZE) -> dict:
-    """One plate: its speeds at ANGLES, its hole attenuation, and (``keep_frames``) its 20 frames."""
-    plate = spec.plate()
-    pm = M.build(plate, size)
-    model = S.assemble(pm, plate)
-    times = paper_g_camera_times()
-    r = S.run(model, S.Charge(), times[-1] + 1e-7, frame_times=times)
-    frames = Me.frame_images(r)
-    out = dict(spec=spec, porosity=plate.porosity, nodes=pm.mesh.p.shape[1], dt=r.dt,
-               speeds={th: Me.front_speed(r, frames, th) for th in ANGLES})
-    if plate.holes is not None:
-        a = Me.hole_attenuation(r)
+    """One plate (:func:`granwave.porous.experiment.run_plate`): its speeds at ANGLES, its hole attenuation (the
+    unflawed plate's at the depths of the 12.7 mm holes), and (``keep_frames``) its 20 frames."""
+    run = run_plate(spec.plate(), S.Charge(), paper_g_camera_times(), ANGLES, size)
+    if run.errors:
+        th, msg = next(iter(run.errors.items()))
+        raise ValueError(f"plate {spec.name}, theta = {th:g} deg: {msg}")
+    out = dict(spec=spec, porosity=run.plate.porosity, nodes=run.nodes, dt=run.result.dt, speeds=run.speeds)
+    if run.attenuation is not None:
+        a = run.attenuation
         out["attenuation"] = dict(y=a.y, n_max=a.n_max, k=a.k)
     else:
         y = -G.Plate(holes=G.HoleArray("A", 12.7e-3, 6.3e-3)).hole_centres()[:, 1]
         y = np.unique(y)
-        n = Me.peak_along(r, y)
+        n = Me.peak_along(run.result, y)
         out["attenuation"] = dict(y=y, n_max=n, k=Me.fit_attenuation(y, n)[0])
     if keep_frames:
-        for f in frames:
+        for f in run.frames:
             f.fringe_order = f.fringe_order.astype(np.float32)
-        out["frames"] = frames
+        out["frames"] = run.frames
     return out
 
 
