@@ -382,7 +382,7 @@ def test_peak_times_are_refined_between_steps(tmp_path):
 def test_reproduce_rows_are_honest_and_the_report_says_so(tmp_path):
     from granwave.report import reproduce as rp
 
-    rows = rp.run(["homalite.dynamic_stiffness"])
+    rows = rp.run(["homalite.dynamic_stiffness"]).rows
     assert {r.id for r in rows} >= {"homalite.dynamic_stiffness"}
     for r in rows:
         if r.status == "not_reproduced":

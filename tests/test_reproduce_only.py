@@ -29,10 +29,11 @@ def no_dem(monkeypatch):
 
 def test_a_dbt_id_runs_no_dem_and_draws_only_its_kind(no_dem, monkeypatch, tmp_path):
     monkeypatch.setattr(porous, "run_all", _refuse("the porous plates"))
-    rows = rp.run(["dbt.exponential.speed_rises_with_depth"])
+    rep = rp.run(["dbt.exponential.speed_rises_with_depth"])
+    rows = rep.rows
     assert [r.id for r in rows] == ["dbt.exponential.speed_rises_with_depth"] and rows[0].status == "computed"
-    assert rp.run.extras == {"_dbt_figures": {"exponential"}} and rp.run.notes == []
-    paths = continuum.plot_figures(tmp_path, rp.run.extras["_dbt_figures"])
+    assert list(rep.parts) == ["dbt"] and rep.parts["dbt"].figures == {"exponential"} and rep.notes == []
+    paths = rep.write_figures(tmp_path)
     assert sorted(p.name for p in paths) == ["paperA_fig5.png", "paperA_fig6a.png", "paperA_fig6b.png"]
 
 
@@ -65,21 +66,26 @@ def fake_granular(monkeypatch):
 
 
 def test_a_granular_id_runs_its_experiment_and_calibrates_only_when_asked(fake_granular, tmp_path):
-    rows = rp.run(["hcp.wave_speed_vertical"])
+    rep = rp.run(["hcp.wave_speed_vertical"])
+    rows = rep.rows
     assert [r.id for r in rows] == ["hcp.wave_speed_vertical"]
     assert fake_granular["calibrated"] == [] and fake_granular["chain"] == []
     # the report set and the three choices that touch the HCP ("supports off" does not)
     assert len(fake_granular["hcp"]) == 4
     assert rows[0].variants == {"report": 1000.0} and rows[0].sensitivity["supports off"] is None
-    assert set(rp.run.extras["_figures"]["report"]) == {"hcp"} and rp.run.extras["_figures"]["calibrated"] == {}
-    assert set(rp.run.extras["_parameter_sets"]) == {"report"}
-    assert any("calibrated set was not run" in n for n in rp.run.notes)
+    figs = rep.parts["granular"].figures
+    assert set(figs.report) == {"hcp"} and figs.calibrated == {} and figs.calibration is None
+    assert set(rep.parameter_sets) == {"report"}
+    assert any("calibrated set was not run" in n for n in rep.notes)
 
     # an id the calibration is fitted to asks for it, once, and says so
-    rows = rp.run(["chain.wave_speed_steady"])
+    rep = rp.run(["chain.wave_speed_steady"])
+    rows = rep.rows
     assert [r.id for r in rows] == ["chain.wave_speed_steady"] and len(fake_granular["calibrated"]) == 1
     assert set(rows[0].variants) == {"report", "calibrated"}
-    assert any("ran its calibration" in n for n in rp.run.notes)
+    assert any("ran its calibration" in n for n in rep.notes)
+    assert rep.parts["granular"].figures.calibration == "the fit" and set(rep.parameter_sets) == {"report",
+                                                                                                   "calibrated"}
 
     # the terminal and reproduce.md say what was left out
     r = CliRunner().invoke(app, ["reproduce", "--only", "hcp.wave_speed_vertical", "--out", str(tmp_path),
@@ -92,7 +98,7 @@ def test_a_granular_id_runs_its_experiment_and_calibrates_only_when_asked(fake_g
 def test_a_bcc_id_runs_only_its_own_experiment_of_the_two(fake_granular, monkeypatch):
     columns = []
     monkeypatch.setattr(granular, "square_column", lambda p: columns.append(p) or {"off_column_ratio": 0.0})
-    rows = rp.run(["bcc.single_column_only"])          # the centre charge (square_centre) is refused
+    rows = rp.run(["bcc.single_column_only"]).rows          # the centre charge (square_centre) is refused
     assert [r.id for r in rows] == ["bcc.single_column_only"] and rows[0].computed is True
     assert len(columns) == 4                           # report, tangential on, large blocks, Hertz
 
@@ -102,20 +108,22 @@ def test_rows_are_exactly_the_ids_asked_and_only_their_parts_run(no_dem, monkeyp
     monkeypatch.setattr(transfer.calibration, "measure", lambda test, t1, t2, t3: {1: 0.3, 2: 0.6, 3: 0.3})
     monkeypatch.setattr(transfer.calibration, "pulse_curve", _refuse("the pulse curve"))
     monkeypatch.setattr(rock, "_chains", _refuse("the marble chains"))
-    rows = rp.run(["rock.brazilian_average_marble_C", "contact.", "transfer.lagrange_example",
-                   "dbt.periodic.speed_settles"])
+    rep = rp.run(["rock.brazilian_average_marble_C", "contact.", "transfer.lagrange_example",
+                  "dbt.periodic.speed_settles"])
+    rows = rep.rows
     want = [v["id"] for v in rp.reference_values() if v["id"].startswith("contact.") or v["id"] in (
         "rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles")]
     assert [r.id for r in rows] == want and len(want) == 6
     assert all(r.status != "not_reproduced" or r.id == "contact.contact_time" for r in rows)
-    assert set(rp.run.extras) == {"_dbt_figures", "_rock_figures"}          # no packing ran: no transfer figures
-    assert set(rp.run.extras["_rock_figures"]) == {"contact", "brazil"}
+    assert not rep.parts["transfer"].figures                    # no packing ran: no transfer figures
+    assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock"}
+    assert set(rep.parts["rock"].figures) == {"contact", "brazil"}
 
 
 def test_rock_figures_draw_only_the_parts_that_ran(tmp_path):
     out, figs = {}, {}
     rock._brazil(out, figs)
-    assert [p.name for p in rock.figures({"_rock_figures": figs}, tmp_path)] == ["rock_residual_strength.png"]
+    assert [p.name for p in rock.figures(figs, tmp_path)] == ["rock_residual_strength.png"]
 
 
 def test_a_plate_id_runs_only_its_plates(monkeypatch):
@@ -128,12 +136,12 @@ def test_a_plate_id_runs_only_its_plates(monkeypatch):
     monkeypatch.setattr(porous, "ProcessPoolExecutor", ThreadPoolExecutor)   # the fakes need no pickling
     monkeypatch.setattr(porous, "simulate", simulate)
     monkeypatch.setattr(porous, "shear_speed", _refuse("the shear run"))
-    rows = rp.run(["porous.geomB_speed_rises_with_angle"])
+    rows = rp.run(["porous.geomB_speed_rises_with_angle"]).rows
     assert [r.id for r in rows] == ["porous.geomB_speed_rises_with_angle"] and rows[0].computed is True
     assert sorted(ran) == ["B_12.7_6.3", "B_12.7_9.5", "unflawed"]
     monkeypatch.setattr(porous, "shear_speed", lambda: 1200.0)
     monkeypatch.setattr(porous, "simulate", _refuse("a plate"))
-    assert [r.computed for r in rp.run(["homalite.plate_s_wave_speed"])] == [1200.0]
+    assert [r.computed for r in rp.run(["homalite.plate_s_wave_speed"]).rows] == [1200.0]
 
 
 def test_an_unknown_id_is_a_clear_value_error():

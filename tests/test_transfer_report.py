@@ -78,7 +78,7 @@ def test_dem_arrival_runs_down_the_chain_and_every_loaded_contact_has_one_cause(
 
 
 def test_reproduce_gives_the_transfer_ids():
-    out = T.reproduce()
+    out = T.reproduce().rows
     assert out["transfer.lagrange_example"]["computed"] == pytest.approx(0.2855, abs=1e-9)
     assert "0.273" in out["transfer.lagrange_example"]["reason"]        # the text's two readings are flagged
     for name in ("chain", "hcp", "hhcp", "random"):

@@ -269,28 +269,13 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     prog, update = _progress("reproduce")
     try:
         with prog:
-            rows = rp.run(only, progress=update)
+            rep = rp.run(only, progress=update)
     except ValueError as exc:
         _fail(str(exc))
-    figs = []
-    if figures:
-        from granwave.report.continuum import plot_figures
-        from granwave.report.granular import figures as granular_figures
-        from granwave.report.porous import figures as porous_figures
-        from granwave.report.rock import figures as rock_figures
-        from granwave.report.transfer import figures as transfer_figures
-        if "_figures" in rp.run.extras:
-            figs += granular_figures(rp.run.extras, out / "figures")
-        if "_transfer_figures" in rp.run.extras:
-            figs += transfer_figures(rp.run.extras, out / "figures")
-        if "_porous_figures" in rp.run.extras:
-            figs += porous_figures(rp.run.extras, out / "figures")
-        if "_rock_figures" in rp.run.extras:
-            figs += rock_figures(rp.run.extras, out / "figures")
-        if "_dbt_figures" in rp.run.extras:
-            figs += plot_figures(out / "figures", rp.run.extras["_dbt_figures"])
-    paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"), rp.run.notes)
-    for note in rp.run.notes:
+    rows = rep.rows
+    figs = rep.write_figures(out / "figures") if figures else []
+    paths = rp.write(rows, out, figs, rep.parameter_sets, rep.notes)
+    for note in rep.notes:
         console.print("--only: " + note, markup=False)
     table = Table(title="report vs granwave")
     table.add_column("id", no_wrap=True)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from granwave.continuum import dbt
+from granwave.report.reproduce import Part
 from granwave.units import to_si
 
 CONSTITUTIVE = {
@@ -122,11 +123,11 @@ def kind_of(rid: str) -> str:
     return "periodic" if group == "amplitude" else group.replace("_", "-")
 
 
-def reproduce(ids=None) -> dict[str, dict]:
+def reproduce(ids=None) -> Part:
     """The `dbt.` figures of the reference file: each trend decided by a stated measure.
 
     All of them: together they take a fraction of a second.  ``ids`` (None: every id) picks the kinds
-    whose Paper A figures are drawn, under "_dbt_figures".
+    whose Paper A figures are drawn (the part's figure data: those kinds).
     """
     l1 = 0.1 * INCH
     a0 = [to_si(a, "m/s**2") for a in A0]
@@ -180,5 +181,5 @@ def reproduce(ids=None) -> dict[str, dict]:
         note_if_false="with alpha_e = +7.3e6 lb as printed, a steeper v gradient (more porous surface) "
         "raises U_F (eq. 12): the printed sign or exponent of alpha_e may be garbled; a negative alpha_e of "
         "this size breaks eq. 13")
-    out["_dbt_figures"] = set(CONSTITUTIVE) if ids is None else {kind_of(i) for i in ids if i.startswith("dbt.")}
-    return out
+    kinds = set(CONSTITUTIVE) if ids is None else {kind_of(i) for i in ids if i.startswith("dbt.")}
+    return Part(out, kinds, lambda kinds, folder: plot_figures(folder, kinds))

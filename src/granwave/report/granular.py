@@ -30,8 +30,9 @@ from granwave.dem.deposition import random_packing
 from granwave.results import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
+from granwave.report.families import FAMILIES, groups
 from granwave.report.photoelastic import frame_interval, fringe_speed
-from granwave.report.reproduce import asked, measured_values
+from granwave.report.reproduce import Part, asked, measured_values
 
 D = asm.lattices.DIAMETER
 R = D / 2
@@ -79,8 +80,8 @@ SENSITIVITY = {
     "Hertz contacts": replace(REPORT, kind="hertz"),
 }
 # which families each choice can change (the others keep the report set's value)
-AFFECTS = {"tangential on": None, "supports off": {"chain", "geom1b", "branch"},
-           "large blocks": {"bcc", "hcp", "hhcp", "voids", "inclusion", "random"}, "Hertz contacts": None}
+AFFECTS = {"tangential on": None, "supports off": {f.name for f in FAMILIES if f.supports},
+           "large blocks": {f.name for f in FAMILIES if f.large_blocks}, "Hertz contacts": None}
 
 
 def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, static=(), settle: bool = False,
@@ -463,7 +464,7 @@ def random_measures(p: DemParameters) -> dict:
 # ----------------------------------------------------------------- the reproduction
 
 # the experiments in the order they run, one progress step each (voids and inclusions share their runs)
-GROUPS = (("chain",), ("geom1b",), ("bcc",), ("hcp",), ("hhcp",), ("branch",), ("voids", "inclusion"), ("random",))
+GROUPS = groups()
 BRANCH_ANGLES = (30, 45, 60, 75, 90)
 MISSING = ("the measured per-contact loads are drawn in the report's figures, which the text does not hold; "
            "granwave's per-contact DEM peaks are in the figures of this report")
@@ -477,17 +478,16 @@ def _steps(families) -> int:
     return sum(1 for g in GROUPS if families is None or set(g) & set(families))
 
 
-def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=None) -> dict[str, dict]:
+def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=None) -> tuple[dict[str, dict], dict]:
     """Every granular figure under one parameter set; ``families`` limits which experiments run, ``ids`` (None:
     all) which of a family's experiments run where it has several (BCC: the column, the centre charge).
 
-    "_results" holds what the figures draw of the experiments that ran: runs, and the branch grid.
+    Returns (the rows by id, what the figures draw of the experiments that ran: runs, and the branch grid).
     """
     tick = tick or (lambda: None)
     ref = reference or measured_values()
     out: dict[str, dict] = {}
     results: dict = {}
-    out["_results"] = results
     want = (lambda f: families is None or f in families)
     tangential = "" if p.tangential_loading else (" With tangential loading off, as in the report's set, this holds "
                                                     "for any parameters.")
@@ -708,7 +708,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             "tangential ratio": rnd["tangential_ratio"], "fringe-front speed down the deposit": rnd["speed_vertical"]}
         results["random"] = rnd["result"]
         tick()
-    return out
+    return out, results
 
 
 def attenuates_more(case: dict, other: dict) -> bool:
@@ -743,13 +743,23 @@ def _within(families, affects):
 FITTED_TO = ("chain.wave_speed_steady", "chain.peak_drop_5D")
 
 
-def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
+@dataclass
+class GranularFigures:
+    """What the granular figures draw: the chain calibration (None when it did not run) and, per parameter set,
+    the runs by experiment (results, and the branch grid)."""
+
+    calibration: object
+    report: dict
+    calibrated: dict
+
+
+def reproduce(progress=None, reference=None, ids=None) -> Part:
     """Every granular figure under the report's set (``computed``), granwave's calibrated set and each
     modelling choice flipped from the report's (``variants``, ``sensitivity``).
 
     ``ids``: only the experiments of these ids (None: every one).  Every row's value is the report
     set's, so the calibration on the chain runs only for every id or for an id it is fitted to
-    (:data:`FITTED_TO`); without it the rows carry no calibrated value, and "_notes" says so.
+    (:data:`FITTED_TO`); without it the rows carry no calibrated value, and the part's notes say so.
     """
     families = None if ids is None else {i.split(".")[0] for i in ids}
     dem = families is None or any(set(g) & families for g in GROUPS)
@@ -764,9 +774,8 @@ def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
             progress(done[0], total)
 
     reference = reference or measured_values()
-    base = figures_of(REPORT, families, tick=tick, reference=reference, ids=ids)
-    results = base.pop("_results")
-    cal = None
+    base, results = figures_of(REPORT, families, tick=tick, reference=reference, ids=ids)
+    cal, cal_results = None, {}
     sets = {}
     notes = []
     if calibrate:
@@ -775,13 +784,12 @@ def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
                          "calibration on the chain, and the experiments asked under it")
         cal_p, cal = calibrated(*(reference[i] for i in FITTED_TO))
         tick()
-        sets["calibrated"] = figures_of(cal_p, families, tick=tick, reference=reference, ids=ids)
+        sets["calibrated"], cal_results = figures_of(cal_p, families, tick=tick, reference=reference, ids=ids)
     elif dem:
         notes.append(f"the calibrated set was not run (its calibration on the chain runs for {' or '.join(FITTED_TO)}, "
                      "or with no --only): the rows carry the report set and its sensitivity variants")
     for name, q in SENSITIVITY.items():
-        sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference, ids=ids)
-        del sets[name]["_results"]      # the figures draw the report and calibrated sets only
+        sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference, ids=ids)[0]
     e = HOMALITE_100.youngs_modulus
     k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, ALPHA)
     base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with the printed alpha = {ALPHA}, "
@@ -789,7 +797,7 @@ def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
                                               f"GPa, h = {asm.lattices.THICKNESS * 1e3:.3g} mm")
     hz = sets["Hertz contacts"]
     if not dem:                 # no DEM experiment asked: no variants, no figures
-        return base
+        return Part(base)
     if "chain.wave_speed_initial" in hz:
         base["chain.wave_speed_initial"]["reason"] += (
             f". With Hertz contacts the front goes from {hz['chain.wave_speed_initial']['computed']:.0f} to "
@@ -801,18 +809,15 @@ def reproduce(progress=None, reference=None, ids=None) -> dict[str, dict]:
             row["variants"]["calibrated"] = sets["calibrated"].get(key, {}).get("computed")
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
                               for name in SENSITIVITY}
-    base["_parameter_sets"] = {"report": parameter_table(REPORT)}
+    parameter_sets = {"report": parameter_table(REPORT)}
     if calibrate:
-        base["_parameter_sets"]["calibrated"] = parameter_table(cal_p)
-    base["_figures"] = dict(calibration=cal, report=results,
-                            calibrated=sets["calibrated"]["_results"] if calibrate else {})
-    base["_notes"] = notes
-    return base
+        parameter_sets["calibrated"] = parameter_table(cal_p)
+    return Part(base, GranularFigures(cal, results, cal_results), figures, parameter_sets, notes)
 
 
-def figures(extras: dict, folder) -> list:
-    """The granular figures of the experiments that ran (``extras["_figures"]``): calibration, chain histories,
-    peaks on the HCP, defect and random blocks, branches."""
+def figures(info: GranularFigures, folder) -> list:
+    """The granular figures of the experiments that ran: calibration, chain histories, peaks on the HCP, defect
+    and random blocks, branches."""
     from pathlib import Path
 
     from granwave.analysis import figures as F
@@ -821,13 +826,12 @@ def figures(extras: dict, folder) -> list:
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    info = extras["_figures"]
-    report, cal = info["report"], info["calibrated"]
+    report, cal = info.report, info.calibrated
     paths = []
-    if info["calibration"] is not None:
+    if info.calibration is not None:
         res, chain = cal["chain"]
         pk = waves.peaks_of(res, waves.chain_contacts(chain)) / REPORT.peak
-        paths += save({"calibration.png": calibration.plot(info["calibration"], peaks=pk)}, folder)
+        paths += save({"calibration.png": calibration.plot(info.calibration, peaks=pk)}, folder)
     if "chain" in report:
         res, chain = report["chain"]
         paths.append(folder / "chain_contact_loads.png")

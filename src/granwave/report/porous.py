@@ -24,7 +24,7 @@ from granwave.porous import mesh as M
 from granwave.porous import solver as S
 from granwave.porous.experiment import run_plate
 from granwave.report.photoelastic import paper_g_camera_times
-from granwave.report.reproduce import asked
+from granwave.report.reproduce import Part, asked
 
 MESH_SIZE = 2e-3          # ~10 elements per P wavelength of the 10 us pulse; docs/porous.md compares 1.5 and 1 mm
 ANGLES = (0.0, 15.0, 30.0)
@@ -168,7 +168,7 @@ def _k_mm(runs, spec: Spec) -> float:
     return float(runs[spec.name]["attenuation"]["k"] * 1e-3)
 
 
-def reproduce(progress=None, ids=None) -> dict[str, dict]:
+def reproduce(progress=None, ids=None) -> Part:
     """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates;
     of ``ids`` only (None: every id), on the plates they need (:data:`NEEDS`)."""
     runs, cs = run_all(progress, ids=ids)
@@ -245,10 +245,7 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
                           "never feels the composite density the report invokes; the plexiglass sandwich is left out")
     if asked(ids, *ATTENUATION):
         out.update(_attenuation_rows(runs, ids))
-    if runs:
-        out["_porous_figures"] = dict(runs=runs)
-    out["_porous_data_check"] = G.data_check()
-    return out
+    return Part(out, runs, figures)
 
 
 def _attenuation_rows(runs, ids) -> dict[str, dict]:
@@ -285,17 +282,15 @@ def _attenuation_rows(runs, ids) -> dict[str, dict]:
             for rid, row in ATTENUATION.items() if asked(ids, rid)}
 
 
-def figures(extras: dict, folder) -> list[Path]:
+def figures(runs: dict, folder) -> list[Path]:
     """Paper G, Figs. 5, 9, 11, 16 (isochromatics), 7/10/13/18 (speed vs porosity), 8/14 (angle), 20-23 (k)."""
     from matplotlib.figure import Figure
 
     from granwave.io.figures import save
     from granwave.photoelastic import camera
 
-    data = extras.get("_porous_figures")
-    if not data:
+    if not runs:
         return []
-    runs = data["runs"]
     folder = Path(folder)
     drawn = {}
     # each figure whose plates ran

@@ -18,8 +18,11 @@ import tomllib
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
+
+from granwave.report.families import GRANULAR_PREFIXES
 
 STATUSES = ("computed", "calibration_target", "input", "not_reproduced")
 VERDICTS = ("agrees", "disagrees", "calibration target", "input", "not reproduced")
@@ -59,8 +62,42 @@ def measured_values() -> dict:
     return {v["id"]: v["measured"] for v in reference_values()}
 
 
-GRANULAR = ("chain.", "geom1b.", "bcc.", "hcp.", "hhcp.", "branch.", "voids.", "inclusion.", "random.",
-            "homalite.dynamic_stiffness")
+GRANULAR = GRANULAR_PREFIXES + ("homalite.dynamic_stiffness",)
+
+
+@dataclass
+class Part:
+    """What one family of the report computed: its rows by id, the data its figures draw, what a scoped run left
+    out or added (``notes``), and the parameter sets it ran (name -> table)."""
+
+    rows: dict[str, dict]
+    figures: object = None                                  # the family's figure data; empty or None: no figures
+    draw: Callable[[object, Path], list[Path]] | None = None   # draw(figures, folder) -> the files written
+    parameter_sets: dict[str, dict] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def write_figures(self, folder: Path) -> list[Path]:
+        return self.draw(self.figures, Path(folder)) if self.figures and self.draw else []
+
+
+@dataclass
+class Reproduction:
+    """The rows of a reproduce run and the parts that computed them (by family, in registry order)."""
+
+    rows: list[Row]
+    parts: dict[str, Part]
+
+    @property
+    def notes(self) -> list[str]:
+        return [n for p in self.parts.values() for n in p.notes]
+
+    @property
+    def parameter_sets(self) -> dict[str, dict] | None:
+        return {k: v for p in self.parts.values() for k, v in p.parameter_sets.items()} or None
+
+    def write_figures(self, folder: Path) -> list[Path]:
+        """Every part's figures drawn into ``folder``; the files, in registry order."""
+        return [f for p in self.parts.values() for f in p.write_figures(folder)]
 
 
 def asked(ids, *names) -> bool:
@@ -69,13 +106,16 @@ def asked(ids, *names) -> bool:
 
 
 def _handlers():
+    """The families: name -> (the id prefixes they compute, their handler), in the order their figures appear.
+
+    Each handler is called with the progress callback, the report's figures and the ids asked (None: every id)
+    and returns a :class:`Part`."""
     from granwave.report import continuum, granular, porous, rock, transfer
-    # each called with the progress callback, the report's figures and the ids asked (None: every id)
-    return [(("dbt.",), lambda progress, reference, ids: continuum.reproduce(ids)),
-            (GRANULAR, granular.reproduce),
-            (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
-            (("porous.", "homalite.plate"), lambda progress, reference, ids: porous.reproduce(progress, ids)),
-            (("rock.", "contact."), lambda progress, reference, ids: rock.reproduce(progress, ids))]
+    return {"granular": (GRANULAR, granular.reproduce),
+            "transfer": (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
+            "porous": (("porous.", "homalite.plate"), lambda progress, reference, ids: porous.reproduce(progress, ids)),
+            "rock": (("rock.", "contact."), lambda progress, reference, ids: rock.reproduce(progress, ids)),
+            "dbt": (("dbt.",), lambda progress, reference, ids: continuum.reproduce(ids))}
 
 
 def _difference(measured, computed):
@@ -112,22 +152,15 @@ def _select(values, only):
     return [v for v in values if any(v["id"] == o or v["id"].startswith(o) for o in only)]
 
 
-def run(only: list[str] | None = None, progress=None) -> list[Row]:
-    """The rows of the ids ``only`` names (ids or prefixes; None: every id), each handler computing only what
-    they need.  ``run.extras``: what the figures need; ``run.notes``: what a scoped run left out or added."""
+def run(only: list[str] | None = None, progress=None) -> Reproduction:
+    """The rows of the ids ``only`` names (ids or prefixes; None: every id), each family computing only what
+    they need, and the parts that computed them (their figure data and notes)."""
     values = _select(reference_values(), only)
     ids = {v["id"] for v in values} if only else None
     measured = measured_values()
-    computed: dict[str, dict] = {}
-    handlers = [fn for pre, fn in _handlers() if any(v["id"].startswith(pre) for v in values)]
-    extras, notes = {}, []
-    for fn in handlers:
-        got = fn(progress=progress, reference=measured, ids=ids)
-        notes += got.pop("_notes", [])
-        extras.update({key: got.pop(key) for key in [x for x in got if x.startswith("_")]})
-        computed.update(got)
-    run.extras = extras     # what the figures need (calibration, results, branch grid), kept beside the rows
-    run.notes = notes
+    parts = {name: fn(progress=progress, reference=measured, ids=ids) for name, (pre, fn) in _handlers().items()
+             if any(v["id"].startswith(pre) for v in values)}
+    computed = {k: row for p in parts.values() for k, row in p.rows.items()}
     rows = []
     for v in values:
         c = computed.get(v["id"])
@@ -148,7 +181,7 @@ def run(only: list[str] | None = None, progress=None) -> list[Row]:
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
                         status, reason, c.get("measure", ""), c.get("measure_value"), agrees,
                         verdict(status, agrees), extra, c.get("variants", {}), c.get("sensitivity", {})))
-    return rows
+    return Reproduction(rows, parts)
 
 
 UNITLESS = ("1", "bool")
@@ -210,7 +243,7 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
           parameter_sets: dict[str, dict] | None = None, notes: list[str] | None = None) -> dict[str, Path]:
     """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided).
 
-    ``notes``: what a run limited by ``--only`` left out or added (:attr:`run.notes`), under the header."""
+    ``notes``: what a run limited by ``--only`` left out or added (:attr:`Reproduction.notes`), under the header."""
     from granwave.io.files import atomic_write
 
     out.mkdir(parents=True, exist_ok=True)

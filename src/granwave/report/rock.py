@@ -16,7 +16,7 @@ import numpy as np
 
 from granwave.materials import HOMALITE_100
 from granwave.rock import brazil, contact_size, gauges, hertz_gauge, marble
-from granwave.report.reproduce import asked, measured_values
+from granwave.report.reproduce import Part, asked, measured_values
 
 # Paper H's inputs (section 3.1 and the experimental procedure)
 H_C1 = 2120.0              # "Homalite 100 with c1 = 2120 m/s"
@@ -213,9 +213,9 @@ PARTS = ((("contact",), _contact_and_curves), (("rock.gauge_averaging_error",), 
 CHAINS = ("rock.wavelength", "rock.speed_after_first_loading")
 
 
-def reproduce(progress=None, ids=None) -> dict[str, dict]:
-    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); figure data under
-    "_rock_figures"."""
+def reproduce(progress=None, ids=None) -> Part:
+    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); the part's figure data
+    holds what each part that ran draws."""
     out: dict[str, dict] = {}
     figs: dict = {}
     parts = [part for names, part in PARTS if asked(ids, *names)]
@@ -235,17 +235,15 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
         _chains(out, figs, step)
         rec = gauges.read_csv(brazil.shipped(marble.EXAMPLE_RECORD))
         figs["example"] = (rec, gauges.analyse(rec))
-    out["_rock_figures"] = figs
-    return out
+    return Part(out, figs, figures)
 
 
-def figures(extras: dict, folder) -> list[Path]:
+def figures(figs: dict, folder) -> list[Path]:
     """Paper I Figs. 4, 5, 7, 8 and the example gauge record; Tables B-C; Paper H's a(t)."""
     from matplotlib.figure import Figure
 
     from granwave.io.figures import save as save_all
 
-    figs = extras.get("_rock_figures")
     if not figs:
         return []
     drawn = {}

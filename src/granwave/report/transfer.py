@@ -17,7 +17,7 @@ from granwave.analysis import waves
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.report import granular as G
-from granwave.report.reproduce import asked, measured_values
+from granwave.report.reproduce import Part, asked, measured_values
 from granwave.transfer import calibration, predict, tables
 
 EXAMPLE_AT = 65.0       # the worked example (Paper D, "NUMERICAL METHOD") interpolates C1 to theta1 = 65
@@ -180,7 +180,7 @@ def _share(x) -> str:
     return "—" if x is None else f"{x:.0%}"
 
 
-def reproduce(progress=None, ids=None) -> dict[str, dict]:
+def reproduce(progress=None, ids=None) -> Part:
     """The `transfer.` figures: the worked example, and the hybrid against the full DEM; of ``ids`` only
     (None: every one), each packing run only for its own id.
 
@@ -205,7 +205,7 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
             "Paper D model, report and frictional sets", measure_value=beside, reason="; ".join(notes))
     sets = packings([name for name in PACKINGS if asked(ids, f"transfer.{name}_mean_error")])
     if not sets:
-        return out
+        return Part(out)
     curve = calibration.pulse_curve(tests["report"])
     timing = {"time superposition, DEM durations": curve, "time superposition, Paper F durations":
               stated_pulse_curve(curve.speed)}
@@ -252,8 +252,7 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
                    f"tangential loading on (frictional set) {variants['frictional set']:.0%}")
         if progress:
             progress(k + 1, len(sets))
-    out["_transfer_figures"] = drawn
-    return out
+    return Part(out, drawn, figures)
 
 
 def _causes(split: dict) -> str:
@@ -261,7 +260,7 @@ def _causes(split: dict) -> str:
                      for k in ("one input", "several inputs", "arrival order differs", "closed in the DEM only"))
 
 
-def figures(extras: dict, folder) -> list:
+def figures(drawn: dict, folder) -> list:
     """Paper D, Figs. 12-15: the hybrid's and the DEM's peak at each contact, drawn on the assembly."""
     from pathlib import Path
 
@@ -270,5 +269,5 @@ def figures(extras: dict, folder) -> list:
 
     return save({f"transfer_{name}_{label.lower()}.png": F.peaks_on_assembly(
         res, G.REPORT.peak, title=f"{name}: peak load / input, {label} (report set)")
-        for name, (dem, hybrid) in extras.get("_transfer_figures", {}).items()
+        for name, (dem, hybrid) in drawn.items()
         for label, res in (("DEM", dem), ("hybrid", hybrid))}, folder)
