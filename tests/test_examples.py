@@ -98,8 +98,9 @@ def test_hcp_pulse_without_friction_balances_its_energy(tmp_path):
     assert _budget_error(res) < 0.01
 
 
-@pytest.mark.xfail(strict=True, reason="with friction the recorded budget is off by 5-7 %: the dissipation booked "
-                                       "to friction exceeds what the block lost (dem/kernels, the contact laws)")
+@pytest.mark.xfail(strict=True, reason="with tangential springs and friction on, kinetic + elastic + dissipated "
+                                       "exceeds the work of the loads by 5-7 % (the engine's friction or tangential "
+                                       "energy; its owner's to fix)")
 def test_hcp_pulse_with_friction_balances_its_energy(tmp_path):
     assert _budget_error(_run_example("hcp_pulse.toml", tmp_path)) < 0.01
 
@@ -151,9 +152,11 @@ def test_porous_plate_file_front_is_slower_than_the_solid_and_fades_down_the_hol
     assert setup.mesh_size == pytest.approx(2e-3) and setup.angles == [0, 15, 30]
     assert setup.plate.porosity == pytest.approx(np.pi * 6.3 ** 2 / 4 / 12.7 ** 2, rel=1e-9)   # square array A
     run = run_plate(setup.plate, setup.charge, paper_g_camera_times(), [0.0], mesh_size=4e-3)
-    v = run.speeds[0.0]
-    # the leading front runs in the solid between the holes: slower than the unflawed plate's P wave
-    assert 0.7 * G.P_SPEED < v < G.P_SPEED
+    solid = run_plate(G.Plate(), setup.charge, paper_g_camera_times(), [0.0], mesh_size=4e-3)
+    # the unflawed plate's front runs at its P speed; the holes slow it, the front keeping to the ligaments
+    v0, v = solid.speeds[0.0], run.speeds[0.0]
+    assert v0 == pytest.approx(G.P_SPEED, rel=0.03)
+    assert 0.8 < v / v0 < 0.97, (v, v0)
     # the peak fringe order falls hole by hole down the column below the charge
     n = run.attenuation.normalised
     assert n[0] == 1.0 and n[-1] < 0.7 and run.attenuation.k > 0

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from granwave.cli.main import app
 from granwave.dem.simulation import Simulation
-from granwave.report import continuum, granular, porous, rock, transfer
+from granwave.report import granular, porous, rock, transfer
 from granwave.report import reproduce as rp
 
 
@@ -150,3 +150,13 @@ def test_an_unknown_id_is_a_clear_value_error():
         rp.run(["dbt.periodic.", "dbt.fig4a"])
     r = CliRunner().invoke(app, ["reproduce", "--only", "nope"])
     assert r.exit_code == 2 and "error: --only 'nope': no reference id" in r.output
+
+
+def test_every_reference_id_belongs_to_exactly_one_family():
+    """The registry (report.families, and the handlers' prefixes built on it) claims each id once."""
+    handlers = rp._handlers()
+    for v in rp.reference_values():
+        owners = [name for name, (prefixes, _) in handlers.items() if v["id"].startswith(prefixes)]
+        assert len(owners) == 1, (v["id"], owners)
+    assert set(granular.AFFECTS["supports off"]) | set(granular.AFFECTS["large blocks"]) == {
+        p.rstrip(".") for p in rp.GRANULAR_PREFIXES}

@@ -262,8 +262,6 @@ def _causes(split: dict) -> str:
 
 def figures(drawn: dict, folder) -> list:
     """Paper D, Figs. 12-15: the hybrid's and the DEM's peak at each contact, drawn on the assembly."""
-    from pathlib import Path
-
     from granwave.analysis import figures as F
     from granwave.io.figures import save
 
