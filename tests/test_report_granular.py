@@ -197,3 +197,16 @@ def test_defect_measures_against_the_intact_block():
     assert off["void"]["below"] / off["intact"]["below"] == pytest.approx(1.0, abs=0.02)
     three = G.defect_measures(G.REPORT, 3)
     assert three["void"]["below"] / three["intact"]["below"] < 0.98
+
+
+def test_the_random_deposit_is_settled_once_and_handed_out_as_a_copy():
+    from granwave.dem.deposition import random_packing
+
+    a = G.random_block(G.REPORT)
+    b = G.random_block(replace(G.REPORT, tangential_loading=True))      # another set, the same deposit
+    fresh = random_packing(120, width=10 * G.D, polydispersity=0.2, seed=0)
+    np.testing.assert_array_equal(a.positions, fresh.positions)
+    np.testing.assert_array_equal(a.radii, fresh.radii)
+    a.positions[0] += 1.0                                                # a caller's change stays its own
+    np.testing.assert_array_equal(b.positions, fresh.positions)
+    assert G.random_block(replace(G.REPORT, large_blocks=True)).n == 240

@@ -18,7 +18,9 @@ force-history measures beside them.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -447,7 +449,12 @@ def defect_measures(p: DemParameters, count: int = 1, sites=None) -> dict:
 
 def random_block(p: DemParameters) -> Assembly:
     """A deposit of one-inch disks, 20 % polydisperse (the report's random medium; its make is not described)."""
-    n = 240 if p.large_blocks else 120
+    return copy.deepcopy(_deposit(240 if p.large_blocks else 120))
+
+
+@lru_cache(maxsize=2)
+def _deposit(n: int) -> Assembly:
+    """The deposit does not depend on the parameter set under test: settled once per size, not once per set."""
     return random_packing(n, width=10 * D, polydispersity=0.2, seed=0)
 
 
