@@ -154,3 +154,20 @@ def test_reproduction_plates_follow_the_tables():
     assert "A_12.7_6.8" not in names                           # Table 1 row 4 is left out
     assert {"A_12.7_4.75", "A_12.7_4.75_wet", "A_12.7_6.8_wet", "B_12.7_9.5"} <= names
     assert R.table4_spec("A", 12.7, False, 11).diameter_mm == pytest.approx(4.75, abs=0.01)
+
+
+def test_plate_file_reader_converts_units_and_names_the_bad_field():
+    from granwave.errors import GranwaveError
+    from granwave.porous import plate_file
+
+    s = plate_file.parse({"holes": {"pitch": "0.5 in", "diameter": "6.3 mm"}, "charge": {"duration": "0.01 ms"}})
+    assert s.plate.holes.pitch == pytest.approx(12.7e-3) and s.charge.duration == pytest.approx(10e-6)
+    assert s.mesh_size == 2e-3 and s.angles == [0.0, 15.0, 30.0] and s.plate.width == pytest.approx(254e-3)
+    with pytest.raises(GranwaveError) as e:
+        plate_file.parse({"holes": {"pitch": "12.7 mm"}})
+    assert e.value.field == "holes.diameter" and str(e.value).startswith("plate file field holes.diameter:")
+    with pytest.raises(GranwaveError, match="run.mesh_size") as e:
+        plate_file.parse({"run": {"mesh_size": "2 s"}})
+    assert "\n" not in str(e.value)
+    with pytest.raises(GranwaveError, match="run.angles.0"):
+        plate_file.parse({"run": {"angles": [95]}})
