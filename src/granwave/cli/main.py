@@ -71,20 +71,15 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
     """Run a DEM scenario; write results.nc, summary.json, waves.json, vtk/ and contact_forces.png into OUT."""
     import signal
 
-    from granwave.analysis.waves import run_waves
+    from granwave import pipeline
     from granwave.dem.simulation import read_checkpoint
     from granwave.errors import GranwaveError
     from granwave.io import scenario as scn
-    from granwave.files import atomic_write
-    from granwave.io.results import write_outputs
 
     _out_folder(out)
     try:
         sc, base = scn.load(scenario)
-        sim = scn.build_simulation(sc, base)
-        if sc.run.settle:
-            sim.settle()
-        scn.attach_recorders(sim, sc)
+        sim = pipeline.prepare(sc, base)
         meta = scn.fingerprint(sc, base)
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
@@ -134,10 +129,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
         for sig, h in handlers.items():
             signal.signal(sig, h)
     res = sim.result()
-    waves = run_waves(res)
-    paths = write_outputs(res, out, extra={"waves": waves})
-    paths["waves"] = out / "waves.json"
-    atomic_write(paths["waves"], lambda p: p.write_text(json.dumps(waves, indent=1)))
+    paths, waves = pipeline.write_run(res, out)
     crit = f"critical step {sim.dt_critical:.3g} s" if np.isfinite(sim.dt_critical) else "nothing bounds the step"
     console.print(f"{sim.pos.shape[0]} disks, {total} steps of {sim.dt:.4g} s to t = {sim.time:.4g} s ({crit})")
     _print_peaks(res)
@@ -279,28 +271,13 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     prog, update = _progress("reproduce")
     try:
         with prog:
-            rows = rp.run(only, progress=update)
+            rep = rp.run(only, progress=update)
     except ValueError as exc:
         _fail(str(exc))
-    figs = []
-    if figures:
-        from granwave.report.continuum import plot_figures
-        from granwave.report.granular import figures as granular_figures
-        from granwave.report.porous import figures as porous_figures
-        from granwave.report.rock import figures as rock_figures
-        from granwave.report.transfer import figures as transfer_figures
-        if "_figures" in rp.run.extras:
-            figs += granular_figures(rp.run.extras, out / "figures")
-        if "_transfer_figures" in rp.run.extras:
-            figs += transfer_figures(rp.run.extras, out / "figures")
-        if "_porous_figures" in rp.run.extras:
-            figs += porous_figures(rp.run.extras, out / "figures")
-        if "_rock_figures" in rp.run.extras:
-            figs += rock_figures(rp.run.extras, out / "figures")
-        if "_dbt_figures" in rp.run.extras:
-            figs += plot_figures(out / "figures", rp.run.extras["_dbt_figures"])
-    paths = rp.write(rows, out, figs, rp.run.extras.get("_parameter_sets"), rp.run.notes)
-    for note in rp.run.notes:
+    rows = rep.rows
+    figs = rep.write_figures(out / "figures") if figures else []
+    paths = rp.write(rows, out, figs, rep.parameter_sets, rep.notes)
+    for note in rep.notes:
         console.print("--only: " + note, markup=False)
     table = Table(title="report vs granwave")
     table.add_column("id", no_wrap=True)

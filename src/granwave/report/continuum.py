@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from granwave.continuum import dbt
+from granwave.report.reproduce import Part
 from granwave.units import to_si
 
 CONSTITUTIVE = {
@@ -82,18 +83,16 @@ def plot_figures(folder, kinds=None):
     """Figs. 2-8 of Paper A as PNG files (speed or amplitude vs depth in inches); returns the paths.
 
     ``kinds``: only the figures of these constitutive kinds (None: every figure)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from pathlib import Path
+    from matplotlib.figure import Figure
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    from granwave.io.figures import save
+
+    drawn = {}
     for fig, kind, family, a0 in figure_cases():
         if kinds is not None and kind not in kinds:
             continue
-        f, ax = plt.subplots(figsize=(5, 3.4))
+        f = Figure(figsize=(5, 3.4), dpi=110)
+        ax = f.subplots()
         for label, params in family:
             if a0 is None:
                 x, avg, _ = speed_profile(kind, **params)
@@ -109,11 +108,8 @@ def plot_figures(folder, kinds=None):
         ax.set_title(f"Paper A {fig}: {kind}", fontsize=9)
         ax.legend(fontsize=7)
         f.tight_layout()
-        p = folder / f"paperA_{fig}.png"
-        f.savefig(p, dpi=110)
-        plt.close(f)
-        paths.append(p)
-    return paths
+        drawn[f"paperA_{fig}.png"] = f
+    return save(drawn, folder)
 
 
 def _rel_steps(values):
@@ -127,11 +123,11 @@ def kind_of(rid: str) -> str:
     return "periodic" if group == "amplitude" else group.replace("_", "-")
 
 
-def reproduce(ids=None) -> dict[str, dict]:
+def reproduce(ids=None) -> Part:
     """The `dbt.` figures of the reference file: each trend decided by a stated measure.
 
     All of them: together they take a fraction of a second.  ``ids`` (None: every id) picks the kinds
-    whose Paper A figures are drawn, under "_dbt_figures".
+    whose Paper A figures are drawn (the part's figure data: those kinds).
     """
     l1 = 0.1 * INCH
     a0 = [to_si(a, "m/s**2") for a in A0]
@@ -185,5 +181,5 @@ def reproduce(ids=None) -> dict[str, dict]:
         note_if_false="with alpha_e = +7.3e6 lb as printed, a steeper v gradient (more porous surface) "
         "raises U_F (eq. 12): the printed sign or exponent of alpha_e may be garbled; a negative alpha_e of "
         "this size breaks eq. 13")
-    out["_dbt_figures"] = set(CONSTITUTIVE) if ids is None else {kind_of(i) for i in ids if i.startswith("dbt.")}
-    return out
+    kinds = set(CONSTITUTIVE) if ids is None else {kind_of(i) for i in ids if i.startswith("dbt.")}
+    return Part(out, kinds, lambda kinds, folder: plot_figures(folder, kinds))

@@ -22,7 +22,9 @@ from granwave.porous import geometry as G
 from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
-from granwave.report.reproduce import asked
+from granwave.porous.experiment import run_plate
+from granwave.report.photoelastic import paper_g_camera_times
+from granwave.report.reproduce import Part, asked
 
 MESH_SIZE = 2e-3          # ~10 elements per P wavelength of the 10 us pulse; docs/porous.md compares 1.5 and 1 mm
 ANGLES = (0.0, 15.0, 30.0)
@@ -96,27 +98,25 @@ def specs(ids=None) -> list[Spec]:
 
 
 def simulate(spec: Spec, keep_frames: bool = False, size: float = MESH_SIZE) -> dict:
-    """One plate: its speeds at ANGLES, its hole attenuation, and (``keep_frames``) its 20 frames."""
-    plate = spec.plate()
-    pm = M.build(plate, size)
-    model = S.assemble(pm, plate)
-    times = Me.camera_times()
-    r = S.run(model, S.Charge(), times[-1] + 1e-7, frame_times=times)
-    frames = Me.frame_images(r)
-    out = dict(spec=spec, porosity=plate.porosity, nodes=pm.mesh.p.shape[1], dt=r.dt,
-               speeds={th: Me.front_speed(r, frames, th) for th in ANGLES})
-    if plate.holes is not None:
-        a = Me.hole_attenuation(r)
+    """One plate (:func:`granwave.porous.experiment.run_plate`): its speeds at ANGLES, its hole attenuation (the
+    unflawed plate's at the depths of the 12.7 mm holes), and (``keep_frames``) its 20 frames."""
+    run = run_plate(spec.plate(), S.Charge(), paper_g_camera_times(), ANGLES, size)
+    if run.errors:
+        th, msg = next(iter(run.errors.items()))
+        raise ValueError(f"plate {spec.name}, theta = {th:g} deg: {msg}")
+    out = dict(spec=spec, porosity=run.plate.porosity, nodes=run.nodes, dt=run.result.dt, speeds=run.speeds)
+    if run.attenuation is not None:
+        a = run.attenuation
         out["attenuation"] = dict(y=a.y, n_max=a.n_max, k=a.k)
     else:
         y = -G.Plate(holes=G.HoleArray("A", 12.7e-3, 6.3e-3)).hole_centres()[:, 1]
         y = np.unique(y)
-        n = Me.peak_along(r, y)
+        n = Me.peak_along(run.result, y)
         out["attenuation"] = dict(y=y, n_max=n, k=Me.fit_attenuation(y, n)[0])
     if keep_frames:
-        for f in frames:
+        for f in run.frames:
             f.fringe_order = f.fringe_order.astype(np.float32)
-        out["frames"] = frames
+        out["frames"] = run.frames
     return out
 
 
@@ -168,7 +168,7 @@ def _k_mm(runs, spec: Spec) -> float:
     return float(runs[spec.name]["attenuation"]["k"] * 1e-3)
 
 
-def reproduce(progress=None, ids=None) -> dict[str, dict]:
+def reproduce(progress=None, ids=None) -> Part:
     """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates;
     of ``ids`` only (None: every id), on the plates they need (:data:`NEEDS`)."""
     runs, cs = run_all(progress, ids=ids)
@@ -245,10 +245,7 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
                           "never feels the composite density the report invokes; the plexiglass sandwich is left out")
     if asked(ids, *ATTENUATION):
         out.update(_attenuation_rows(runs, ids))
-    if runs:
-        out["_porous_figures"] = dict(runs=runs)
-    out["_porous_data_check"] = G.data_check()
-    return out
+    return Part(out, runs, figures)
 
 
 def _attenuation_rows(runs, ids) -> dict[str, dict]:
@@ -285,53 +282,45 @@ def _attenuation_rows(runs, ids) -> dict[str, dict]:
             for rid, row in ATTENUATION.items() if asked(ids, rid)}
 
 
-def figures(extras: dict, folder) -> list[Path]:
+def figures(runs: dict, folder) -> list[Path]:
     """Paper G, Figs. 5, 9, 11, 16 (isochromatics), 7/10/13/18 (speed vs porosity), 8/14 (angle), 20-23 (k)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
+    from granwave.io.figures import save
     from granwave.photoelastic import camera
 
-    data = extras.get("_porous_figures")
-    if not data:
+    if not runs:
         return []
-    runs = data["runs"]
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    drawn = {}
     # each figure whose plates ran
     for fig, spec, picks in (("fig05", A95, FIGURE_FRAMES), ("fig11", B95, FIGURE_FRAMES),
                              ("fig16", WET[1], (7, 10, 14))):
         if spec.name not in runs:
             continue
         fr = runs[spec.name]["frames"]
-        f, axs = plt.subplots(1, len(picks), figsize=(4 * len(picks), 5))
-        for ax, k in zip(axs, picks):
+        f = Figure(figsize=(4 * len(picks), 5), dpi=90)
+        for ax, k in zip(f.subplots(1, len(picks)), picks):
             ax.imshow(camera.to_rgb(fr[k - 1]), extent=np.array(fr[k - 1].extent) * 1e3)
             ax.set_title(f"frame {k}, t = {fr[k - 1].time * 1e6:.1f} us")
             ax.set_xlabel("x (mm)")
         f.suptitle(f"Paper G {fig.replace('fig0', 'Fig. ').replace('fig', 'Fig. ')}: {spec.name}")
-        p = folder / f"porous_{fig}_{spec.name}.png"
-        f.savefig(p, dpi=90)
-        plt.close(f)
-        paths.append(p)
+        drawn[f"porous_{fig}_{spec.name}.png"] = f
     if all(spec.name in runs for spec in PITCH):
-        f, axs = plt.subplots(1, 3, figsize=(12, 5))
-        for ax, spec in zip(axs, PITCH):
+        f = Figure(figsize=(12, 5), dpi=90)
+        for ax, spec in zip(f.subplots(1, 3), PITCH):
             fr = runs[spec.name]["frames"][9]
             ax.imshow(camera.to_rgb(fr), extent=np.array(fr.extent) * 1e3)
             ax.set_title(f"pitch {spec.pitch_mm} mm, t = {fr.time * 1e6:.1f} us")
-        p = folder / "porous_fig09_pitches.png"
-        f.savefig(p, dpi=90)
-        plt.close(f)
-        paths.append(p)
+        drawn["porous_fig09_pitches.png"] = f
+    paths = save(drawn, folder)
     if A95.name in runs:
         paths += camera.save_sequence(runs[A95.name]["frames"], folder / "porous_A_12.7_9.5_frames")
     if not any(r["spec"].geometry for r in runs.values()):
         return paths            # no plate with holes: no speeds or attenuation to draw
     v0 = runs["unflawed"]["speeds"]
-    f, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.5))
+    f = Figure(figsize=(15, 4.5), dpi=90)
+    a1, a2, a3 = f.subplots(1, 3)
     groups = {}
     for r in runs.values():
         s = r["spec"]
@@ -356,9 +345,5 @@ def figures(extras: dict, folder) -> list[Path]:
                         "o-", label=f"{s.name}: k = {at['k'] * 1e-3:.4f}/mm")
     a3.set(xlabel="y (mm)", ylabel="N_max sqrt(y), normalised", title="Figs. 20, 22 (A, 12.7 mm)")
     a3.legend(fontsize=7)
-    p = folder / "porous_speeds_attenuation.png"
     f.tight_layout()
-    f.savefig(p, dpi=90)
-    plt.close(f)
-    paths.append(p)
-    return paths
+    return paths + save({"porous_speeds_attenuation.png": f}, folder)

@@ -9,13 +9,14 @@ in each row.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from granwave.materials import HOMALITE_100
 from granwave.rock import brazil, contact_size, gauges, hertz_gauge, marble
-from granwave.report.reproduce import asked, measured_values
+from granwave.report.reproduce import Part, asked, measured_values
 
 # Paper H's inputs (section 3.1 and the experimental procedure)
 H_C1 = 2120.0              # "Homalite 100 with c1 = 2120 m/s"
@@ -26,6 +27,21 @@ H_THICKNESS = 6.35e-3      # "a 6.35 mm thick sheet of Homalite 100"
 H_RAYLEIGH_PRINTED = 110.0
 INCH = 0.0254
 GAUGE_HEIGHTS = (1e-3, 2e-3, 4e-3, 7e-3)
+
+
+@dataclass(frozen=True)
+class Grade:
+    name: str
+    target_speed: float | None        # m/s, Paper I (calibration target)
+    grain_size: float | None = None   # m, where the text gives it
+
+
+# Paper I's figures the marble chains are calibrated to
+GRADES = {"A": Grade("A", 1210.0, 0.32e-3), "B": Grade("B", None), "C": Grade("C", 1425.0), "D": Grade("D", 1525.0)}
+NINE_DISK_DROP = 1 - 0.25             # "attenuates to 25% of its peak value in the next nine disks"
+UNDAMAGED_SPEED = 1080.0              # the repeated-loading chain before its first shock
+SPEED_AFTER_FIRST = 1400.0
+TERMINAL_SPEED = 1450.0
 
 
 def _contact(out: dict) -> None:
@@ -125,10 +141,10 @@ def _brazil(out: dict, figs: dict) -> None:
 def _chains(out: dict, figs: dict, progress) -> None:
     measured = measured_values()
     grades = {}
-    for name, g in marble.GRADES.items():
+    for name, g in GRADES.items():
         if g.target_speed is None:
             continue
-        kn, cn, cal = marble.calibrate_chain(g.target_speed)
+        kn, cn, cal = marble.calibrate_chain(g.target_speed, NINE_DISK_DROP)
         res = marble.simulate(kn, cn)
         allg = gauges.analyse(marble.gauge_record(res, range(marble.ATTENUATION_OVER + 2)))
         four = gauges.analyse(marble.gauge_record(res))
@@ -136,13 +152,13 @@ def _chains(out: dict, figs: dict, progress) -> None:
                         "speed_error": four.speed_error, "duration": four.duration, "drop": cal.drop,
                         "positions": allg.positions, "normalized_peaks": allg.normalized_peaks}
         progress()
-    law, info = marble.calibrate_compaction()
+    law, info = marble.calibrate_compaction(UNDAMAGED_SPEED, SPEED_AFTER_FIRST, TERMINAL_SPEED, NINE_DISK_DROP)
     speeds = marble.repeated_loading(law)
     progress()
     duration = float(np.mean([g["duration"] for g in grades.values()]))
-    mean_speed = float(np.mean([g.target_speed for g in marble.GRADES.values() if g.target_speed]))
+    mean_speed = float(np.mean([g.target_speed for g in GRADES.values() if g.target_speed]))
     printed = measured["rock.wavelength"]
-    stated = ", ".join(f"{k} {g.target_speed:g}" for k, g in marble.GRADES.items() if g.target_speed)
+    stated = ", ".join(f"{k} {g.target_speed:g}" for k, g in GRADES.items() if g.target_speed)
     out["rock.wavelength"] = dict(
         computed=mean_speed * marble.PULSE_DURATION,
         measure="average of the report's grade speeds (A, C, D) x the report's 75 us pulse duration at the contact",
@@ -151,12 +167,12 @@ def _chains(out: dict, figs: dict, progress) -> None:
                                                                               "speed_error", "duration")}
                                                     for k, v in grades.items()}},
         variants={**{f"marble {k} (1 of 3 speeds) x 75 us": g.target_speed * marble.PULSE_DURATION
-                     for k, g in marble.GRADES.items() if g.target_speed},
-                  "undamaged repeated-loading chain, 1080 m/s x 75 us": marble.UNDAMAGED_SPEED * marble.PULSE_DURATION,
+                     for k, g in GRADES.items() if g.target_speed},
+                  "undamaged repeated-loading chain, 1080 m/s x 75 us": UNDAMAGED_SPEED * marble.PULSE_DURATION,
                   "DEM: mean gauge speed x mean gauge pulse duration": float(
                       np.mean([g["speed"] for g in grades.values()])) * duration},
         reason=f"the printed 95 mm implies {printed / marble.PULSE_DURATION:.0f} m/s, none of the report's speeds "
-               f"({stated}, undamaged {marble.UNDAMAGED_SPEED:g}); the DEM chains' own gauge pulses last "
+               f"({stated}, undamaged {UNDAMAGED_SPEED:g}); the DEM chains' own gauge pulses last "
                f"{1e6 * duration:.0f} us (75 us triangle in), their speeds are calibration targets")
     out["rock.speed_after_first_loading"] = dict(
         computed=float(speeds[1]), status="calibration_target",
@@ -169,7 +185,7 @@ def _chains(out: dict, figs: dict, progress) -> None:
                        "K1/K0 against (1400/1080)^2": (info["k1"] / law.k0, (1400 / 1080) ** 2),
                        "speeds after 0..6 loadings": [float(s) for s in speeds]},
         reason=f"fitted to 1400 and 1450 m/s, so agreement is by construction; what the law predicts is the approach: "
-               f"{speeds[2]:.0f} m/s after two loadings, within {abs(speeds[2] - marble.TERMINAL_SPEED):.0f} m/s of "
+               f"{speeds[2]:.0f} m/s after two loadings, within {abs(speeds[2] - TERMINAL_SPEED):.0f} m/s of "
                "the terminal speed the text says the speed undulates about. The later fall (micro-cracking) is not "
                "modelled: the text gives no speed for it (docs/rock.md)")
     figs["grades"] = grades
@@ -197,15 +213,15 @@ PARTS = ((("contact",), _contact_and_curves), (("rock.gauge_averaging_error",), 
 CHAINS = ("rock.wavelength", "rock.speed_after_first_loading")
 
 
-def reproduce(progress=None, ids=None) -> dict[str, dict]:
-    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); figure data under
-    "_rock_figures"."""
+def reproduce(progress=None, ids=None) -> Part:
+    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); the part's figure data
+    holds what each part that ran draws."""
     out: dict[str, dict] = {}
     figs: dict = {}
     parts = [part for names, part in PARTS if asked(ids, *names)]
     chains = asked(ids, *CHAINS)
     # the chains step once per calibrated grade, then for the compaction law
-    total = len(parts) + chains * (sum(g.target_speed is not None for g in marble.GRADES.values()) + 1)
+    total = len(parts) + chains * (sum(g.target_speed is not None for g in GRADES.values()) + 1)
     done = [0]
 
     def step():
@@ -219,34 +235,31 @@ def reproduce(progress=None, ids=None) -> dict[str, dict]:
         _chains(out, figs, step)
         rec = gauges.read_csv(brazil.shipped(marble.EXAMPLE_RECORD))
         figs["example"] = (rec, gauges.analyse(rec))
-    out["_rock_figures"] = figs
-    return out
+    return Part(out, figs, figures)
 
 
-def figures(extras: dict, folder) -> list[Path]:
+def figures(figs: dict, folder) -> list[Path]:
     """Paper I Figs. 4, 5, 7, 8 and the example gauge record; Tables B-C; Paper H's a(t)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
-    figs = extras.get("_rock_figures")
+    from granwave.io.figures import save as save_all
+
     if not figs:
         return []
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
+    drawn = {}
+
+    def new(*grid):
+        fig = Figure(figsize=(9, 3.4) if grid else (5, 3.4), dpi=110)
+        return fig, fig.subplots(*grid)
 
     def save(fig, name):
         fig.tight_layout()
-        p = folder / name
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        drawn[name] = fig
 
     # each figure of the parts that ran
     if "averaging" in figs:
         av = figs["averaging"]
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         zs, prof = av["profiles"]
         for bb, e in prof.items():
             ax[0].plot(1e3 * zs, -1e6 * e, label=f"2b = {2e3 * bb:g} mm")
@@ -267,9 +280,9 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "example" in figs:      # the marble chains ran
         rec, an = figs["example"]
-        paths += gauges.plot(rec, an, folder, stem="rock_example_gauges")
+        drawn |= {f"rock_example_gauges_{k}.png": f for k, f in gauges.plot(rec, an).items()}
 
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         for name, g in figs["grades"].items():
             ax[0].plot(1e3 * g["positions"], g["normalized_peaks"], "o-", ms=3,
                        label=f"marble {name} (DEM, calibrated)")
@@ -279,8 +292,8 @@ def figures(extras: dict, folder) -> list[Path]:
         ax[0].legend(fontsize=7)
         s = figs["loadings"]
         ax[1].plot(np.arange(len(s)), s, "o-", label="DEM, compaction law")
-        ax[1].plot([0, 1], [marble.UNDAMAGED_SPEED, marble.SPEED_AFTER_FIRST], "r*", ms=10, label="report")
-        ax[1].axhline(marble.TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
+        ax[1].plot([0, 1], [UNDAMAGED_SPEED, SPEED_AFTER_FIRST], "r*", ms=10, label="report")
+        ax[1].axhline(TERMINAL_SPEED, color="r", lw=0.6, ls=":", label="report terminal")
         ax[1].set_xlabel("number of loadings")
         ax[1].set_ylabel("wave speed (m/s)")
         ax[1].set_title("Paper I Fig. 8 (the fall with cracking not modelled)", fontsize=9)
@@ -289,7 +302,7 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "brazil" in figs:
         ser = figs["brazil"]["series"]
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = new(1, 2)
         for key, axis, label in (("loadings", ax[0], "number of loadings (Table B)"),
                                  ("charge", ax[1], "lead azide, mg (Table C)")):
             for disk, (x, y) in ser[key].items():
@@ -301,7 +314,7 @@ def figures(extras: dict, folder) -> list[Path]:
 
     if "contact" in figs:
         t, curves = figs["contact"]
-        fig, ax = plt.subplots(figsize=(5, 3.4))
+        fig, ax = new()
         for label, a in curves.items():
             ax.plot(1e6 * t, a, label=label)
         ax.set_xlabel("time after the pulse reaches the contact (us)")
@@ -309,4 +322,4 @@ def figures(extras: dict, folder) -> list[Path]:
         ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
         ax.legend(fontsize=7)
         save(fig, "contact_size.png")
-    return paths
+    return save_all(drawn, folder)
