@@ -25,7 +25,7 @@ MAY_IMPORT = {
     "materials": {"errors"},
     "assembly": BASE,                                            # geometry: no engine
     # what the engine wrote, readable without it; dem: dem.loads only, the pulses a result carries (plain data:
-    # dem's names load lazily, so no numba, as test_lab_data_reading_loads_no_numba checks)
+    # dem's names load lazily, so no numba, as test_reading_results_and_lab_data_loads_no_numba checks)
     "results": BASE | {"assembly", "dem"},
     "dem": BASE | {"assembly", "results"},
     "analysis": BASE | {"assembly", "results"},
