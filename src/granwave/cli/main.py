@@ -199,7 +199,9 @@ def demo(out: Path = typer.Option(Path("granwave-demo"), "--out", help="folder f
 
 
 @app.command()
-def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"),
+def bench(case: str = typer.Option("bench", help="chain (20 disks) | hcp (10 x 11 block in its frame) | bench "
+                                              "(the dense packing of --disks) | million (it at 10^6 disks)"),
+          disks: int = typer.Option(80000, help="disks in the hexagonal packing"),
           steps: int = typer.Option(2000, help="time steps to time"),
           threads: str = typer.Option("1,2", help="thread counts to time, comma separated"),
           laws: str = typer.Option("linear,hertz", help="contact laws to time, comma separated: linear, hertz"),
@@ -219,7 +221,13 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
             _fail(f"--laws {laws!r}: {w!r} is not a law; use {', '.join(B.LAWS)}")
     if peer not in ("lammps", "none"):
         _fail(f"--peer {peer!r}: use 'lammps' or 'none'")
+    if case not in ("chain", "hcp", "bench", "million"):
+        _fail(f"--case {case!r}: use chain, hcp, bench or million")
     _at_least_one(disks=disks, steps=steps)
+    if case in ("chain", "hcp"):
+        return _bench_case(case, steps, counts, peer, json_out)
+    if case == "million":
+        disks = 1_000_000
     if disks < 2:
         _fail(f"--disks {disks}: the benchmark needs at least 2 disks")
     if json_out:
@@ -258,11 +266,42 @@ def bench(disks: int = typer.Option(80000, help="disks in the hexagonal packing"
         atomic_write(json_out, lambda p: p.write_text(json.dumps(summary, indent=1)))
 
 
+def _bench_case(case: str, steps: int, counts: list[int], peer: str, json_out: Path | None) -> None:
+    """Microseconds a step of a small case (granwave.bench), per thread count and beside LAMMPS on one rank."""
+    from granwave import bench as GB
+    from granwave.dem import threads as T
+
+    for th in counts:
+        if not 1 <= th <= T.available():
+            _fail(f"--threads {th}: give counts from 1 to {T.available()} (the cores available)")
+    out = {"case": case, "steps": steps, "us_per_step": {}}
+    for th in counts:
+        us = GB.granwave_case(case, steps, th) * 1e6
+        out["us_per_step"][f"granwave_{th}"] = us
+        console.print(f"granwave {case}, {th} thread(s): {us:.2f} us a step")
+    us = GB.granwave_case(case, steps, None) * 1e6
+    out["us_per_step"]["granwave_default"] = us
+    console.print(f"granwave {case}, threads chosen by size: {us:.2f} us a step")
+    if peer == "lammps":
+        try:
+            lam = GB.lammps_case(case, steps) * 1e6
+        except RuntimeError as exc:
+            _fail(str(exc))
+        out["us_per_step"]["lammps_1"] = lam
+        out["ratio_vs_lammps_1core"] = lam / out["us_per_step"].get("granwave_1", us)
+        console.print(f"LAMMPS, 1 rank: {lam:.2f} us a step; granwave/LAMMPS speed on one core "
+                      f"{out['ratio_vs_lammps_1core']:.2f}x")
+    if json_out:
+        from granwave.files import atomic_write
+        atomic_write(json_out, lambda p: p.write_text(json.dumps(out, indent=1)))
+
+
 @app.command()
 def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help="folder for reproduce.json/.md"),
               only: Optional[list[str]] = typer.Option(None, "--only",
                                                        help="an id or id prefix (repeatable): run only what these need"),
-              figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures")):
+              figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures"),
+              timings: bool = typer.Option(False, "--timings", help="print the wall and CPU time of each pillar")):
     """Compute every figure the report states and set it beside the measured value (with --only: only what those
     ids need)."""
     from granwave.report import reproduce as rp
@@ -291,6 +330,11 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     console.print(", ".join(f"{v} {k}" for k, v in counts.items()) + f" of {len(rows)} figures (a number agrees "
                   f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
                   markup=False)
+    if timings:
+        wall = sum(w for w, _ in rep.timings.values())
+        console.print("time by pillar: " + ", ".join(f"{k} {w:.1f} s wall ({c:.1f} s CPU)"
+                                                     for k, (w, c) in rep.timings.items())
+                      + f"; {wall:.1f} s in all", markup=False)
 
 
 @app.command()

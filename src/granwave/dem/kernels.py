@@ -351,7 +351,7 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
                   out)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, inline="always", error_model="numpy")
 def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_out, ft_out):
     """Normal and total tangential force of chosen pairs at the last evaluation (for recorders).
 
@@ -392,7 +392,7 @@ def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_o
         ft_out[q] = ft
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, inline="always", error_model="numpy")
 def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_disk, cand_wall,
                 pair_params, law, dt, ft_wall, wforce, wtorque, peak_wall, time_now, nchunk):
     """Disk-wall contacts: rigid straight segments with the same contact law.
@@ -523,7 +523,7 @@ def _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wal
     return vmax, work, dglob
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, inline="always", error_model="numpy")
 def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt, kick):
     """Leapfrog step v += kick*dt*a, x += v*dt on the flat packed ``state``, stripe by stripe.
 

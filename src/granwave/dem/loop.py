@@ -120,16 +120,11 @@ def wall_sample(pos, wall_a, wall_b, cand_d, cand_w, wforce, out):
         out[k, 3] = ny
 
 
-def _serial(dispatcher, **options):
-    """The serial twin of a parallel kernel: its Python source compiled without threads (prange = range)."""
-    return njit(cache=True, error_model="numpy", **options)(dispatcher.py_func)
-
-
 _LOOPS: dict = {}
 
-
 def loop_kernel(law, single: bool, parallel: bool):
-    """The compiled loop for one law, one or many materials, threads or none (built once, cached by numba)."""
+    """The compiled loop for one law, one or many materials, threads or none (built once a process, cached on
+    disk by numba under its frozen choices)."""
     key = (law, single, parallel)
     if key not in _LOOPS:
         _LOOPS[key] = _build_loop(law, single, parallel)
@@ -137,15 +132,12 @@ def loop_kernel(law, single: bool, parallel: bool):
 
 
 def _build_loop(law, single, parallel):
-    force_kernel = K._force_kernel(law, single)
-    if parallel:
-        disk_forces, wall_forces, advance, pair_forces = force_kernel, K.wall_forces, K.advance, K.pair_forces
-    else:
-        disk_forces = _serial(force_kernel, fastmath=True)
-        wall_forces, advance, pair_forces = _serial(K.wall_forces), _serial(K.advance), _serial(K.pair_forces)
-    elastic, wall_elastic = K.elastic_energy, K.wall_elastic_energy
+    """The loop with the kernels inlined and ``law``, ``single`` and ``parallel`` frozen: the prange loops of
+    the kernels run on threads in the parallel build and as plain loops in the serial one."""
 
-    @njit(cache=True, error_model="numpy")
+    # strict IEEE arithmetic: the serial and the parallel build then give the same bits (fast-math lets LLVM
+    # contract and reorder differently in the two)
+    @njit(cache=True, parallel=parallel, error_model="numpy")
     def loop(nsteps, resume_mid, dt, cg, skin, sc, ic,
              state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak,
              wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
@@ -155,11 +147,10 @@ def _build_loop(law, single, parallel):
              d_stride, d_idx, d_time, d_pos, d_vel, d_omega, d_theta,
              e_stride, e_buf, vel_full, omega_full):
         """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW)."""
-        n = state.shape[0]
+        _ = parallel          # a free variable of the closure: each build gets its own cache entry
         flat = state.reshape(-1)
         fflat = force.reshape(-1)
         has_wall = cand_d.shape[0] > 0
-        wall_law = law
         pos = state[:, 0:2]
         vel = state[:, 2:4]
         omega = state[:, 4]
@@ -168,7 +159,7 @@ def _build_loop(law, single, parallel):
         c_first = ic[I_NCONTACT]        # c_wall holds this call's samples only
         for s in range(nsteps):
             if not (s == 0 and resume_mid):
-                vmax2, work, dglob = advance(flat, theta, fflat, stripe, has_wall, wall_force_disk,
+                vmax2, work, dglob = K.advance(flat, theta, fflat, stripe, has_wall, wall_force_disk,
                                              wall_torque_disk, has_ext, fext, cg, dt,
                                              0.5 if sc[S_FIRST] != 0.0 else 1.0)
                 sc[S_FIRST] = 0.0
@@ -195,11 +186,11 @@ def _build_loop(law, single, parallel):
                         i = pk_disks[q]
                         acc += (fext[i, 0] - prev[q, 0]) * vel[i, 0] + (fext[i, 1] - prev[q, 1]) * vel[i, 1]
                     sc[S_WORK] += 0.5 * dt * acc
-            dd, df = disk_forces(flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak[:, 0],
-                                 peak[:, 1], t, fflat)
+            dd, df = K._disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
+                                    ft_spring, peak[:, 0], peak[:, 1], t, fflat)
             if has_wall:
-                wd, wf = wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w,
-                                     pair_params, wall_law, dt, ft_wall, wforce, wtorque, wall_peak, t, WALL_CHUNKS)
+                wd, wf = K.wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w,
+                                     pair_params, law, dt, ft_wall, wforce, wtorque, wall_peak, t, WALL_CHUNKS)
                 K.scatter_wall(cand_d, wforce, wtorque, wall_force_disk, wall_torque_disk)
                 dd += wd
                 df += wf
@@ -209,7 +200,7 @@ def _build_loop(law, single, parallel):
             if c_stride > 0 and step % c_stride == 0:
                 r = ic[I_NCONTACT]
                 c_time[r] = t
-                pair_forces(state, material, c_i, c_j, c_kidx, pair_params, law, ft_spring, c_fn[r], c_ft[r])
+                K.pair_forces(state, material, c_i, c_j, c_kidx, pair_params, law, ft_spring, c_fn[r], c_ft[r])
                 if c_walls:
                     wall_sample(pos, wall_a, wall_b, cand_d, cand_w, wforce, c_wall[r - c_first])
                 ic[I_NCONTACT] = r + 1
@@ -232,9 +223,9 @@ def _build_loop(law, single, parallel):
                 ic[I_NDISK] = r + 1
             if need_e:
                 r = ic[I_NENERGY]
-                e = elastic(law, pos, radius, material, row_ptr, cj, ft_spring, pair_params)
+                e = K.elastic_energy(law, pos, radius, material, row_ptr, cj, ft_spring, pair_params)
                 if has_wall:
-                    e += wall_elastic(law, pos, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall,
+                    e += K.wall_elastic_energy(law, pos, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall,
                                       pair_params)
                 e_buf[r, E_TIME] = t
                 e_buf[r, E_KINETIC] = kinetic_energy(mass, fixed, vel_full, omega_full, radius)

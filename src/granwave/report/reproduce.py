@@ -14,6 +14,7 @@ to its value and ``sensitivity`` each modelling choice flipped from the report's
 from __future__ import annotations
 
 import json
+import time
 import tomllib
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -86,6 +87,7 @@ class Reproduction:
 
     rows: list[Row]
     parts: dict[str, Part]
+    timings: dict[str, tuple[float, float]] = field(default_factory=dict)   # family -> (wall s, CPU s)
 
     @property
     def notes(self) -> list[str]:
@@ -158,8 +160,12 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
     values = _select(reference_values(), only)
     ids = {v["id"] for v in values} if only else None
     measured = measured_values()
-    parts = {name: fn(progress=progress, reference=measured, ids=ids) for name, (pre, fn) in _handlers().items()
-             if any(v["id"].startswith(pre) for v in values)}
+    parts, timings = {}, {}
+    for name, (pre, fn) in _handlers().items():
+        if any(v["id"].startswith(pre) for v in values):
+            wall, cpu = time.perf_counter(), time.process_time()
+            parts[name] = fn(progress=progress, reference=measured, ids=ids)
+            timings[name] = (time.perf_counter() - wall, time.process_time() - cpu)
     computed = {k: row for p in parts.values() for k, row in p.rows.items()}
     rows = []
     for v in values:
@@ -181,7 +187,7 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
                         status, reason, c.get("measure", ""), c.get("measure_value"), agrees,
                         verdict(status, agrees), extra, c.get("variants", {}), c.get("sensitivity", {})))
-    return Reproduction(rows, parts)
+    return Reproduction(rows, parts, timings)
 
 
 UNITLESS = ("1", "bool")
