@@ -15,7 +15,8 @@ eq. 2, ``v_t = (v_i - v_j).t - (w_i R_i + w_j R_j)``.  The force on disk j is
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 LAW_LINEAR = 0
 LAW_HERTZ = 1
@@ -266,6 +267,49 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
     return acc_damp, acc_fric
 
 
+def _literal(ty):
+    """The Python value of a constant's numba type: an int, a bool, or a tuple of them."""
+    if isinstance(ty, types.BaseTuple):
+        return tuple(_literal(t) for t in ty.types)
+    return ty.literal_value
+
+
+_BLOCKS: dict = {}
+
+
+def _block_kernel(law, single):
+    """:func:`_pair_block` compiled on its own, with fastmath and ``law``/``single`` frozen, so that it
+    vectorises and every kernel that calls it (the parallel force kernels, both builds of the compiled loop)
+    runs the same machine code: the same bits whatever the build or the thread count."""
+    key = (law, single)
+    if key not in _BLOCKS:
+        @njit(cache=True, fastmath=True, error_model="numpy")
+        def block(k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now, fxa, fya,
+                  fta):
+            return _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f,
+                               peak_t, time_now, fxa, fya, fta)
+        _BLOCKS[key] = block
+    return _BLOCKS[key]
+
+
+def pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+               fxa, fya, fta):
+    """The contact law over a block of pairs (numba only: ``law`` and ``single`` must be compile-time constants)."""
+    raise NotImplementedError
+
+
+@overload(pair_block, prefer_literal=True)
+def _pair_block_overload(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t,
+                         time_now, fxa, fya, fta):
+    block = _block_kernel(_literal(law), _literal(single))
+
+    def impl(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+             fxa, fya, fta):
+        return block(k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now, fxa,
+                     fya, fta)
+    return impl
+
+
 @njit(cache=True, inline="always", error_model="numpy", fastmath=True)
 def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t,
                  time_now, out):
@@ -291,8 +335,8 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
             k_end = row_ptr[min(n, (st + 1) * stripe)]
             for k0 in range(row_ptr[st * stripe], k_end, BLOCK):
                 m = min(BLOCK, k_end - k0)
-                dd, df = _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring,
-                                     peak_f, peak_t, time_now, fxa, fya, fta)
+                dd, df = pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring,
+                                    peak_f, peak_t, time_now, fxa, fya, fta)
                 acc_damp += dd
                 acc_fric += df
                 for q in range(m):
