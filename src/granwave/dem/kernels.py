@@ -17,12 +17,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-LAW_LINEAR = 0
-LAW_HERTZ = 1
+# A law is one code per role, (normal, damping, tangential), frozen into each force kernel as a constant;
+# granwave.dem.contact_models holds the sub-model classes that own them.
+NORMAL_HOOKE, NORMAL_HERTZ = 0, 1
+DAMPING_VELOCITY, DAMPING_MASS_VELOCITY, DAMPING_VISCOELASTIC, DAMPING_TSUJI = 0, 1, 2, 3
+TANGENTIAL_LINEAR, TANGENTIAL_MINDLIN = 0, 1
+LAW_LINEAR = (NORMAL_HOOKE, DAMPING_VELOCITY, TANGENTIAL_LINEAR)
+LAW_HERTZ = (NORMAL_HERTZ, DAMPING_VELOCITY, TANGENTIAL_MINDLIN)
 
-# columns of the per-material-pair parameter table
-P_KN, P_KT, P_CN, P_CT, P_MU, P_COH, P_ESTAR, P_GSTAR = range(8)
-N_PAIR_PARAMS = 8
+# columns of the per-material-pair parameter table; P_RHOH is rho*h of the first material's disks (the
+# wall kernel's disk mass, rho pi R^2 h)
+P_KN, P_KT, P_CN, P_CT, P_MU, P_COH, P_ESTAR, P_GSTAR, P_RHOH = range(9)
+N_PAIR_PARAMS = 9
 PAD = 8  # per-thread accumulators a cache line apart (no false sharing)
 
 
@@ -164,27 +170,54 @@ def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matche
 
 # ----------------------------------------------------------------- contact law
 @njit(cache=True, inline="always", error_model="numpy")
-def _normal_law(law, overlap, kn, estar, rstar):
-    """Elastic normal force, energy and the Hertz factor sqrt(R* overlap)."""
-    if law == LAW_LINEAR:
-        # Paper B eq. 5 integrated from first touch: F = Kn * overlap
-        return kn * overlap, 0.5 * kn * overlap * overlap, 1.0
-    s = np.sqrt(rstar * overlap)
-    f = 4.0 / 3.0 * estar * s * overlap
-    return f, 0.4 * f * overlap, s
+def _normal_law(normal, overlap, kn, estar, rstar):
+    """Elastic normal force, its energy, the contact radius a = sqrt(R* overlap) and the secant stiffness F/overlap.
+
+    ``hooke``: Paper B eq. 5 integrated from first touch, F = Kn overlap; ``hertz``: F = 4/3 E* a overlap
+    (LAMMPS gran_sub_mod_normal).  What a law does not use (a for hooke) the compiler drops.
+    """
+    a = np.sqrt(rstar * overlap)
+    if normal == NORMAL_HOOKE:
+        return kn * overlap, 0.5 * kn * overlap * overlap, a, kn
+    ksec = 4.0 / 3.0 * estar * a
+    f = ksec * overlap
+    return f, 0.4 * f * overlap, a, ksec
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
+def _damping_coefficient(damping, c, meff, a, ksec):
+    """The normal dashpot C (N s/m) of the damping model from its coefficient c (LAMMPS gran_sub_mod_damping).
+
+    ``velocity``: c; ``mass_velocity``: c m*; ``viscoelastic``: c m* a; ``tsuji``: c sqrt(m* F_el/overlap),
+    c = sqrt(2) alpha(e) set by the sub-model.
+    """
+    if damping == DAMPING_VELOCITY:
+        return c
+    if damping == DAMPING_MASS_VELOCITY:
+        return c * meff
+    if damping == DAMPING_VISCOELASTIC:
+        return c * meff * a
+    return c * np.sqrt(meff * ksec)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tangential_stiffness(tangential, kt, gstar, a):
+    """Tangential spring stiffness: K_t (Paper B eq. 6) or Mindlin's no-slip 8 G* a."""
+    if tangential == TANGENTIAL_LINEAR:
+        return kt
+    return 8.0 * gstar * a
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _contact(law, ov, vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
     """One closed contact: (Fn, Ft total, new tangential spring, damping loss, friction loss).
 
-    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8; no tension.  Written
-    with selects, not branches, so that the pair loop vectorises.
+    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8, each role by its sub-model; no tension.
+    Written with selects, not branches, so that the pair loop vectorises.
     """
-    fel, _, tfac = _normal_law(law, ov, kn, estar, rstar)
-    if law == LAW_HERTZ:
-        kt = 8.0 * gstar * tfac  # Mindlin
-    fn = max(fel + cn * vn, 0.0)
+    fel, _, a, ksec = _normal_law(law[0], ov, kn, estar, rstar)
+    kt = _tangential_stiffness(law[2], kt, gstar, a)
+    fn = max(fel + _damping_coefficient(law[1], cn, meff, a, ksec) * vn, 0.0)
     ddamp = (fn - fel) * vn * dt
     ftrial = ft_old + kt * vt * dt
     fdamp = ct * vt
@@ -196,6 +229,13 @@ def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, 
     dfric = (ftrial * ftrial - fs * fs) * (0.5 / kt if kt > 0.0 else 0.0)
     return (fn, fs if slip else ftot, fs if slip else ftrial, ddamp if slip else ddamp + fdamp * vt * dt,
             dfric if slip else 0.0)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _effective_mass(inv_i, inv_j):
+    """m* = 1 / (1/m_i + 1/m_j); a fixed disk (1/m = 0) is infinitely heavy, and two fixed ones get 0."""
+    s = inv_i + inv_j
+    return 1.0 / s if s > 0.0 else 0.0
 
 
 BLOCK = 256  # pairs evaluated as vectors before their forces are scattered to the disks
@@ -246,11 +286,12 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
         rvy = state[i8 + np.uint64(3)] - state[j8 + np.uint64(3)]
         vn = rvx * nx + rvy * ny                                                                    # eq. 1
         vt = rvx * ny - rvy * nx - (state[i8 + np.uint64(4)] * ri + state[j8 + np.uint64(4)] * rj)  # eq. 2
-        rstar = ri * rj / rsum if law == LAW_HERTZ else 0.0
+        rstar = ri * rj / rsum
+        meff = _effective_mass(state[i8 + np.uint64(6)], state[j8 + np.uint64(6)])
         fold = ft_spring[k]
-        fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar,
+        fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar,
                                       gstar, dt, fold)
-        released = fold * fold * (0.5 / kt) if law == LAW_LINEAR and kt > 0.0 else 0.0
+        released = fold * fold * (0.5 / kt) if law[2] == TANGENTIAL_LINEAR and kt > 0.0 else 0.0
         fn = fn if touch else 0.0
         ft = ft if touch else 0.0
         ft_spring[k] = fs if touch else 0.0
@@ -322,9 +363,8 @@ def _force_kernel(law, single):
     return kernel
 
 
-# (law, one material) -> its kernel
-_FORCE_KERNELS = {(law, single): _force_kernel(law, single) for law in (LAW_LINEAR, LAW_HERTZ)
-                  for single in (True, False)}
+# (law, one material) -> its kernel, compiled on first use
+_FORCE_KERNELS: dict = {}
 
 
 def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t, time_now,
@@ -346,8 +386,10 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     1e250, not inf), and reassociation is fixed at compile time, so results stay
     bit-identical whatever the thread count.
     """
-    kernel = _FORCE_KERNELS[(law, pair_params.shape[0] == 1)]
-    return kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+    key = (tuple(law), pair_params.shape[0] == 1)
+    if key not in _FORCE_KERNELS:
+        _FORCE_KERNELS[key] = _force_kernel(*key)
+    return _FORCE_KERNELS[key](state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
                   out)
 
 
@@ -382,11 +424,12 @@ def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_o
         rvy = state[i, 3] - state[j, 3]
         vn = rvx * nx + rvy * ny
         vt = rvx * ny - rvy * nx - (state[i, 4] * ri + state[j, 4] * rj)
-        kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+        prm = pair_params[material[i], material[j]]
         spring = ft_spring[kidx[q]]
-        fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, kn, kt, cn, ct, mu, coh, estar, gstar,
-                                   0.0, spring)
-        if abs(spring) >= (mu * fn + coh) * (1.0 - 1e-9):
+        fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, _effective_mass(state[i, 6], state[j, 6]),
+                                   prm[P_KN], prm[P_KT], prm[P_CN], prm[P_CT], prm[P_MU], prm[P_COH], prm[P_ESTAR],
+                                   prm[P_GSTAR], 0.0, spring)
+        if abs(spring) >= (prm[P_MU] * fn + prm[P_COH]) * (1.0 - 1e-9):
             ft = spring  # it slipped: the force sat at the limit, whatever the tangential dashpot adds now
         fn_out[q] = fn
         ft_out[q] = ft
@@ -397,8 +440,8 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
                 pair_params, law, dt, ft_wall, wforce, wtorque, peak_wall, time_now, nchunk):
     """Disk-wall contacts: rigid straight segments with the same contact law.
 
-    The wall plays disk j at rest with infinite radius.  Per candidate pair the
-    force on the disk is written to ``wforce`` and its torque to ``wtorque``.
+    The wall plays disk j at rest with infinite radius and mass (m* = m_i = rho h pi R^2, from the table's
+    P_RHOH).  Per candidate pair the force on the disk is written to ``wforce`` and its torque to ``wtorque``.
     """
     m = cand_disk.shape[0]
     d_damp = np.zeros(nchunk * PAD)
@@ -416,7 +459,7 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             if d2 >= radius[i] * radius[i] or d2 == 0.0:
                 if ft_wall[k] != 0.0:
                     kt = pair_params[material[i], wall_mat[w], P_KT]
-                    if law == LAW_LINEAR and kt > 0.0:
+                    if law[2] == TANGENTIAL_LINEAR and kt > 0.0:
                         d_fric[c * PAD] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
                     ft_wall[k] = 0.0
                 continue
@@ -425,9 +468,10 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             ny = dy / d
             vn = vel[i, 0] * nx + vel[i, 1] * ny
             vt = vel[i, 0] * ny - vel[i, 1] * nx - omega[i] * radius[i]
-            kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], wall_mat[w]]
-            fn, ft, fs, dd, df = _contact(law, radius[i] - d, vn, vt, radius[i], kn, kt, cn, ct, mu, coh, estar,
-                                          gstar, dt, ft_wall[k])
+            prm = pair_params[material[i], wall_mat[w]]
+            fn, ft, fs, dd, df = _contact(law, radius[i] - d, vn, vt, radius[i], prm[P_RHOH] * np.pi * radius[i] ** 2,
+                                          prm[P_KN], prm[P_KT], prm[P_CN], prm[P_CT], prm[P_MU], prm[P_COH],
+                                          prm[P_ESTAR], prm[P_GSTAR], dt, ft_wall[k])
             ft_wall[k] = fs
             d_damp[c * PAD] += dd
             d_fric[c * PAD] += df
@@ -570,9 +614,9 @@ def elastic_energy(law, pos, radius, material, row_ptr, cj, ft_spring, pair_para
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _spring_energy(law, ov, rstar, prm, ft):
-    """Normal plus tangential spring energy of one contact."""
-    _, en, tfac = _normal_law(law, ov, prm[P_KN], prm[P_ESTAR], rstar)
-    kt = prm[P_KT] if law == LAW_LINEAR else 8.0 * prm[P_GSTAR] * tfac
+    """Normal plus tangential spring energy of one contact (the dashpots store none)."""
+    _, en, a, _ = _normal_law(law[0], ov, prm[P_KN], prm[P_ESTAR], rstar)
+    kt = _tangential_stiffness(law[2], prm[P_KT], prm[P_GSTAR], a)
     if kt > 0.0:
         en += ft * ft / (2.0 * kt)
     return en

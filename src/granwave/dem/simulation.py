@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numba
 import numpy as np
@@ -11,6 +11,7 @@ from granwave.assembly.core import Assembly
 from granwave.dem import kernels as K
 from granwave.dem.contact import ContactLaw
 from granwave.dem.loads import Loading
+from granwave.errors import GranwaveError
 from granwave.materials import get as get_material
 from granwave.results import SimulationResult, parabolic_peak_time
 
@@ -298,12 +299,21 @@ class Simulation:
                     f"wall {w} (from {self.wall_a[w].tolist()} to {self.wall_b[w].tolist()} m) cuts through disk "
                     f"{ids[cand_d[k]]} by {(r[k] - gap[k]) * 1e3:.4g} mm ({rel[k]:.1%} of its radius; the engine "
                     f"allows {MAX_INITIAL_OVERLAP:.0%}): move the wall out to touch the disks, not cross them")
-        if self.law == K.LAW_LINEAR and (self.ci.size or cand_d.size):
+        if not self.contact.stiffens and (self.ci.size or cand_d.size):
             kn = self.pair_params[..., K.P_KN][self._pair_mask()]
             if not np.all(kn > 0):
                 raise ValueError(f"contact.normal_stiffness = {kn.min():.4g} N/m: contacts need K_n > 0 (the disks "
                                  "would pass through each other); give a positive stiffness, e.g. '6.4e6 N/m', "
                                  "or alpha > 0")
+        if self.contact.damping_model.mass_dependent and self.wall_a.shape[0]:
+            # at a wall m* is the disk's mass, which the wall kernel takes as rho h pi R^2 of its material's h
+            m = self.pair_params[self.material, self.material, K.P_RHOH] * np.pi * self.radius ** 2
+            k = int(np.argmax(np.abs(m - self.mass) / self.mass))
+            if abs(m[k] - self.mass[k]) > 1e-9 * self.mass[k]:
+                raise GranwaveError(f"contact.damping = {self.contact.damping!r} scales with the disks' mass, which "
+                                    f"at walls needs one thickness per material; disk {ids[k]} is not as thin as "
+                                    "the others of its material: give it a material of its own, or damping "
+                                    "'velocity'", field="contact.damping")
 
     def _check_pulses(self):
         """A pulse shorter than two time steps is never applied as written: refuse it."""
@@ -329,23 +339,20 @@ class Simulation:
 
         omega_max is Gershgorin's bound over the contacts within the skin, and at
         least the stiffest contact on the lightest free disk; z is the largest
-        normal damping ratio.  Hertz stiffness is taken at the overlap the
-        largest load would make on one contact.
+        normal damping ratio.  Each sub-model gives its stiffness or damping rate
+        at the overlap the largest load would make on one contact (Hertz
+        stiffens with it).
         """
         free = ~self.fixed
         if not np.any(free):
             return np.inf
         p = self.pair_params
-        kn_all = p[..., K.P_KN]
-        kt_all = p[..., K.P_KT]
-        if self.law == K.LAW_HERTZ:
-            fref = max([pl.max_force for pl in self.loading.pulses] + [np.abs(self.fext_static).sum(), 1e-12])
-            rmin = self.radius.min() / 2
-            estar = p[..., K.P_ESTAR]
-            dref = (3 * fref / (4 * estar * np.sqrt(rmin))) ** (2 / 3)
-            dref = np.maximum(dref, self.max_overlap())
-            kn_all = 2 * estar * np.sqrt(rmin * dref)
-            kt_all = 8 * p[..., K.P_GSTAR] * np.sqrt(rmin * dref)
+        normal, damping, tangential = self.contact.models
+        fref = max([pl.max_force for pl in self.loading.pulses] + [np.abs(self.fext_static).sum(), 1e-12])
+        rmin = self.radius.min() / 2
+        dref = np.maximum(normal.overlap_at(p, rmin, fref), self.max_overlap())
+        kn_all = normal.stiffness(p, rmin, dref)
+        kt_all = tangential.stiffness(p, rmin, dref)
         m_min = self.mass[free].min()
         used = self._pair_mask()
         omega = np.sqrt(max(2 * kn_all[used].max(), 6 * kt_all[used].max()) / m_min)
@@ -356,7 +363,8 @@ class Simulation:
                                                       np.ascontiguousarray(kt_all, float)))
         if omega == 0:
             return np.inf
-        zeta = (p[..., K.P_CN][used].max() * 2 / m_min) / (2 * omega)
+        rate = damping.rate(p, m_min, np.sqrt(rmin * dref), normal.secant(p, rmin, dref))
+        zeta = np.broadcast_to(rate, used.shape)[used].max() / omega
         dt = 2.0 / omega / (np.hypot(1.0, zeta) + zeta)     # = 2/omega (sqrt(1+z^2) - z), without overflow
         cg = self.contact.global_damping
         if cg > 0:
@@ -439,7 +447,7 @@ class Simulation:
         self.travel += np.sqrt(vmax2) * dt
         if self.travel > 0.5 * self.skin:
             self._rebuild()
-        if self.law == K.LAW_HERTZ and self.step_count % 50 == 0:
+        if self.contact.stiffens and self.step_count % 50 == 0:
             self._check_running_dt()      # Hertz contacts stiffen as they load
         self._apply_pulses(self.time)
         # trapezoidal work of the pulses: the kernel took F_n . v_(n+1/2) dt, add half the change
@@ -484,10 +492,10 @@ class Simulation:
         """
         m_mean = self.mass[~self.fixed].mean()
         kn = self.pair_params[..., K.P_KN][self._pair_mask()].max()
-        saved = self.contact.global_damping, self.loading.pulses
+        saved = self.contact, self.loading.pulses
         # critical damping of one contact, kept within the explicit limit Cg dt < m / 2
-        self.contact.global_damping = min(damping_ratio * 2 * np.sqrt(kn * m_mean),
-                                          0.5 * self.mass[~self.fixed].min() / self.dt)
+        self.contact = replace(self.contact, global_damping=min(damping_ratio * 2 * np.sqrt(kn * m_mean),
+                                                                0.5 * self.mass[~self.fixed].min() / self.dt))
         self.loading.pulses = []
         self.fext[:] = self.fext_static
         converged = False
@@ -500,7 +508,7 @@ class Simulation:
                         converged = True
                         break
         finally:
-            self.contact.global_damping, self.loading.pulses = saved
+            self.contact, self.loading.pulses = saved
         if not converged:
             raise RuntimeError(f"settle: no static equilibrium within {max_steps} steps; "
                                "check the supports (a free body under load cannot settle) or raise max_steps")
@@ -723,7 +731,8 @@ class Simulation:
             # None where nothing bounds the step (every disk fixed, or no stiffness): JSON has no inf
             "dt_s": self.dt, "dt_critical_s": self.dt_critical if np.isfinite(self.dt_critical) else None,
             "steps": self.step_count, "time_s": self.time,
-            "contact_law": c.kind, "alpha": c.alpha,
+            "contact_law": c.kind, "contact_models": c.name, "damping_coefficient": c.damping_coefficient,
+            "alpha": c.alpha,
             "normal_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KN]),
             "tangential_stiffness_N_per_m": float(self.pair_params[0, 0, K.P_KT]),
             "friction": c.friction, "cohesion_N": c.cohesion, "normal_damping_N_s_per_m": c.normal_damping,

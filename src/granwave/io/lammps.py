@@ -68,7 +68,11 @@ def refusals(sc: scn.Scenario, sim) -> list[str]:
     if c.global_damping:
         out.append("contact.global_damping: granwave damps spin with C_g R^2 per disk; fix viscous damps "
                    "translation only; set global_damping = 0 (or use local dashpots)")
-    if c.tangential_damping and not c.normal_damping:
+    law = sim.contact
+    if c.tangential_damping and law.damping_model.mass_dependent:
+        out.append(f"contact.tangential_damping: LAMMPS scales its tangential dashpot with the normal one's "
+                   f"prefactor, which damping {law.damping!r} does not keep constant; set tangential_damping = 0")
+    elif c.tangential_damping and not c.normal_damping:
         out.append("contact.tangential_damping: LAMMPS sets the tangential dashpot as a multiple of the normal "
                    "one (x_gamma_t); give normal_damping > 0 or tangential_damping = 0")
     if sc.run.settle:
@@ -103,17 +107,15 @@ def _wall_axis(a, b):
     return None
 
 
-def _law_words(law: int, p: np.ndarray) -> str:
-    """pair_coeff / wall/gran words for one material pair's constants (granwave's pair table row)."""
-    kn, kt, cn, ct, mu = p[K.P_KN], p[K.P_KT], p[K.P_CN], p[K.P_CT], p[K.P_MU]
-    mu = min(mu, NO_LIMIT)
-    xgt = ct / cn if cn > 0 else 0.0
-    if law == K.LAW_LINEAR:
-        normal, tang = f"hooke {_g(kn)} {_g(cn)}", f"tangential linear_history {_g(kt)} {_g(xgt)} {_g(mu)}"
-    else:
-        normal = f"hertz {_g(4.0 / 3.0 * p[K.P_ESTAR])} {_g(cn)}"
-        tang = f"tangential mindlin/force {_g(8.0 * p[K.P_GSTAR])} {_g(xgt)} {_g(mu)}"
-    return f"{normal} {tang} damping velocity limit_damping"
+def _law_words(law, p: np.ndarray) -> str:
+    """pair_coeff / wall/gran words of a ``ContactLaw`` for one material pair's constants (its pair table row),
+    each sub-model writing its own."""
+    normal, damping, tangential = law.models
+    damp, damping_words = damping.lammps(p, normal)
+    cn, ct = p[K.P_CN], p[K.P_CT]
+    xgt = ct / cn if cn > 0 else 0.0     # refusals() keeps C_t to the velocity dashpot, where C = C_n
+    return (f"{normal.lammps(p, damp)} {tangential.lammps(p, xgt, min(p[K.P_MU], NO_LIMIT))} {damping_words} "
+            "limit_damping")
 
 
 def pair_style_of(sim, classes=None) -> tuple[str, str | None]:
@@ -202,11 +204,13 @@ def export(scenario: str | Path, out: str | Path) -> dict:
         for ti, (mi, _, _) in enumerate(classes, start=1):
             for tj, (mj, _, _) in enumerate(classes, start=1):
                 if tj >= ti:
-                    deck.append(f"pair_coeff {ti} {tj} {_law_words(sim.law, sim.pair_params[mi, mj])}")
+                    deck.append(f"pair_coeff {ti} {tj} {_law_words(sim.contact, sim.pair_params[mi, mj])}")
     deck += [f"neighbor {_g(sim.skin)} bin", "neigh_modify delay 0 every 1 check yes"]
     fixed = sorted(lid[int(i)] for i in sim.loading.fixed)
     if fixed:
         deck += ["group held id " + " ".join(map(str, fixed)), "group free subtract all held"]
+        if sim.contact.damping_model.mass_dependent:
+            deck.append("fix freeze held freeze   # m* of a contact with a held disk is the other's mass, as granwave")
     else:
         deck.append("group free union all")
     deck += ["fix integrate free nve/sphere disc", "fix flat all enforce2d"]
@@ -230,7 +234,7 @@ def export(scenario: str | Path, out: str | Path) -> dict:
         plane = f"{'xy'[axis]}plane {_g(wa[axis])} NULL"
         for m in disk_mats:
             deck.append(f"fix wall{w}m{m} mat{m} wall/gran granular "
-                        f"{_law_words(sim.law, sim.pair_params[m, sim.wall_mat[w]])} {plane}")
+                        f"{_law_words(sim.contact, sim.pair_params[m, sim.wall_mat[w]])} {plane}")
     r = sc.record
     deck += [f"timestep {_g(sim.dt)}",
              "compute pairs all property/local patom1 patom2 cutoff radius",

@@ -18,6 +18,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from granwave import assembly as asm
 from granwave import materials as mat
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, StaticLoad, Wall
+from granwave.dem.contact_models import model_class
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.units import to_si
@@ -83,6 +84,12 @@ class AssemblySpec(Strict):
 
 class ContactSpec(Strict):
     kind: Literal["linear", "hertz"] = "linear"
+    normal: str | None = None                      # sub-model names: granwave.dem.contact_models.REGISTRY
+    damping: str = "velocity"
+    tangential: str | None = None
+    damping_coefficient: float | str | None = None     # in the damping model's unit (ContactLaw's doc)
+    youngs_modulus: Pressure | None = None             # of normal = "hertz/material"
+    poisson_ratio: float | None = None
     alpha: float = Field(0.27, ge=0)
     normal_stiffness: Stiffness | None = None
     tangential_stiffness_ratio: float = Field(1.0, ge=0)
@@ -249,10 +256,15 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
     assembly = build_assembly(sc, base)
     c = sc.contact
     try:
+        coefficient = None if c.damping_coefficient is None else to_si(
+            c.damping_coefficient, model_class("damping", c.damping).unit, field="contact.damping_coefficient")
         law = ContactLaw(kind=c.kind, alpha=c.alpha, normal_stiffness=c.normal_stiffness,
                          tangential_stiffness_ratio=c.tangential_stiffness_ratio, friction=c.friction,
                          cohesion=c.cohesion, normal_damping=c.normal_damping,
-                         tangential_damping=c.tangential_damping, global_damping=c.global_damping)
+                         tangential_damping=c.tangential_damping, global_damping=c.global_damping,
+                         normal=c.normal, damping=c.damping, tangential=c.tangential,
+                         damping_coefficient=coefficient, youngs_modulus=c.youngs_modulus,
+                         poisson_ratio=c.poisson_ratio)
     except ValueError as exc:
         raise ScenarioError(f"scenario field {exc}") from None
     pulses = []
