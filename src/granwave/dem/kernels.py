@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from numba.core import types
+from numba.extending import overload
 
 # A law is one code per role, (normal, damping, tangential), frozen into each force kernel as a constant;
 # granwave.dem.contact_models holds the sub-model classes that own them.
@@ -169,43 +171,119 @@ def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matche
 
 
 # ----------------------------------------------------------------- contact law
-@njit(cache=True, inline="always", error_model="numpy")
-def _normal_law(normal, overlap, kn, estar, rstar):
-    """Elastic normal force, its energy, the contact radius a = sqrt(R* overlap) and the secant stiffness F/overlap.
+# Each role function takes the role's code first.  Where the code is frozen in a kernel (a literal type: the
+# closures of _force_kernel) the overload inlines that code's implementation alone, so the pair loop has no
+# branch left and vectorises; where it is known only at run time (pair_forces, the energies) it branches.
+def _frozen(code, implementations: dict):
+    """The implementation of a code frozen at compile time, or None where the code is a run-time value."""
+    return implementations[code.literal_value] if isinstance(code, types.IntegerLiteral) else None
 
-    ``hooke``: Paper B eq. 5 integrated from first touch, F = Kn overlap; ``hertz``: F = 4/3 E* a overlap
-    (LAMMPS gran_sub_mod_normal).  What a law does not use (a for hooke) the compiler drops.
-    """
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _hooke(overlap, kn, estar, rstar):
+    """Paper B eq. 5 integrated from first touch: F = Kn overlap."""
+    return kn * overlap, 0.5 * kn * overlap * overlap, np.sqrt(rstar * overlap), kn
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _hertz(overlap, kn, estar, rstar):
+    """F = 4/3 E* a overlap, a = sqrt(R* overlap) (LAMMPS gran_sub_mod_normal hertz); energy 2/5 F overlap."""
     a = np.sqrt(rstar * overlap)
-    if normal == NORMAL_HOOKE:
-        return kn * overlap, 0.5 * kn * overlap * overlap, a, kn
     ksec = 4.0 / 3.0 * estar * a
     f = ksec * overlap
     return f, 0.4 * f * overlap, a, ksec
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _damping_coefficient(damping, c, meff, a, ksec):
-    """The normal dashpot C (N s/m) of the damping model from its coefficient c (LAMMPS gran_sub_mod_damping).
+def _normal_law(normal, overlap, kn, estar, rstar):
+    """Elastic normal force, its energy, the contact radius a = sqrt(R* overlap) and F/overlap (numba only)."""
+    raise NotImplementedError
 
-    ``velocity``: c; ``mass_velocity``: c m*; ``viscoelastic``: c m* a; ``tsuji``: c sqrt(m* F_el/overlap),
-    c = sqrt(2) alpha(e) set by the sub-model.
-    """
-    if damping == DAMPING_VELOCITY:
-        return c
-    if damping == DAMPING_MASS_VELOCITY:
-        return c * meff
-    if damping == DAMPING_VISCOELASTIC:
-        return c * meff * a
+
+@overload(_normal_law, inline="always", prefer_literal=True)
+def _normal_law_overload(normal, overlap, kn, estar, rstar):
+    f = _frozen(normal, {NORMAL_HOOKE: _hooke, NORMAL_HERTZ: _hertz})
+    if f is not None:
+        return lambda normal, overlap, kn, estar, rstar: f(overlap, kn, estar, rstar)
+
+    def branching(normal, overlap, kn, estar, rstar):
+        if normal == NORMAL_HOOKE:
+            return _hooke(overlap, kn, estar, rstar)
+        return _hertz(overlap, kn, estar, rstar)
+    return branching
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _velocity(c, meff, a, ksec):
+    return c
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mass_velocity(c, meff, a, ksec):
+    return c * meff
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _viscoelastic(c, meff, a, ksec):
+    return c * meff * a
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tsuji(c, meff, a, ksec):
     return c * np.sqrt(meff * ksec)
 
 
+def _damping_coefficient(damping, c, meff, a, ksec):
+    """The normal dashpot C (N s/m) of the damping model from its coefficient c (LAMMPS gran_sub_mod_damping):
+    ``velocity`` c; ``mass_velocity`` c m*; ``viscoelastic`` c m* a; ``tsuji`` c sqrt(m* F_el/overlap), with
+    c = sqrt(2) alpha(e) from the sub-model (numba only)."""
+    raise NotImplementedError
+
+
+@overload(_damping_coefficient, inline="always", prefer_literal=True)
+def _damping_coefficient_overload(damping, c, meff, a, ksec):
+    f = _frozen(damping, {DAMPING_VELOCITY: _velocity, DAMPING_MASS_VELOCITY: _mass_velocity,
+                          DAMPING_VISCOELASTIC: _viscoelastic, DAMPING_TSUJI: _tsuji})
+    if f is not None:
+        return lambda damping, c, meff, a, ksec: f(c, meff, a, ksec)
+
+    def branching(damping, c, meff, a, ksec):
+        if damping == DAMPING_VELOCITY:
+            return _velocity(c, meff, a, ksec)
+        if damping == DAMPING_MASS_VELOCITY:
+            return _mass_velocity(c, meff, a, ksec)
+        if damping == DAMPING_VISCOELASTIC:
+            return _viscoelastic(c, meff, a, ksec)
+        return _tsuji(c, meff, a, ksec)
+    return branching
+
+
 @njit(cache=True, inline="always", error_model="numpy")
-def _tangential_stiffness(tangential, kt, gstar, a):
-    """Tangential spring stiffness: K_t (Paper B eq. 6) or Mindlin's no-slip 8 G* a."""
-    if tangential == TANGENTIAL_LINEAR:
-        return kt
+def _linear_spring(kt, gstar, a):
+    return kt
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mindlin(kt, gstar, a):
     return 8.0 * gstar * a
+
+
+def _tangential_stiffness(tangential, kt, gstar, a):
+    """Tangential spring stiffness: K_t (Paper B eq. 6) or Mindlin's no-slip 8 G* a (numba only).  At a = 0 it
+    is the stiffness that holds a released spring's energy (none for Mindlin)."""
+    raise NotImplementedError
+
+
+@overload(_tangential_stiffness, inline="always", prefer_literal=True)
+def _tangential_stiffness_overload(tangential, kt, gstar, a):
+    f = _frozen(tangential, {TANGENTIAL_LINEAR: _linear_spring, TANGENTIAL_MINDLIN: _mindlin})
+    if f is not None:
+        return lambda tangential, kt, gstar, a: f(kt, gstar, a)
+
+    def branching(tangential, kt, gstar, a):
+        if tangential == TANGENTIAL_LINEAR:
+            return _linear_spring(kt, gstar, a)
+        return _mindlin(kt, gstar, a)
+    return branching
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -291,7 +369,8 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
         fold = ft_spring[k]
         fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar,
                                       gstar, dt, fold)
-        released = fold * fold * (0.5 / kt) if law[2] == TANGENTIAL_LINEAR and kt > 0.0 else 0.0
+        kt0 = _tangential_stiffness(law[2], kt, gstar, 0.0)      # the released spring's stiffness
+        released = fold * fold * (0.5 / kt0) if kt0 > 0.0 else 0.0
         fn = fn if touch else 0.0
         ft = ft if touch else 0.0
         ft_spring[k] = fs if touch else 0.0
@@ -458,8 +537,9 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             wtorque[k] = 0.0
             if d2 >= radius[i] * radius[i] or d2 == 0.0:
                 if ft_wall[k] != 0.0:
-                    kt = pair_params[material[i], wall_mat[w], P_KT]
-                    if law[2] == TANGENTIAL_LINEAR and kt > 0.0:
+                    prm = pair_params[material[i], wall_mat[w]]
+                    kt = _tangential_stiffness(law[2], prm[P_KT], prm[P_GSTAR], 0.0)
+                    if kt > 0.0:
                         d_fric[c * PAD] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
                     ft_wall[k] = 0.0
                 continue
