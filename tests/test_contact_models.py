@@ -231,3 +231,42 @@ def test_a_law_is_frozen_and_refuses_what_its_models_do_not_take():
         with pytest.raises(GranwaveError) as exc:
             ContactLaw(**kw)
         assert exc.value.field == field and "\n" not in str(exc.value) and field in str(exc.value)
+
+
+# ----------------------------------------------------------------- against LAMMPS, per contact
+@pytest.mark.parametrize("law_name, edit, dt", [
+    ("hertz", 'damping = "tsuji"\ndamping_coefficient = 0.5', "0.5 us"),
+    ("hertz", 'damping = "viscoelastic"\ndamping_coefficient = "1.5e7 1/(m*s)"', "0.25 us"),
+    ("linear", 'damping = "mass_velocity"\ndamping_coefficient = "1.6e4 1/s"', "0.25 us"),
+    ("linear", 'damping = "tsuji"\ndamping_coefficient = 0.6', "0.25 us"),
+    ("hertz", 'normal = "hertz/material"\nyoungs_modulus = "2 GPa"\npoisson_ratio = 0.3\n'
+              'normal_damping = "20 N*s/m"', "0.5 us")])
+def test_each_new_law_matches_lammps_per_contact(tmp_path, law_name, edit, dt):
+    """The block of test_lammps (frame walls: the disks' m* at walls too) through export-lammps, run by the
+    PyPI lammps package, against granwave's own run: the motion, and every contact's peak force and time.
+
+    LAMMPS's compute pair/local re-evaluates a dashpot with the full-step velocity, granwave reports the force
+    the step applied (half-step velocity): peaks of strongly damped contacts differ by O(C dt / m*) while the
+    motion agrees to rounding; the dashpots here are of the size test_lammps uses."""
+    from test_lammps import _granwave, _lammps, _peak_differences, _run_deck, app, block
+    from typer.testing import CliRunner
+
+    from granwave.io.results import load as load_results
+    _lammps()
+    text = block(law_name, dt=dt).replace('normal_damping = "0 N*s/m"', edit)
+    if "mass_velocity" in edit:       # held disks: LAMMPS's fix freeze gives m* = the free disk's mass, as granwave
+        text = text.replace("[supports]\n", "[supports]\nfixed = [0, 4]\n")
+    (tmp_path / "s.toml").write_text(text)
+    r = CliRunner().invoke(app, ["export-lammps", str(tmp_path / "s.toml"), "--out", str(tmp_path / "deck")])
+    assert r.exit_code == 0, r.output
+    deck = (tmp_path / "deck" / "in.granwave").read_text()
+    assert "pair_style granular" in deck
+    _run_deck(tmp_path / "deck")
+    r = CliRunner().invoke(app, ["import-lammps", str(tmp_path / "deck"), "--out", str(tmp_path / "lmp")])
+    assert r.exit_code == 0, r.output
+    theirs = load_results(tmp_path / "lmp")
+    ours = _granwave(tmp_path / "s.toml")
+    np.testing.assert_allclose(theirs.disk_position[-1], ours.disk_position[-1], rtol=0, atol=1e-15)
+    d = _peak_differences(ours, theirs)
+    assert len(d) >= 18
+    assert np.abs(d[:, 0]).max() < 5e-3 and np.abs(d[:, 1]).max() < 1e-6

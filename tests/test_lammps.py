@@ -131,7 +131,7 @@ def test_deck_carries_the_scenario(tmp_path):
            "limit_damping" in deck and "pair_coeff * *\n" in deck and "pair_style granular" not in deck
     sc, base = scn.load(tmp_path / "s.toml")
     sim = scn.build_simulation(sc, base)
-    assert L._law_words(sim.law, sim.pair_params[0, 0]) == "hooke 6400000.0 32.0 tangential linear_history " \
+    assert L._law_words(sim.contact, sim.pair_params[0, 0]) == "hooke 6400000.0 32.0 tangential linear_history " \
         "3200000.0 0.25 0.5 damping velocity limit_damping"      # the words of pair granular and the walls
     assert "group held id 1 5" in deck and "fix integrate free nve/sphere disc" in deck
     assert "fix gravity free gravity 9.81 vector 0.0 -9.81 0.0" in deck
