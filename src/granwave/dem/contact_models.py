@@ -70,9 +70,12 @@ def _g(x) -> str:
 
 
 # ----------------------------------------------------------------- normal
+@dataclass(frozen=True)
 class NormalModel:
     """Elastic normal force F(overlap); fills P_KN (a linear stiffness, N/m) and P_ESTAR (E*, Pa)."""
 
+    normal_stiffness: float | None = None
+    alpha: float = 0.27
     role: ClassVar[str] = "normal"
     name: ClassVar[str]
     code: ClassVar[int]
@@ -88,7 +91,7 @@ class NormalModel:
         row[K.P_KN] = kn
         row[K.P_ESTAR] = self.modulus(ma, mb)
 
-    def _check(self):
+    def __post_init__(self):
         check_nonnegative("alpha", self.alpha)
         if self.normal_stiffness is not None:
             check_nonnegative("normal_stiffness", self.normal_stiffness)
@@ -123,15 +126,10 @@ class NormalModel:
 class Hooke(NormalModel):
     """F_n = K_n overlap (Paper B eq. 5), K_n given or from eq. 2.10 (Paper C eqs. 2.9-2.10) per material pair."""
 
-    normal_stiffness: float | None = None
-    alpha: float = 0.27
     name: ClassVar[str] = "hooke"
     code: ClassVar[int] = K.NORMAL_HOOKE
     stiffens: ClassVar[bool] = False
     tangential: ClassVar[str] = "linear_history"
-
-    def __post_init__(self):
-        self._check()
 
     def overlap_at(self, p, rstar, force):
         with np.errstate(divide="ignore"):
@@ -159,15 +157,10 @@ class Hertz(NormalModel):
     P_KN keeps the linear stiffness (given or eq. 2.10: the settle's damping scale); the force uses only E*.
     """
 
-    normal_stiffness: float | None = None
-    alpha: float = 0.27
     name: ClassVar[str] = "hertz"
     code: ClassVar[int] = K.NORMAL_HERTZ
     stiffens: ClassVar[bool] = True
     tangential: ClassVar[str] = "mindlin"
-
-    def __post_init__(self):
-        self._check()
 
     def overlap_at(self, p, rstar, force):
         return (3 * force / (4 * p[..., K.P_ESTAR] * np.sqrt(rstar))) ** (2 / 3)
@@ -198,7 +191,7 @@ class HertzMaterial(Hertz):
     name: ClassVar[str] = "hertz/material"
 
     def __post_init__(self):
-        self._check()
+        super().__post_init__()
         if self.youngs_modulus is None or self.poisson_ratio is None:
             raise GranwaveError("contact.normal = 'hertz/material' needs contact.youngs_modulus and "
                                 "contact.poisson_ratio (the contact's E and nu), e.g. '4 GPa' and 0.3",
@@ -275,22 +268,28 @@ class Velocity(DampingModel):
         return p[..., K.P_CN] / m_min
 
 
-@register
 @dataclass(frozen=True)
-class MassVelocity(DampingModel):
-    """C = c m* with c in 1/s (LAMMPS ``damping mass_velocity``): e is constant on a linear spring."""
+class ScaledDamping(DampingModel):
+    """A dashpot that scales its one coefficient c (``damping_coefficient``) with the contact."""
 
     damping_coefficient: float = 0.0
-    name: ClassVar[str] = "mass_velocity"
-    code: ClassVar[int] = K.DAMPING_MASS_VELOCITY
-    coefficient_help: ClassVar[str] = "1/s: C = c m*"
-    unit: ClassVar[str] = "1/s"
 
     def __post_init__(self):
         check_nonnegative("damping_coefficient", self.damping_coefficient)
 
     def table_coefficient(self):
         return self.damping_coefficient
+
+
+@register
+@dataclass(frozen=True)
+class MassVelocity(ScaledDamping):
+    """C = c m* with c in 1/s (LAMMPS ``damping mass_velocity``): e is constant on a linear spring."""
+
+    name: ClassVar[str] = "mass_velocity"
+    code: ClassVar[int] = K.DAMPING_MASS_VELOCITY
+    coefficient_help: ClassVar[str] = "1/s: C = c m*"
+    unit: ClassVar[str] = "1/s"
 
     def rate(self, p, m_min, a, ksec):
         return p[..., K.P_CN]          # m* <= m of either disk
@@ -298,21 +297,14 @@ class MassVelocity(DampingModel):
 
 @register
 @dataclass(frozen=True)
-class Viscoelastic(DampingModel):
+class Viscoelastic(ScaledDamping):
     """C = c m* a, a = sqrt(R* overlap), c in 1/(m s) (LAMMPS ``damping viscoelastic``; Brilliantov et al.'s
     viscoelastic spheres on the Hertz law, where 1 - e grows as v^(1/5))."""
 
-    damping_coefficient: float = 0.0
     name: ClassVar[str] = "viscoelastic"
     code: ClassVar[int] = K.DAMPING_VISCOELASTIC
     coefficient_help: ClassVar[str] = "1/(m s): C = c m* sqrt(R* overlap)"
     unit: ClassVar[str] = "1/(m*s)"
-
-    def __post_init__(self):
-        check_nonnegative("damping_coefficient", self.damping_coefficient)
-
-    def table_coefficient(self):
-        return self.damping_coefficient
 
     def rate(self, p, m_min, a, ksec):
         return p[..., K.P_CN] * a
@@ -360,16 +352,21 @@ class Tsuji(DampingModel):
 
 
 # ----------------------------------------------------------------- tangential
+@dataclass(frozen=True)
 class TangentialModel:
     """History spring with a Coulomb limit mu F_n + c (Paper B eqs. 6-7) and a tangential dashpot C_t."""
 
+    ratio: float = 1.0
+    friction: float | None = 0.5
+    cohesion: float = 0.0
+    damping: float = 0.0
     role: ClassVar[str] = "tangential"
     name: ClassVar[str]
     code: ClassVar[int]
     history: ClassVar[int] = 1          # the spring's force, one value a contact (kernels' ft_spring)
     lammps_name: ClassVar[str]
 
-    def _check(self):
+    def __post_init__(self):
         check_nonnegative("tangential_stiffness_ratio", self.ratio)
         check_nonnegative("cohesion", self.cohesion)
         check_nonnegative("tangential_damping", self.damping)
@@ -402,15 +399,8 @@ class TangentialModel:
 class LinearHistory(TangentialModel):
     """F_t += K_t v_t dt, K_t = ratio K_n (Paper B eq. 6), LAMMPS ``linear_history``."""
 
-    ratio: float = 1.0
-    friction: float | None = 0.5
-    cohesion: float = 0.0
-    damping: float = 0.0
     name: ClassVar[str] = "linear_history"
     code: ClassVar[int] = K.TANGENTIAL_LINEAR
-
-    def __post_init__(self):
-        self._check()
 
     def stiffness(self, p, rstar, overlap):
         return p[..., K.P_KT]
@@ -425,15 +415,8 @@ class Mindlin(TangentialModel):
     """Mindlin's no-slip stiffness k_t = 8 G* a, a = sqrt(R* overlap), integrated by force increments as
     LAMMPS ``mindlin/force`` does."""
 
-    ratio: float = 1.0
-    friction: float | None = 0.5
-    cohesion: float = 0.0
-    damping: float = 0.0
     name: ClassVar[str] = "mindlin"
     code: ClassVar[int] = K.TANGENTIAL_MINDLIN
-
-    def __post_init__(self):
-        self._check()
 
     def stiffness(self, p, rstar, overlap):
         return 8 * p[..., K.P_GSTAR] * np.sqrt(rstar * overlap)

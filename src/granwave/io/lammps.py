@@ -16,7 +16,13 @@ The disk-disk law is written in one of two pair styles (``pair_style_of``):
   velocity`` (the dashpot C_n in N s/m, not scaled by the mass) and
   ``limit_damping`` (no tension); the linear law is ``hooke`` +
   ``linear_history``, the Hertz law ``hertz`` + ``mindlin/force`` (incremental
-  Mindlin stiffness 8 G* a, as granwave integrates it).  pair granular applies
+  Mindlin stiffness 8 G* a, as granwave integrates it); each sub-model of
+  ``dem/contact_models.py`` writes its own words (``hertz/material E damp nu``,
+  ``damping mass_velocity``/``viscoelastic``, and Tsuji's force through
+  ``damping coeff_restitution``, whose prefactor LAMMPS versions share while
+  ``tsuji``'s gained a sqrt(2) after 22 Jul 2025).  With a damping that scales
+  with m*, held disks get ``fix freeze`` so that LAMMPS, like granwave, counts
+  them infinitely heavy.  pair granular applies
   the tangential force's torque at R - delta/2, not R: with tangential springs
   on, its spins, and through them the forces, differ from granwave's by
   O(delta / 2R) (docs/lammps.md gives the measured sizes).
