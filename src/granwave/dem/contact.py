@@ -21,7 +21,7 @@ import numpy as np
 
 from granwave.dem import contact_models as CM
 from granwave.dem import kernels as K
-from granwave.dem.contact_models import (NO_FRICTION_LIMIT, dynamic_stiffness, effective_modulus,  # noqa: F401
+from granwave.dem.contact_models import (dynamic_stiffness, effective_modulus,  # noqa: F401  (re-exported)
                                          effective_shear_modulus)
 from granwave.errors import GranwaveError
 from granwave.materials import Material
