@@ -15,15 +15,22 @@ eq. 2, ``v_t = (v_i - v_j).t - (w_i R_i + w_j R_j)``.  The force on disk j is
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, prange
+from numba.core import types
 from numba.extending import overload
 
-LAW_LINEAR = 0
-LAW_HERTZ = 1
+# A law is one code per role, (normal, damping, tangential), frozen into each force kernel as a constant;
+# granwave.dem.contact_models holds the sub-model classes that own them.
+NORMAL_HOOKE, NORMAL_HERTZ = 0, 1
+DAMPING_VELOCITY, DAMPING_MASS_VELOCITY, DAMPING_VISCOELASTIC, DAMPING_TSUJI = 0, 1, 2, 3
+TANGENTIAL_LINEAR, TANGENTIAL_MINDLIN = 0, 1
+LAW_LINEAR = (NORMAL_HOOKE, DAMPING_VELOCITY, TANGENTIAL_LINEAR)
+LAW_HERTZ = (NORMAL_HERTZ, DAMPING_VELOCITY, TANGENTIAL_MINDLIN)
 
-# columns of the per-material-pair parameter table
-P_KN, P_KT, P_CN, P_CT, P_MU, P_COH, P_ESTAR, P_GSTAR = range(8)
-N_PAIR_PARAMS = 8
+# columns of the per-material-pair parameter table; P_RHOH is rho*h of the first material's disks (the
+# wall kernel's disk mass, rho pi R^2 h)
+P_KN, P_KT, P_CN, P_CT, P_MU, P_COH, P_ESTAR, P_GSTAR, P_RHOH = range(9)
+N_PAIR_PARAMS = 9
 PAD = 8  # per-thread accumulators a cache line apart (no false sharing)
 
 
@@ -164,28 +171,131 @@ def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matche
 
 
 # ----------------------------------------------------------------- contact law
-@njit(cache=True, inline="always", error_model="numpy")
-def _normal_law(law, overlap, kn, estar, rstar):
-    """Elastic normal force, energy and the Hertz factor sqrt(R* overlap)."""
-    if law == LAW_LINEAR:
-        # Paper B eq. 5 integrated from first touch: F = Kn * overlap
-        return kn * overlap, 0.5 * kn * overlap * overlap, 1.0
-    s = np.sqrt(rstar * overlap)
-    f = 4.0 / 3.0 * estar * s * overlap
-    return f, 0.4 * f * overlap, s
+# Each role function takes the role's code first.  Where the code is frozen in a kernel (a literal type: the
+# closures of _force_kernel) the overload inlines that code's implementation alone, so the pair loop has no
+# branch left and vectorises; where it is known only at run time (pair_forces, the energies) it branches.
+def _frozen(code, implementations: dict):
+    """The implementation of a code frozen at compile time, or None where the code is a run-time value."""
+    return implementations[code.literal_value] if isinstance(code, types.IntegerLiteral) else None
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
+def _hooke(overlap, kn, estar, rstar):
+    """Paper B eq. 5 integrated from first touch: F = Kn overlap."""
+    return kn * overlap, 0.5 * kn * overlap * overlap, np.sqrt(rstar * overlap), kn
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _hertz(overlap, kn, estar, rstar):
+    """F = 4/3 E* a overlap, a = sqrt(R* overlap) (LAMMPS gran_sub_mod_normal hertz); energy 2/5 F overlap."""
+    a = np.sqrt(rstar * overlap)
+    ksec = 4.0 / 3.0 * estar * a
+    f = ksec * overlap
+    return f, 0.4 * f * overlap, a, ksec
+
+
+def _normal_law(normal, overlap, kn, estar, rstar):
+    """Elastic normal force, its energy, the contact radius a = sqrt(R* overlap) and F/overlap (numba only)."""
+    raise NotImplementedError
+
+
+@overload(_normal_law, inline="always", prefer_literal=True)
+def _normal_law_overload(normal, overlap, kn, estar, rstar):
+    f = _frozen(normal, {NORMAL_HOOKE: _hooke, NORMAL_HERTZ: _hertz})
+    if f is not None:
+        return lambda normal, overlap, kn, estar, rstar: f(overlap, kn, estar, rstar)
+
+    def branching(normal, overlap, kn, estar, rstar):
+        if normal == NORMAL_HOOKE:
+            return _hooke(overlap, kn, estar, rstar)
+        return _hertz(overlap, kn, estar, rstar)
+    return branching
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _velocity(c, meff, a, ksec):
+    return c
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mass_velocity(c, meff, a, ksec):
+    return c * meff
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _viscoelastic(c, meff, a, ksec):
+    return c * meff * a
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tsuji(c, meff, a, ksec):
+    return c * np.sqrt(meff * ksec)
+
+
+def _damping_coefficient(damping, c, meff, a, ksec):
+    """The normal dashpot C (N s/m) of the damping model from its coefficient c (LAMMPS gran_sub_mod_damping):
+    ``velocity`` c; ``mass_velocity`` c m*; ``viscoelastic`` c m* a; ``tsuji`` c sqrt(m* F_el/overlap), with
+    c = sqrt(2) alpha(e) from the sub-model (numba only)."""
+    raise NotImplementedError
+
+
+@overload(_damping_coefficient, inline="always", prefer_literal=True)
+def _damping_coefficient_overload(damping, c, meff, a, ksec):
+    f = _frozen(damping, {DAMPING_VELOCITY: _velocity, DAMPING_MASS_VELOCITY: _mass_velocity,
+                          DAMPING_VISCOELASTIC: _viscoelastic, DAMPING_TSUJI: _tsuji})
+    if f is not None:
+        return lambda damping, c, meff, a, ksec: f(c, meff, a, ksec)
+
+    def branching(damping, c, meff, a, ksec):
+        if damping == DAMPING_VELOCITY:
+            return _velocity(c, meff, a, ksec)
+        if damping == DAMPING_MASS_VELOCITY:
+            return _mass_velocity(c, meff, a, ksec)
+        if damping == DAMPING_VISCOELASTIC:
+            return _viscoelastic(c, meff, a, ksec)
+        return _tsuji(c, meff, a, ksec)
+    return branching
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _linear_spring(kt, gstar, a):
+    return kt
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mindlin(kt, gstar, a):
+    return 8.0 * gstar * a
+
+
+def _tangential_stiffness(tangential, kt, gstar, a):
+    """Tangential spring stiffness: K_t (Paper B eq. 6) or Mindlin's no-slip 8 G* a (numba only).  At a = 0 it
+    is the stiffness that holds a released spring's energy (none for Mindlin)."""
+    raise NotImplementedError
+
+
+@overload(_tangential_stiffness, inline="always", prefer_literal=True)
+def _tangential_stiffness_overload(tangential, kt, gstar, a):
+    f = _frozen(tangential, {TANGENTIAL_LINEAR: _linear_spring, TANGENTIAL_MINDLIN: _mindlin})
+    if f is not None:
+        return lambda tangential, kt, gstar, a: f(kt, gstar, a)
+
+    def branching(tangential, kt, gstar, a):
+        if tangential == TANGENTIAL_LINEAR:
+            return _linear_spring(kt, gstar, a)
+        return _mindlin(kt, gstar, a)
+    return branching
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _contact(law, ov, vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar, gstar, dt, ft_old):
     """One closed contact: (Fn, Ft total, new tangential spring, damping loss, friction loss).
 
-    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8; no tension.  Written
-    with selects, not branches, so that the pair loop vectorises.
+    Paper B eqs. 3, 5-7 and the local dashpots of eq. 8, each role by its sub-model; no tension.
+    Written with selects, not branches, so that the pair loop vectorises.
     """
-    fel, _, tfac = _normal_law(law, ov, kn, estar, rstar)
-    if law == LAW_HERTZ:
-        kt = 8.0 * gstar * tfac  # Mindlin
-    fn = max(fel + cn * vn, 0.0)
+    fel, _, a, ksec = _normal_law(law[0], ov, kn, estar, rstar)
+    kt = _tangential_stiffness(law[2], kt, gstar, a)
+    fn = max(fel + _damping_coefficient(law[1], cn, meff, a, ksec) * vn, 0.0)
     ddamp = (fn - fel) * vn * dt
     ftrial = ft_old + kt * vt * dt
     fdamp = ct * vt
@@ -197,6 +307,13 @@ def _contact(law, ov, vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar, gstar, dt, 
     dfric = (ftrial * ftrial - fs * fs) * (0.5 / kt if kt > 0.0 else 0.0)
     return (fn, fs if slip else ftot, fs if slip else ftrial, ddamp if slip else ddamp + fdamp * vt * dt,
             dfric if slip else 0.0)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _effective_mass(inv_i, inv_j):
+    """m* = 1 / (1/m_i + 1/m_j); a fixed disk (1/m = 0) is infinitely heavy, and two fixed ones get 0."""
+    s = inv_i + inv_j
+    return 1.0 / s if s > 0.0 else 0.0
 
 
 BLOCK = 256  # pairs evaluated as vectors before their forces are scattered to the disks
@@ -247,11 +364,13 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
         rvy = state[i8 + np.uint64(3)] - state[j8 + np.uint64(3)]
         vn = rvx * nx + rvy * ny                                                                    # eq. 1
         vt = rvx * ny - rvy * nx - (state[i8 + np.uint64(4)] * ri + state[j8 + np.uint64(4)] * rj)  # eq. 2
-        rstar = ri * rj / rsum if law == LAW_HERTZ else 0.0
+        rstar = ri * rj / rsum
+        meff = _effective_mass(state[i8 + np.uint64(6)], state[j8 + np.uint64(6)])
         fold = ft_spring[k]
-        fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, kn, kt, cn, ct, mu, coh, estar,
+        fn, ft, fs, dd, df = _contact(law, max(rsum - d, 0.0), vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar,
                                       gstar, dt, fold)
-        released = fold * fold * (0.5 / kt) if law == LAW_LINEAR and kt > 0.0 else 0.0
+        kt0 = _tangential_stiffness(law[2], kt, gstar, 0.0)      # the released spring's stiffness
+        released = fold * fold * (0.5 / kt0) if kt0 > 0.0 else 0.0
         fn = fn if touch else 0.0
         ft = ft if touch else 0.0
         ft_spring[k] = fs if touch else 0.0
@@ -366,9 +485,8 @@ def _force_kernel(law, single):
     return kernel
 
 
-# (law, one material) -> its kernel
-_FORCE_KERNELS = {(law, single): _force_kernel(law, single) for law in (LAW_LINEAR, LAW_HERTZ)
-                  for single in (True, False)}
+# (law, one material) -> its kernel, compiled on first use
+_FORCE_KERNELS: dict = {}
 
 
 def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t, time_now,
@@ -390,8 +508,10 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     1e250, not inf), and reassociation is fixed at compile time, so results stay
     bit-identical whatever the thread count.
     """
-    kernel = _FORCE_KERNELS[(law, pair_params.shape[0] == 1)]
-    return kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+    key = (tuple(law), pair_params.shape[0] == 1)
+    if key not in _FORCE_KERNELS:
+        _FORCE_KERNELS[key] = _force_kernel(*key)
+    return _FORCE_KERNELS[key](state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
                   out)
 
 
@@ -426,11 +546,12 @@ def pair_forces(state, material, ci, cj, kidx, pair_params, law, ft_spring, fn_o
         rvy = state[i, 3] - state[j, 3]
         vn = rvx * nx + rvy * ny
         vt = rvx * ny - rvy * nx - (state[i, 4] * ri + state[j, 4] * rj)
-        kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], material[j]]
+        prm = pair_params[material[i], material[j]]
         spring = ft_spring[kidx[q]]
-        fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, kn, kt, cn, ct, mu, coh, estar, gstar,
-                                   0.0, spring)
-        if abs(spring) >= (mu * fn + coh) * (1.0 - 1e-9):
+        fn, ft, _, _, _ = _contact(law, rsum - d, vn, vt, ri * rj / rsum, _effective_mass(state[i, 6], state[j, 6]),
+                                   prm[P_KN], prm[P_KT], prm[P_CN], prm[P_CT], prm[P_MU], prm[P_COH], prm[P_ESTAR],
+                                   prm[P_GSTAR], 0.0, spring)
+        if abs(spring) >= (prm[P_MU] * fn + prm[P_COH]) * (1.0 - 1e-9):
             ft = spring  # it slipped: the force sat at the limit, whatever the tangential dashpot adds now
         fn_out[q] = fn
         ft_out[q] = ft
@@ -441,8 +562,8 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
                 pair_params, law, dt, ft_wall, wforce, wtorque, peak_wall, time_now, nchunk):
     """Disk-wall contacts: rigid straight segments with the same contact law.
 
-    The wall plays disk j at rest with infinite radius.  Per candidate pair the
-    force on the disk is written to ``wforce`` and its torque to ``wtorque``.
+    The wall plays disk j at rest with infinite radius and mass (m* = m_i = rho h pi R^2, from the table's
+    P_RHOH).  Per candidate pair the force on the disk is written to ``wforce`` and its torque to ``wtorque``.
     """
     m = cand_disk.shape[0]
     d_damp = np.zeros(nchunk * PAD)
@@ -459,8 +580,9 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             wtorque[k] = 0.0
             if d2 >= radius[i] * radius[i] or d2 == 0.0:
                 if ft_wall[k] != 0.0:
-                    kt = pair_params[material[i], wall_mat[w], P_KT]
-                    if law == LAW_LINEAR and kt > 0.0:
+                    prm = pair_params[material[i], wall_mat[w]]
+                    kt = _tangential_stiffness(law[2], prm[P_KT], prm[P_GSTAR], 0.0)
+                    if kt > 0.0:
                         d_fric[c * PAD] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
                     ft_wall[k] = 0.0
                 continue
@@ -469,9 +591,10 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
             ny = dy / d
             vn = vel[i, 0] * nx + vel[i, 1] * ny
             vt = vel[i, 0] * ny - vel[i, 1] * nx - omega[i] * radius[i]
-            kn, kt, cn, ct, mu, coh, estar, gstar = pair_params[material[i], wall_mat[w]]
-            fn, ft, fs, dd, df = _contact(law, radius[i] - d, vn, vt, radius[i], kn, kt, cn, ct, mu, coh, estar,
-                                          gstar, dt, ft_wall[k])
+            prm = pair_params[material[i], wall_mat[w]]
+            fn, ft, fs, dd, df = _contact(law, radius[i] - d, vn, vt, radius[i], prm[P_RHOH] * np.pi * radius[i] ** 2,
+                                          prm[P_KN], prm[P_KT], prm[P_CN], prm[P_CT], prm[P_MU], prm[P_COH],
+                                          prm[P_ESTAR], prm[P_GSTAR], dt, ft_wall[k])
             ft_wall[k] = fs
             d_damp[c * PAD] += dd
             d_fric[c * PAD] += df
@@ -614,9 +737,9 @@ def elastic_energy(law, pos, radius, material, row_ptr, cj, ft_spring, pair_para
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _spring_energy(law, ov, rstar, prm, ft):
-    """Normal plus tangential spring energy of one contact."""
-    _, en, tfac = _normal_law(law, ov, prm[P_KN], prm[P_ESTAR], rstar)
-    kt = prm[P_KT] if law == LAW_LINEAR else 8.0 * prm[P_GSTAR] * tfac
+    """Normal plus tangential spring energy of one contact (the dashpots store none)."""
+    _, en, a, _ = _normal_law(law[0], ov, prm[P_KN], prm[P_ESTAR], rstar)
+    kt = _tangential_stiffness(law[2], prm[P_KT], prm[P_GSTAR], a)
     if kt > 0.0:
         en += ft * ft / (2.0 * kt)
     return en
