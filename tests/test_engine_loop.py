@@ -7,7 +7,6 @@ import xarray as xr
 from granwave import assembly as asm
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, Wall, set_threads
 from granwave.dem import checkpoint as ckpt
-from granwave.dem import loop as L
 from granwave.dem import threads
 from granwave.dem.recorders import Recorder, Rows
 from granwave.errors import GranwaveError
@@ -196,7 +195,9 @@ def test_threads_by_size_and_the_users_choice():
             set_threads(bad)
 
 
-def test_the_serial_and_parallel_loops_agree_bit_for_bit():
+def test_the_threaded_path_gives_the_same_bits_on_any_thread_count(monkeypatch):
+    """Large assemblies step the parallel kernels; made to take that path here, on 1 and 2 threads."""
+    monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10)
     res = {}
     for n in (1, 2):
         set_threads(n)
@@ -205,4 +206,6 @@ def test_the_serial_and_parallel_loops_agree_bit_for_bit():
         finally:
             threads.set_threads(None)
     same(res[1], res[2])
-    assert (L.loop_kernel(block_sim().law, True, False) is not L.loop_kernel(block_sim().law, True, True))
+    serial = block_sim()
+    monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10 ** 9)
+    assert np.allclose(serial.run(steps=60).result().contact_normal, res[1].contact_normal, rtol=1e-9, atol=1e-6)

@@ -321,21 +321,20 @@ BLOCK = 256  # pairs evaluated as vectors before their forces are scattered to t
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=True)
 def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
-                fxa, fya, fta):
+                fxa, fya, fta, dda, dfa):
     """Contact law of pairs k0 .. k0+m-1 into fxa, fya (force on disk j) and fta (Ft).
 
     Branch-free, with unsigned indices and ``law``/``single`` constant at every
     call site, so LLVM vectorises it with gathers.  Open pairs get zero force;
     their tangential history restarts when they close again, and the energy the
-    released linear spring held is lost (counted as friction).  Returns the
-    energy lost to local damping and to friction over the block.
+    released linear spring held is lost (counted as friction).  The energy each pair loses to local
+    damping and to friction goes to ``dda`` and ``dfa``: no sum in the loop, so it vectorises without
+    fast-math reassociation.
     """
     kn, kt, cn, ct, mu, coh, estar, gstar = (pair_params[0, 0, P_KN], pair_params[0, 0, P_KT],
                                              pair_params[0, 0, P_CN], pair_params[0, 0, P_CT],
                                              pair_params[0, 0, P_MU], pair_params[0, 0, P_COH],
                                              pair_params[0, 0, P_ESTAR], pair_params[0, 0, P_GSTAR])
-    acc_damp = 0.0
-    acc_fric = 0.0
     for q in range(m):
         k = np.uint64(k0 + q)
         i = np.uint64(ci[k])
@@ -374,8 +373,8 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
         fn = fn if touch else 0.0
         ft = ft if touch else 0.0
         ft_spring[k] = fs if touch else 0.0
-        acc_damp += dd if touch else 0.0
-        acc_fric += df if touch else released
+        dda[q] = dd if touch else 0.0
+        dfa[q] = df if touch else released
         pk = peak_f[k]
         up = fn > pk
         peak_f[k] = fn if up else pk
@@ -383,50 +382,6 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
         fxa[q] = fn * nx + ft * ny
         fya[q] = fn * ny - ft * nx
         fta[q] = ft
-    return acc_damp, acc_fric
-
-
-def _literal(ty):
-    """The Python value of a constant's numba type: an int, a bool, or a tuple of them."""
-    if isinstance(ty, types.BaseTuple):
-        return tuple(_literal(t) for t in ty.types)
-    return ty.literal_value
-
-
-_BLOCKS: dict = {}
-
-
-def _block_kernel(law, single):
-    """:func:`_pair_block` compiled on its own, with fastmath and ``law``/``single`` frozen, so that it
-    vectorises and every kernel that calls it (the parallel force kernels, both builds of the compiled loop)
-    runs the same machine code: the same bits whatever the build or the thread count."""
-    key = (law, single)
-    if key not in _BLOCKS:
-        @njit(cache=True, fastmath=True, error_model="numpy")
-        def block(k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now, fxa, fya,
-                  fta):
-            return _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f,
-                               peak_t, time_now, fxa, fya, fta)
-        _BLOCKS[key] = block
-    return _BLOCKS[key]
-
-
-def pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
-               fxa, fya, fta):
-    """The contact law over a block of pairs (numba only: ``law`` and ``single`` must be compile-time constants)."""
-    raise NotImplementedError
-
-
-@overload(pair_block, prefer_literal=True)
-def _pair_block_overload(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t,
-                         time_now, fxa, fya, fta):
-    block = _block_kernel(_literal(law), _literal(single))
-
-    def impl(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
-             fxa, fya, fta):
-        return block(k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t, time_now, fxa,
-                     fya, fta)
-    return impl
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=True)
@@ -449,16 +404,18 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
             fxa = np.empty(BLOCK)
             fya = np.empty(BLOCK)
             fta = np.empty(BLOCK)
+            dda = np.empty(BLOCK)
+            dfa = np.empty(BLOCK)
             acc_damp = 0.0
             acc_fric = 0.0
             k_end = row_ptr[min(n, (st + 1) * stripe)]
             for k0 in range(row_ptr[st * stripe], k_end, BLOCK):
                 m = min(BLOCK, k_end - k0)
-                dd, df = pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring,
-                                    peak_f, peak_t, time_now, fxa, fya, fta)
-                acc_damp += dd
-                acc_fric += df
+                _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t,
+                            time_now, fxa, fya, fta, dda, dfa)
                 for q in range(m):
+                    acc_damp += dda[q]
+                    acc_fric += dfa[q]
                     k = np.uint64(k0 + q)
                     i4 = np.uint64(ci[k]) * np.uint64(4)
                     j4 = np.uint64(cj[k]) * np.uint64(4)

@@ -8,10 +8,9 @@ rebuilt (the step is then half done: the caller rebuilds and re-enters with
 ``Simulation.step`` is this loop with one step, so the step-by-step path and
 the compiled one give the same bits.
 
-Each kernel comes in a parallel build and a serial twin (the same Python
-source compiled without threads), chosen per run by the size of the work.
-Every sum is taken in an order fixed by the data, not the threads, so both
-give identical results.
+The loop is serial: it is the path of the small assemblies (``dem.threads``),
+where a parallel region's wait would be most of a step.  Large assemblies step
+the parallel kernels from Python instead, where a step's work dwarfs the calls.
 """
 
 from __future__ import annotations
@@ -122,22 +121,21 @@ def wall_sample(pos, wall_a, wall_b, cand_d, cand_w, wforce, out):
 
 _LOOPS: dict = {}
 
-def loop_kernel(law, single: bool, parallel: bool):
-    """The compiled loop for one law, one or many materials, threads or none (built once a process, cached on
-    disk by numba under its frozen choices)."""
-    key = (law, single, parallel)
+def loop_kernel(law, single: bool):
+    """The compiled loop for one law and one or many materials (built once a process, cached on disk by numba
+    under its frozen choices)."""
+    key = (law, single)
     if key not in _LOOPS:
-        _LOOPS[key] = _build_loop(law, single, parallel)
+        _LOOPS[key] = _build_loop(law, single)
     return _LOOPS[key]
 
 
-def _build_loop(law, single, parallel):
-    """The loop with the kernels inlined and ``law``, ``single`` and ``parallel`` frozen: the prange loops of
-    the kernels run on threads in the parallel build and as plain loops in the serial one."""
+def _build_loop(law, single):
+    """The loop with the kernels inlined (their prange loops run as plain loops) and ``law``, ``single``
+    frozen.  Only ints and bools are frozen: numba keys its disk cache on the frozen values, which a
+    frozen function object would make new in every process."""
 
-    # strict IEEE arithmetic: the serial and the parallel build then give the same bits (fast-math lets LLVM
-    # contract and reorder differently in the two)
-    @njit(cache=True, parallel=parallel, error_model="numpy")
+    @njit(cache=True, error_model="numpy")
     def loop(nsteps, resume_mid, dt, cg, skin, sc, ic,
              state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak,
              wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
@@ -147,7 +145,6 @@ def _build_loop(law, single, parallel):
              d_stride, d_idx, d_time, d_pos, d_vel, d_omega, d_theta,
              e_stride, e_buf, vel_full, omega_full):
         """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW)."""
-        _ = parallel          # a free variable of the closure: each build gets its own cache entry
         flat = state.reshape(-1)
         fflat = force.reshape(-1)
         has_wall = cand_d.shape[0] > 0

@@ -431,7 +431,7 @@ class Simulation:
 
     # ------------------------------------------------------------- stepping
     def step(self):
-        """Advance one time step (the compiled loop with one step: the same bits as a long run)."""
+        """Advance one time step (the same path as a long run, so the same bits)."""
         self._advance(1)
 
     def run(self, duration: float | None = None, steps: int | None = None, progress=None, every: int = 200,
@@ -464,8 +464,13 @@ class Simulation:
     def _advance(self, steps: int) -> None:
         """``steps`` whole steps through the compiled loop, leaving it for rebuilds, Python recorders and the
         Hertz stability check."""
-        nthreads = threads.threads_for(self.pos.shape[0], self.ci.size)
-        kernel = L.loop_kernel(self.law, self.pair_params.shape[0] == 1, nthreads > 1)
+        n = self.pos.shape[0]
+        if threads.parallel_path(n):
+            with threads.using(threads.threads_for(n)):
+                for _ in range(steps):
+                    self._step_threaded()
+            return
+        kernel = L.loop_kernel(self.law, self.pair_params.shape[0] == 1)
         left = steps
         while left > 0:
             m = left
@@ -475,14 +480,12 @@ class Simulation:
             for r in python:
                 m = min(m, r.stride - self.step_count % r.stride)
             args, sync = self._loop_args(m)
-            with threads.using(nthreads):
-                done, status = kernel(m, self._mid, self.dt, self.global_damping, self.skin, self._sc, self._ic,
-                                      *args)
+            done, status = kernel(m, self._mid, self.dt, self.global_damping, self.skin, self._sc, self._ic, *args)
             sync()
             if status == L.OVERFLOW:
                 self._overflowed()
             if status == L.REBUILD:
-                with threads.using(nthreads):
+                with threads.using(1):
                     self._rebuild()
                 self._mid = True
                 left -= done
@@ -494,6 +497,35 @@ class Simulation:
                     r.sample(self)
             if self.contact.stiffens and self.step_count % 50 == 0:
                 self._check_running_dt()
+
+    def _step_threaded(self) -> None:
+        """One step through the parallel kernels, from Python: on a large assembly a step's work dwarfs the
+        calls, and the kernels' stripes keep the bits the same on any number of threads."""
+        sc, dt = self._sc, self.dt
+        prev = [self.fext[idx] for idx in self.pulse_idx]     # fancy indexing copies
+        vmax2, work, dglob = K.advance(self._state_flat, self.theta, self.force.reshape(-1), self.stripe,
+                                       self.wall_state[0].size > 0, self.wall_force_disk, self.wall_torque_disk,
+                                       self.has_ext, self.fext, self.global_damping, dt, 0.5 if sc[L.S_FIRST] else 1.0)
+        sc[L.S_FIRST] = 0.0
+        sc[L.S_WORK] += work
+        sc[L.S_GLOBAL] += dglob
+        self._ic[L.I_STEP] += 1
+        sc[L.S_TIME] = self._ic[L.I_STEP] * dt
+        if not vmax2 < np.inf:
+            self._overflowed()
+        sc[L.S_TRAVEL] += np.sqrt(vmax2) * dt
+        if sc[L.S_TRAVEL] > 0.5 * self.skin:
+            self._rebuild()
+        self._apply_pulses(self.time)
+        for idx, p in zip(self.pulse_idx, prev):    # trapezoidal work of the pulses, as in the loop
+            sc[L.S_WORK] += 0.5 * dt * float(np.sum((self.fext[idx] - p) * self.vel[idx]))
+        self._evaluate(dt)
+        step = self.step_count
+        for r in self.recorders:
+            if step % r.stride == 0:
+                r.sample(self)
+        if self.contact.stiffens and step % 50 == 0:
+            self._check_running_dt()
 
     def _loop_args(self, m: int):
         """The loop's arrays after the scalars, with recorder buffers reserved for ``m`` steps; and a function

@@ -2,10 +2,12 @@
 
 A parallel region waits for every thread at its end.  On a small assembly that
 wait is most of a step, and on a shared machine a descheduled thread stalls
-every region, so below ``PARALLEL_MIN_DISKS`` the engine runs the serial build
-of its kernels.  ``NUMBA_NUM_THREADS`` in the environment, or
-:func:`set_threads`, fixes the count instead.  Results are bit-identical
-whatever the count (see ``dem.loop``).
+every region, so below ``PARALLEL_MIN_DISKS`` the engine runs its compiled
+serial loop (``dem.loop``), whatever the thread count.  Above, it steps the
+parallel kernels on every core numba may use, or on the count that
+``NUMBA_NUM_THREADS`` in the environment, :func:`set_threads` or ``run.threads``
+fixes.  The path depends on the size alone, and the parallel kernels sum in an
+order fixed by their stripes, so results are bit-identical whatever the count.
 """
 
 from __future__ import annotations
@@ -40,11 +42,16 @@ def chosen() -> int | None:
     return _chosen
 
 
+def parallel_path(n_disks: int) -> bool:
+    """Whether a run of this size steps the parallel kernels (else the compiled serial loop)."""
+    return n_disks >= PARALLEL_MIN_DISKS
+
+
 def threads_for(n_disks: int, n_pairs: int = 0) -> int:
-    """Threads for a run of this size: the user's choice, else 1 below PARALLEL_MIN_DISKS, else all."""
-    if _chosen is not None:
-        return _chosen
-    return 1 if n_disks < PARALLEL_MIN_DISKS else available()
+    """Threads a run of this size uses: 1 on the serial path; the user's choice, else all, on the parallel one."""
+    if not parallel_path(n_disks):
+        return 1
+    return _chosen if _chosen is not None else available()
 
 
 @contextmanager
