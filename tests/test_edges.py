@@ -235,16 +235,16 @@ def test_a_signal_mid_run_checkpoints_and_resume_finishes_the_same_run(tmp_path,
     sc = chain(tmp_path)
     full = tmp_path / "full"
     assert runner.invoke(app, ["run", str(sc), "--out", str(full)]).exit_code == 0
-    step = Simulation.step
+    advance = Simulation._advance
     calls = []
 
-    def stepping(self):
-        calls.append(1)
-        step(self)
-        if self.step_count == 57 and not getattr(self, "_signalled", False):
-            self._signalled = True
+    def advancing(self, steps):                            # the compiled loop runs the steps in chunks
+        calls.append(steps)
+        before = self.step_count
+        advance(self, steps)
+        if before < 57 <= self.step_count:
             signal.raise_signal(signal.SIGTERM)
-    monkeypatch.setattr(Simulation, "step", stepping)
+    monkeypatch.setattr(Simulation, "_advance", advancing)
     out = tmp_path / "cut"
     r = runner.invoke(app, ["run", str(sc), "--out", str(out)])
     assert r.exit_code == 130, r.output
@@ -255,7 +255,7 @@ def test_a_signal_mid_run_checkpoints_and_resume_finishes_the_same_run(tmp_path,
     calls.clear()
     r = runner.invoke(app, ["run", str(sc), "--out", str(out), "--resume"])
     assert r.exit_code == 0, r.output
-    assert len(calls) == 150 - stopped                     # it went on from the checkpoint, not from 0
+    assert sum(calls) == 150 - stopped                     # it went on from the checkpoint, not from 0
     a = xr.load_dataset(full / "results.nc", engine="h5netcdf")
     b = xr.load_dataset(out / "results.nc", engine="h5netcdf")
     for name in ("normal_force", "peak_normal_force", "time_of_peak", "energy_kinetic", "energy_local_damping"):
@@ -286,7 +286,8 @@ def test_checkpoint_is_written_atomically(tmp_path, monkeypatch):
     monkeypatch.undo()
     data = read_checkpoint(ck)
     assert int(data["step_count"]) == 5 and data["metadata"] == {"n": 1}
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.npz"]       # no temporary file left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.npz", "c.npz.parts"]   # no temporary file left
+    assert sorted(p.name for p in (tmp_path / "c.npz.parts").iterdir()) == ["000001.npz"]
 
 
 def _coefficient_table(path):

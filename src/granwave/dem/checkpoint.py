@@ -106,6 +106,8 @@ def read(path) -> dict:
         raise GranwaveError(f"checkpoint {path}: format {int(data['granwave_checkpoint'])}, this granwave reads "
                             f"{', '.join(map(str, READS))}; run again without --resume", "checkpoint")
     data["metadata"] = json.loads(str(data["metadata"]))
+    if "integers" in data:
+        data["step_count"] = data["integers"][L.I_STEP]
     return data
 
 
