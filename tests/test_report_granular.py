@@ -141,7 +141,7 @@ def test_inside_outside_and_acute_measures_fail_on_counter_cases():
     res = G.run(a, G.REPORT, duration=250e-6)
     chains = [G.primary_chain(a, s) for s in (-1.0, 1.0)]
     assert G.inside_outside_ratio(res, chains) > 1.0
-    flat = replace(res, peak_normal=np.ones_like(res.peak_normal))
+    flat = res.replace(peak_normal=np.ones_like(res.peak_normal))
     assert G.inside_outside_ratio(flat, chains) == pytest.approx(1.0)       # uniform loads: no intense region
     assert G.acute_ratio(flat, chains[1]) == pytest.approx(1.0)             # backward contacts as loaded as A
 

@@ -195,6 +195,23 @@ class SimulationResult:
         atomic_write(path, lambda p: self.dataset.to_netcdf(p, engine="h5netcdf"))
         return path
 
+    _VARIABLES = {"contact_normal": "normal_force", "contact_tangential": "tangential_force",
+                  "wall_contact_normal": "wall_normal_force", "wall_contact_tangential": "wall_tangential_force",
+                  "wall_contact_direction": "wall_direction", "peak_normal": "peak_normal_force",
+                  "peak_time": "time_of_peak", "disk_position": "position", "disk_velocity": "velocity"}
+
+    def replace(self, **arrays) -> SimulationResult:
+        """A copy with some histories replaced by arrays of the same shape (e.g. increments since t = 0)."""
+        unknown = set(arrays) - set(self._VARIABLES)
+        if unknown:
+            raise TypeError(f"SimulationResult.replace: cannot replace {sorted(unknown)}; it replaces "
+                            f"{sorted(self._VARIABLES)}")
+        ds = self.dataset.copy()
+        for name, value in arrays.items():
+            var = self._VARIABLES[name]
+            ds[var] = (ds[var].dims, np.asarray(value, float).reshape(ds[var].shape), ds[var].attrs)
+        return SimulationResult.from_dataset(ds, self.assembly, self.loading)
+
     # ---------------------------------------------------------------- the arrays, by their historic names
     def _v(self, name, empty_shape=(0,), dtype=float):
         ds = self.dataset

@@ -8,8 +8,6 @@ frame time (Papers C, E, G); Paper G's front is the half-order isochromatic.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from granwave.analysis import fringes
@@ -44,10 +42,10 @@ def frames(res: SimulationResult, increment: bool = False) -> list[camera.Frame]
     fringes; wall contacts too.  Contacts that unload below their static force are then not drawn.
     """
     if increment:
-        res = replace(res, contact_normal=res.contact_normal - res.contact_normal[0],
-                      contact_tangential=res.contact_tangential - res.contact_tangential[0],
-                      wall_contact_normal=res.wall_contact_normal - res.wall_contact_normal[:1],
-                      wall_contact_tangential=res.wall_contact_tangential - res.wall_contact_tangential[:1])
+        res = res.replace(contact_normal=res.contact_normal - res.contact_normal[0],
+                          contact_tangential=res.contact_tangential - res.contact_tangential[0],
+                          wall_contact_normal=res.wall_contact_normal - res.wall_contact_normal[:1],
+                          wall_contact_tangential=res.wall_contact_tangential - res.wall_contact_tangential[:1])
     times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
     return camera.frames(res, times, px_per_m=PX_PER_M)
 
