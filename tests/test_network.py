@@ -65,9 +65,11 @@ def test_photograph_round_trip_recovers_the_dems_contact_forces(frame, tmp_path)
     # Newton's third law: the joint solve brings the two sides of every contact together
     both = np.isfinite(net.mismatch_before)
     assert np.median(net.mismatch_after[both]) < 0.1 * np.median(net.mismatch_before[both])
-    paths = net.write(tmp_path) | {p.stem: p for p in network.figures(net, photo, fringe, tmp_path)}
+    paths = net.write(tmp_path)
+    figs = network.figures(net, photo, fringe)
     rows = (tmp_path / "network.csv").read_text().splitlines()
-    assert len(rows) == 1 + c.n and "normal_N" in rows[0] and set(paths) >= {"detection", "network", "fringes"}
+    assert len(rows) == 1 + c.n and "normal_N" in rows[0] and set(figs) >= {"detection", "network", "fringes", "cuts"}
+    assert paths["json"].is_file()
 
 
 def test_static_mode_cannot_match_an_accelerating_frame(frame):

@@ -157,7 +157,10 @@ def test_dynamic_inversion_recovers_the_forces_of_an_accelerating_disk():
     acc = (net[0] / mass, net[1] / mass, moment / (mass * R ** 2 / 2))
     known = inversion.fit_disk(d, dynamic=True, acceleration=acc, density=H.density, **kw)
     got_pos, got = disk.forces_at_angles(R, ang, known.normal, known.tangential)
-    assert np.allclose(got.sum(axis=0), net, rtol=1e-9)                    # balanced with the inertia exactly
+    # balanced with the inertia (rows of the least squares weighted far above the pixels), and what is left of
+    # that balance is what the fit reports
+    assert np.allclose(got.sum(axis=0), net, rtol=1e-5)
+    assert np.allclose(known.balance[:2], got.sum(axis=0) - net, atol=1e-9 * fn.max())
     assert np.abs(known.normal - fn).max() < 0.02 * fn.max()
     with pytest.raises(ValueError, match="density"):
         inversion.fit_disk(d, dynamic=True, acceleration=acc, **kw)

@@ -37,14 +37,20 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
                 youngs: str = typer.Option("4.8 GPa", help="Young's modulus (Homalite 100)"),
                 poisson: float = typer.Option(0.31, help="Poisson's ratio (Homalite 100)"),
                 density: str = typer.Option("1200 kg/m^3", help="density (for a known acceleration)"),
-                mask: Optional[Path] = typer.Option(None, help="image of the walls and frames (non-zero on them)"),
+                mask: Optional[Path] = typer.Option(None, help="image of the walls and frames (non-zero on them); "
+                                                    "overrides the walls found from the frame's straight edges"),
+                find_walls: bool = typer.Option(True, help="find the frame's straight edges as walls"),
+                mu: float = typer.Option(0.5, help="friction coefficient: |F_t| <= mu F_n at every contact"),
+                cohesion: str = typer.Option("0 N", help="tensile strength of a contact (glued or wet disks); "
+                                             "0: dry, no tension"),
+                blur: float = typer.Option(0.0, help="lens blur, a Gaussian sigma in pixels"),
                 dynamic: bool = typer.Option(False, help="disks may accelerate (a frame taken during a pulse)"),
                 field: str = typer.Option("dark", help="dark or light field polariscope"),
                 joint: bool = typer.Option(True, help="reconcile the two sides of every contact"),
                 threads: int = typer.Option(2, help="disks fitted at once")):
     """Find the disks, their contacts and every contact force in a photograph (Papers B-G; PeGS, pepe)."""
     from granwave.cli.main import _fail, _out_folder, _progress, console
-    from granwave.photoelastic import detect, network
+    from granwave.photoelastic import detect, inversion, network
     from granwave.units import to_si
 
     if field not in ("dark", "light"):
@@ -56,7 +62,14 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
     try:
         optics = network.Optics(1.0 / to_si(pixel_size, "m", "--pixel-size"), to_si(thickness, "m", "--thickness"),
                                 to_si(fringe_value, "N/m", "--fringe-value"), to_si(youngs, "Pa", "--youngs"),
-                                float(poisson), to_si(density, "kg/m**3", "--density"), field)
+                                float(poisson), to_si(density, "kg/m**3", "--density"), field, float(blur))
+        if not (np.isfinite(blur) and blur >= 0):
+            raise ValueError(f"--blur {blur}: give the lens blur as a Gaussian sigma >= 0 pixels")
+        coh = to_si(cohesion, "N", "--cohesion")
+        try:
+            limits = inversion.Limits(float(mu), coh)
+        except ValueError as exc:           # Limits names its fields as the options are named, less the dashes
+            raise ValueError(f"--{exc}") from None
         for name, v in (("--pixel-size", 1 / optics.px_per_m), ("--thickness", optics.thickness),
                         ("--fringe-value", optics.fringe_value), ("--youngs", optics.youngs),
                         ("--density", optics.density)):
@@ -66,12 +79,15 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
             raise ValueError(f"--poisson {poisson}: give a value in [0, 0.5)")
         if fringes is None:
             img = detect.read_image(photo, "raw")
-            particles = detect.channel(img, particle_channel)
-            fringe = detect.channel(img, fringe_channel)
+            particles = detect.channel(img, particle_channel, "--particle-channel")
+            fringe = detect.channel(img, fringe_channel, "--fringe-channel")
         else:
-            particles = detect.read_image(photo, particle_channel)
-            fringe = detect.read_image(fringes, fringe_channel)
+            particles = detect.read_image(photo, particle_channel, "--particle-channel")
+            fringe = detect.read_image(fringes, fringe_channel, "--fringe-channel")
         walls = detect.read_image(mask, "grey") > 0.5 if mask is not None else None
+        if walls is not None and walls.shape != particles.shape:
+            raise ValueError(f"--mask: the mask is {walls.shape[1]} x {walls.shape[0]} px but the photograph "
+                             f"{particles.shape[1]} x {particles.shape[0]}; give a mask of the photograph's size")
         known = detect.read_disks_csv(disks) if disks is not None else None
         rng = _radius_range(radius) if radius is not None else None
     except ValueError as exc:
@@ -81,15 +97,26 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
     try:
         with prog:
             net = network.solve_photograph(particles, fringe, rng, optics, disks=known, walls=walls,
-                                           dynamic=dynamic, joint=joint, threads=threads, progress=update)
+                                           dynamic=dynamic, joint=joint, threads=threads, progress=update,
+                                           limits=limits, find_walls=find_walls)
     except ValueError as exc:
         _fail(str(exc))
     paths = net.write(out)
     photo_rgb = np.dstack([particles, fringe, np.zeros_like(fringe)]) if fringes is not None else \
         detect.read_image(photo, "raw")
-    figs = network.figures(net, photo_rgb, fringe, out)
+    figs = []
+    for name, fig in network.figures(net, photo_rgb, fringe).items():
+        figs.append(out / f"{name}.png")
+        fig.savefig(figs[-1], dpi=120, bbox_inches="tight")
     loaded = np.isfinite(net.normal) & (net.normal > 0)
+    checks = net.checks()
     console.print(f"{net.disks.n} disks, {net.contacts.n} contacts ({len(net.contacts.rejected)} neighbours without "
-                  f"load); {int(net.fitted.sum())} disks solved, median rms {np.nanmedian(net.rms):.3g}; largest "
-                  f"force {np.nanmax(net.normal[loaded]) if loaded.any() else 0:.4g} N")
+                  f"load), {len(net.contacts.walls)} walls; {int(net.fitted.sum())} disks solved, median rms "
+                  f"{np.nanmedian(net.rms):.3g}; largest force "
+                  f"{np.nanmax(net.normal[loaded]) if loaded.any() else 0:.4g} N; "
+                  f"{checks['at_bound']['share']:.0%} of contacts on a bound")
+    for w in checks["walls"]:
+        console.print(f"wall {w['wall']} ({w['kind']}): {w['contacts']} contacts, {w['load_N']:.4g} N")
+    for text in checks["warnings"]:
+        console.print(f"[yellow]warning:[/] {text}", highlight=False)
     console.print(f"wrote {paths['csv']}, {paths['json']} and {', '.join(p.name for p in figs)}")

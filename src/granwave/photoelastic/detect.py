@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 
 CHANNELS = {"red": 0, "green": 1, "blue": 2}
 
@@ -31,27 +32,33 @@ class Disks:
         return int(self.radii.size)
 
 
-def channel(image: np.ndarray, which: str = "grey") -> np.ndarray:
+def channel(image: np.ndarray, which: str = "grey", field: str = "channel") -> np.ndarray:
     """One channel of an image as floats in [0, 1]: ``grey`` (the mean of R, G, B), ``red``, ``green`` or ``blue``;
-    ``raw`` keeps every channel."""
+    ``raw`` keeps every channel.  A colour channel of a grey image (or of a colour file whose channels are all
+    the same picture) is refused, naming ``field``."""
     img = np.asarray(image)
     scale = 255.0 if img.dtype == np.uint8 else (65535.0 if img.dtype == np.uint16 else 1.0)
     img = img.astype(float) / scale
-    if img.ndim == 2 or which == "raw":
+    if which == "raw" or (img.ndim == 2 and which == "grey"):
         return img
+    if which not in CHANNELS and which != "grey":
+        raise ValueError(f"{field} {which!r}: use grey, red, green or blue")
+    grey = img.ndim == 2 or img.shape[2] == 1 or (img.shape[2] >= 3 and np.array_equal(img[..., 0], img[..., 1])
+                                                   and np.array_equal(img[..., 1], img[..., 2]))
     if which == "grey":
-        return img[..., :3].mean(axis=2)
-    if which not in CHANNELS:
-        raise ValueError(f"channel {which!r}: use grey, red, green or blue")
+        return img[..., :3].mean(axis=2) if img.ndim == 3 else img
+    if grey and np.ptp(img) > 0:           # (a uniform image is refused by detection, as uniform)
+        raise ValueError(f"{field} {which}: the image is grey, it has no {which} channel; give {field} grey, "
+                         "or a colour photograph (or the fringes as a second image, --fringes)")
     if img.shape[2] <= CHANNELS[which]:
-        raise ValueError(f"channel {which!r}: the image has {img.shape[2]} channels")
+        raise ValueError(f"{field} {which}: the image has {img.shape[2]} channels")
     return img[..., CHANNELS[which]]
 
 
 RAW_SUFFIXES = (".dng", ".cr2", ".nef", ".arw", ".raf", ".orf", ".rw2")   # camera raw, read through rawpy
 
 
-def read_image(path: str | Path, which: str = "grey") -> np.ndarray:
+def read_image(path: str | Path, which: str = "grey", field: str = "channel") -> np.ndarray:
     """A PNG, JPEG or TIFF photograph (colour or grey), or a camera raw file (``RAW_SUFFIXES``, through the
     optional rawpy, demosaiced by its default ``postprocess``), as one channel of floats in [0, 1]."""
     path = Path(path)
@@ -68,14 +75,14 @@ def read_image(path: str | Path, which: str = "grey") -> np.ndarray:
                 img = raw.postprocess()
         except (OSError, ValueError, rawpy.LibRawError) as exc:
             raise ValueError(f"image {str(path)!r} cannot be read as camera raw: {exc}") from None
-        return channel(img, which)
+        return channel(img, which, field)
     from skimage import io
 
     try:
         img = io.imread(path)
     except (OSError, ValueError) as exc:
         raise ValueError(f"image {str(path)!r} cannot be read as PNG, JPEG or TIFF: {exc}") from None
-    return channel(img, which)
+    return channel(img, which, field)
 
 
 def detect_disks(image: np.ndarray, radius_px: tuple[float, float], sigma: float = 2.0, threshold: float = 0.4,
@@ -93,10 +100,10 @@ def detect_disks(image: np.ndarray, radius_px: tuple[float, float], sigma: float
     img = np.asarray(image, float)
     lo, hi = (float(r) for r in radius_px)
     if not 2 <= lo <= hi:
-        raise ValueError(f"radius range ({lo:g}, {hi:g}) px: give 2 <= min <= max, in pixels")
+        raise ValueError(f"--radius {lo:g},{hi:g}: give the radius range in pixels, 2 <= min <= max")
     if hi > 0.5 * min(img.shape):
-        raise ValueError(f"radius range up to {hi:g} px does not fit a {img.shape[1]} x {img.shape[0]} image; "
-                         "check the range or the pixel scale")
+        raise ValueError(f"--radius {lo:g},{hi:g}: a disk of {hi:g} px does not fit a {img.shape[1]} x "
+                         f"{img.shape[0]} image; give the radius range in pixels")
     if not np.ptp(img) > 0:
         raise ValueError("no disks found: the image is uniform (all black or all one grey); check the file and "
                          "the channel chosen for the particles")
@@ -112,8 +119,9 @@ def detect_disks(image: np.ndarray, radius_px: tuple[float, float], sigma: float
         if all(np.hypot(cx[k] - cx[j], cy[k] - cy[j]) > r[k] + r[j] - overlap * min(r[k], r[j]) for j in keep):
             keep.append(int(k))
     if not keep:
-        raise ValueError(f"no disks found with radii {lo:g}..{hi:g} px (Hough score >= {threshold:g}); check the "
-                         "radius range, the particle channel, or lower the threshold")
+        raise ValueError(f"--radius {lo:g},{hi:g}: no disks found with radii in this range (Hough score >= "
+                         f"{threshold:g}); measure a disk's radius in pixels and give a range around it, or check "
+                         "the particle channel")
     ey, ex = np.nonzero(edges)
     centres, rad = [], []
     for k in keep:
@@ -161,3 +169,125 @@ def read_disks_csv(path: str | Path) -> Disks:
         raise ValueError(f"{path.name}: no disks")
     a = np.array(rows)
     return Disks(a[:, :2], a[:, 2], np.ones(len(a)))
+
+
+@dataclass
+class Wall:
+    """A straight wall seen in a photograph: the segment ``p0`` -> ``p1`` (col, row px) and its unit normal
+    (col, row) pointing into the packing."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(np.hypot(*(self.p1 - self.p0)))
+
+    def distance(self, points) -> np.ndarray:
+        """Signed distance (px) of points from the wall's line, > 0 on the packing's side."""
+        return (np.asarray(points, float) - self.p0) @ self.normal
+
+    def along(self, points) -> np.ndarray:
+        """Position (px) of the points' feet along the segment, from ``p0``."""
+        return (np.asarray(points, float) - self.p0) @ ((self.p1 - self.p0) / self.length)
+
+
+def covered(shape, disks: Disks, grow: float = 0.0) -> np.ndarray:
+    """Pixels within ``grow`` px of a disk (boolean image of ``shape``)."""
+    out = np.zeros(shape[:2], bool)
+    for (cx, cy), r in zip(disks.centres, disks.radii):
+        r0, r1 = max(0, int(cy - r - grow) - 1), min(shape[0], int(cy + r + grow) + 2)
+        c0, c1 = max(0, int(cx - r - grow) - 1), min(shape[1], int(cx + r + grow) + 2)
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        out[r0:r1, c0:c1] |= np.hypot(cols - cx, rows - cy) <= r + grow
+    return out
+
+
+def detect_walls(image: np.ndarray, disks: Disks, sigma: float = 2.0, min_length: float | None = None,
+                 seed: int = 0) -> list[Wall]:
+    """The frame's straight edges (sides, floor, platen) that face the packing, from the particle image.
+
+    Canny edges away from the disks' rims, then a probabilistic line Hough
+    transform (scikit-image); collinear segments are merged into one line.  A line
+    is a wall when the disks' centres all lie on one side of it and one disk comes
+    within half a radius of it; of parallel walls on the same side (a frame bar's
+    two edges), the nearest the disks is kept.  ``min_length`` defaults to two
+    of the largest disk's diameters.
+    """
+    from skimage.feature import canny
+    from skimage.transform import probabilistic_hough_line
+
+    img = np.asarray(image, float)
+    if disks.n == 0:
+        return []
+    rmax, rmin = float(disks.radii.max()), float(disks.radii.min())
+    length = 4 * rmax if min_length is None else float(min_length)
+    edges = canny(img, sigma=sigma) & ~covered(img.shape, disks, grow=3.0)
+    segs = probabilistic_hough_line(edges, threshold=10, line_length=int(min(length, 0.9 * max(img.shape))),
+                                    line_gap=max(3, int(rmin / 4)), rng=seed)
+    lines: list[list] = []              # [normal, rho, weight, endpoints]
+    for (x0, y0), (x1, y1) in segs:
+        d = np.array([x1 - x0, y1 - y0], float)
+        n = np.array([-d[1], d[0]]) / np.hypot(*d)
+        n = n if (n[1] > 1e-9 or (abs(n[1]) <= 1e-9 and n[0] > 0)) else -n      # one orientation per line
+        rho = float(n @ (x0, y0))
+        for ln in lines:
+            if abs(np.cross(ln[0], n)) < np.sin(np.radians(2.0)) and abs(ln[1] - rho) < 3.0:
+                w = ln[2] + np.hypot(*d)
+                ln[1] = (ln[1] * ln[2] + rho * np.hypot(*d)) / w
+                ln[2] = w
+                ln[3] += [(x0, y0), (x1, y1)]
+                break
+        else:
+            lines.append([n, rho, float(np.hypot(*d)), [(x0, y0), (x1, y1)]])
+    walls = []
+    for n, rho, _, ends in lines:
+        dist = disks.centres @ n - rho
+        side = 1.0 if np.median(dist) > 0 else -1.0
+        dist = side * dist
+        if np.mean(dist > 0) < 0.95 or not np.any(dist - disks.radii < 0.5 * disks.radii):
+            continue
+        normal = side * n
+        pts = np.array(ends, float)
+        t = pts @ np.array([-n[1], n[0]])
+        foot = rho * n
+        p0 = foot + t.min() * np.array([-n[1], n[0]])
+        p1 = foot + t.max() * np.array([-n[1], n[0]])
+        walls.append((float(np.median(dist)), Wall(p0, p1, normal)))
+    kept: list[Wall] = []
+    for _, w in sorted(walls, key=lambda x: x[0]):
+        if all(w.normal @ k.normal < np.cos(np.radians(10.0)) for k in kept):
+            kept.append(w)
+    return kept
+
+
+def missed(image: np.ndarray, disks: Disks, walls: list[Wall] | None = None, min_area: float | None = None):
+    """Bright regions of the particle image that no detected disk covers: what detection may have missed.
+
+    The image less its background (a wide median), thresholded by Otsu's method;
+    parts outside every disk (grown by 3 px) and beyond no wall, larger than
+    ``min_area`` px (default a quarter of the smallest disk's area), are listed as
+    (col, row, area px)."""
+    from skimage.filters import threshold_otsu
+
+    img = np.asarray(image, float)
+    if disks.n == 0 or not np.ptp(img) > 0:
+        return []
+    rmin = float(disks.radii.min())
+    fg = img > threshold_otsu(img)
+    fg &= ~covered(img.shape, disks, grow=3.0)
+    rows, cols = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    pts = np.stack([cols, rows], -1).reshape(-1, 2)
+    for w in walls or []:
+        fg &= (w.distance(pts) > 2.0).reshape(img.shape)
+    fg = ndimage.binary_opening(fg, iterations=max(1, int(rmin / 8)))
+    labels, n = ndimage.label(fg)
+    area = np.pi * rmin ** 2 / 4 if min_area is None else float(min_area)
+    out = []
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        m = labels[sl] == k
+        if m.sum() >= area:
+            r, c = ndimage.center_of_mass(m)
+            out.append((float(c + sl[1].start), float(r + sl[0].start), int(m.sum())))
+    return out

@@ -1,17 +1,33 @@
 """Image inversion: contact forces of disks from their fringe images (what PeGS and pepe do).
 
-For a disk with known contact points, the unknowns are each contact's normal and
-tangential force.  Force and moment balance are enforced exactly by searching
-only the null space of the balance equations (2K - 3 unknowns for K contacts).
-A scan of the overall load scale picks the start, then nonlinear least squares
-(scipy) matches the model intensity sin^2(pi N) (or cos^2) to the image pixels.
-Many disks are fitted on threads; the forward kernel runs without the GIL.
+For a disk with K known contact points the unknowns are each contact's normal and
+tangential force.  A dry contact carries no tension and no more friction than
+Coulomb allows, so each contact is parametrised as
+
+    F_n = s - c,   F_t = mu s w,   s >= 0,  -1 <= w <= 1
+
+(c the cohesion, 0 unless asked for: ``Limits``) and the fit is a bounded least
+squares (scipy's ``trf``): every answer keeps F_n >= -c and |F_t| <= mu (F_n + c),
+and a contact whose s or w ends on its bound is flagged.  Force and moment
+balance are rows of the same least squares, weighted far above the pixels, and
+what is left of them is reported per disk (``DiskFit.balance``).  Each disk's
+light intensity and background are fitted with its forces (a dark field is never
+black), and a lens blur can be given (``blur_px``).
+
+A scan of starts -- relative loads from the fringe signal at each contact, equal
+loads, each contact dominant in turn -- and of the overall load scale picks the
+starts; the best two are refined, and the spread of equally good answers enters
+the uncertainty beside the statistical one, whose pixel count is cut to the
+number of independent residual patches (residuals of a wrong model are
+correlated over many pixels).  Many disks are fitted on threads; the forward
+kernel runs without the GIL.
 
 Dynamic photoelasticity: during a pulse the disks accelerate, so the forces of a
 disk need not balance.  The camera draws each disk in its own accelerating frame
 (``kernels`` docstring), and ``fit_disk(dynamic=True)`` searches that model: all
-2K forces are free (the acceleration unknown), or, with a known ``acceleration``
-(from tracking between frames), they balance with m a and I alpha.
+2K forces are free (the acceleration unknown; ``DiskFit.balance`` is then the
+d'Alembert force m a, I alpha / R), or, with a known ``acceleration`` (from
+tracking between frames), they balance with m a and I alpha.
 """
 
 from __future__ import annotations
@@ -21,15 +37,62 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.linalg import null_space
 from scipy.optimize import least_squares
 
 from granwave.photoelastic import disk as pdisk
 from granwave.photoelastic import kernels
 
+BALANCE_WEIGHT = 30.0        # balance rows over the pixels: 1 % of the load scale unbalanced costs like rms 0.3
+LIGHT_BOUNDS = (0.4, 2.0)    # a disk's fitted light intensity, over the flattened image's full scale
+BACKGROUND_BOUNDS = (-0.05, 0.5)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a contact can carry: F_n >= -cohesion and |F_t| <= mu (F_n + cohesion).
+
+    ``cohesion`` (N) is for glued or wet disks; dry ones (0, the default) carry no
+    tension.  ``mu`` = 0 fits no tangential force.
+    """
+
+    mu: float = 0.5
+    cohesion: float = 0.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mu) and self.mu >= 0):
+            raise ValueError(f"mu = {self.mu}: give a friction coefficient >= 0 (0.5 for most photoelastic disks)")
+        if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
+            raise ValueError(f"cohesion = {self.cohesion}: give a tensile strength >= 0 N (0 for dry disks)")
+
+    def forces(self, s, w):
+        """(F_n, F_t) from the bounded coordinates (s, w)."""
+        s = np.asarray(s, float)
+        return s - self.cohesion, self.mu * s * np.asarray(w, float)
+
+    def coordinates(self, fn, ft):
+        """(s, w) of the nearest forces the limits allow."""
+        s = np.maximum(np.asarray(fn, float) + self.cohesion, 0.0)
+        lim = self.mu * s
+        w = np.divide(np.asarray(ft, float), lim, out=np.zeros_like(s), where=lim > 0)
+        return s, np.clip(w, -1.0, 1.0)
+
+    def bound(self, s, w, scale: float) -> list[str]:
+        """Per contact the bound it sits on: "normal" (F_n = -cohesion: no load seen), "coulomb" (sliding) or ""."""
+        out = []
+        for sk, wk in zip(np.atleast_1d(s), np.atleast_1d(w)):
+            out.append("normal" if sk <= 1e-3 * scale else ("coulomb" if self.mu > 0 and abs(wk) >= 0.999 else ""))
+        return out
+
 
 @dataclass
 class DiskFit:
+    """One disk's fit.  ``balance``: net force (x, y) and moment / R of the fitted forces (N) -- the residual of
+    force and moment balance, or the d'Alembert force of an accelerating disk; ``bound`` per contact as
+    ``Limits.bound``; ``light``, ``background``: the fitted photometry; ``sigma_*``: standard uncertainties with
+    model error (module docstring)."""
+
     angles: np.ndarray
     normal: np.ndarray
     tangential: np.ndarray
@@ -37,7 +100,14 @@ class DiskFit:
     pixels: int
     evaluations: int
     seconds: float
-    coordinates: np.ndarray | None = None    # the fitted q, forces = offset + basis @ q
+    coordinates: np.ndarray | None = None    # the fitted (s, w), bounded coordinates of the forces (``Limits``)
+    sigma_normal: np.ndarray | None = None
+    sigma_tangential: np.ndarray | None = None
+    bound: list | None = None
+    balance: np.ndarray | None = None
+    light: float = 1.0
+    background: float = 0.0
+    correlation_px: float = 1.0
 
 
 def balance_rows(angles) -> np.ndarray:
@@ -59,11 +129,7 @@ class DiskImage:
     centre_px: tuple[float, float]
     radius_px: float
     angles: np.ndarray
-
-
-def balance_basis(angles) -> np.ndarray:
-    """Null space of force and moment balance for p = (F_n,1..K, F_t,1..K)."""
-    return null_space(balance_rows(angles))
+    visible: np.ndarray | None = None       # pixels of the image that show the disk (False where a frame hides it)
 
 
 def contact_angles_from_points(centre_px, radius_px, points_px, tol: float = 0.1) -> np.ndarray:
@@ -99,7 +165,9 @@ def contact_signal(image, centre_px, radius_px: float, angles, reach: float = 0.
 
 
 class _Model:
-    def __init__(self, d: DiskImage, px_per_m, thickness, fringe_value, youngs, poisson, field):
+    """The forward model of one disk: its pixels' intensity from its contact forces and photometry."""
+
+    def __init__(self, d: DiskImage, px_per_m, thickness, fringe_value, youngs, poisson, field, blur_px=0.0):
         img = np.asarray(d.image, float)
         if img.ndim == 3:
             img = img[..., :3].mean(axis=2)
@@ -111,135 +179,269 @@ class _Model:
         self.ppm = px_per_m
         self.h, self.f, self.e, self.nu = thickness, fringe_value, youngs, poisson
         yy, xx = np.mgrid[0:self.rows, 0:self.cols]
-        mask = np.hypot(xx - cc, yy - rr) < 0.97 * d.radius_px - 0.5
-        self.mask = mask
-        self.data = img[mask]
+        dist = np.hypot(xx - cc, yy - rr)
+        self.mask = dist < 0.97 * d.radius_px - 0.5
+        if d.visible is not None:
+            self.mask &= np.asarray(d.visible, bool)
+        self.inside = dist < d.radius_px - 0.5            # what the lens blurs together
+        self.data = img[self.mask]
         self.angles = np.asarray(d.angles, float)
-        self.basis = balance_basis(self.angles)
-        self.offset = np.zeros(2 * self.angles.size)
         self.dark = field == "dark"
+        self.blur = float(blur_px)
+        if self.blur > 0:
+            self.weight = ndimage.gaussian_filter(self.inside.astype(float), self.blur)[self.mask]
         self.buf = np.full((self.rows, self.cols), np.nan)
+        self.eqn = balance_rows(self.angles)
+        self.rhs = np.zeros(3)
         self.calls = 0
+        self._memo: list[tuple[bytes, np.ndarray]] = []
 
-    def forces(self, q):
-        p = self.offset + self.basis @ q
-        k = self.angles.size
-        return p[:k], p[k:]
+    def shade(self, fn, ft) -> np.ndarray:
+        """sin^2(pi N) (dark field) or cos^2 at the fitted pixels, blurred by the lens.
 
-    def intensity(self, q):
-        fn, ft = self.forces(q)
+        The last two are kept: a finite-difference step of a joint solve that does
+        not move this disk's forces costs nothing."""
+        key = np.concatenate([fn, ft]).tobytes()
+        for k, v in self._memo:
+            if k == key:
+                return v
         pos, fvec = pdisk.forces_at_angles(self.r, self.angles, fn, ft, (self.cx, self.cy))
         breg = pdisk.hertz_widths(fvec, pos, np.array([self.cx, self.cy]), self.r, self.h, self.e, self.nu)
         kernels.one_disk_fringe(self.buf, 0.0, self.rows / self.ppm, self.ppm, self.cx, self.cy, self.r, self.h,
                                 self.f, pos, fvec, breg)
         self.calls += 1
-        s = np.sin(np.pi * self.buf[self.mask]) ** 2
-        return s if self.dark else 1.0 - s
+        s = np.sin(np.pi * self.buf) ** 2
+        s = s if self.dark else 1.0 - s
+        if self.blur > 0:                 # normalised: the blur of the disk's own light, not of the gap around it
+            s = ndimage.gaussian_filter(np.where(self.inside, s, 0.0), self.blur)[self.mask] / self.weight
+        else:
+            s = s[self.mask]
+        self._memo = (self._memo + [(key, s)])[-2:]
+        return s
 
-    def residual(self, q):
-        return self.intensity(q) - self.data
+    def intensity(self, fn, ft, light=1.0, background=0.0):
+        return background + light * self.shade(fn, ft)
+
+    def photometry(self, shade) -> tuple[float, float]:
+        """The light intensity and background that best match ``shade`` to the data, within their bounds."""
+        a = np.column_stack([shade, np.ones_like(shade)])
+        light, bg = np.linalg.lstsq(a, self.data, rcond=None)[0]
+        light = float(np.clip(light, *LIGHT_BOUNDS))
+        bg = float(np.clip(np.mean(self.data - light * shade), *BACKGROUND_BOUNDS))
+        return light, bg
+
+    def balance(self, fn, ft) -> np.ndarray:
+        """Net force (x, y) and moment / R of these forces, less what a known acceleration asks for."""
+        return self.eqn @ np.concatenate([fn, ft]) - self.rhs
 
 
 def disk_model(d: DiskImage, px_per_m: float, thickness: float, fringe_value: float, youngs: float,
                poisson: float, field: str = "dark", tangential: bool = True, dynamic: bool = False,
-               acceleration=None, density: float | None = None):
-    """The forward model of one disk image and the search space of its forces (see :func:`fit_disk`).
+               acceleration=None, density: float | None = None, blur_px: float = 0.0):
+    """The forward model of one disk image and the equilibrium it keeps (see :func:`fit_disk`).
 
-    Returns the model (forces = ``offset + basis @ q``) and the rows of the
-    equilibrium it keeps (force and moment balance, and zero tangential loads
-    when ``tangential`` is off).
+    ``model.balanced`` says whether force and moment balance are kept (static, or a
+    known acceleration in ``model.rhs``); ``model.tangential`` whether tangential
+    forces are fitted.
     """
     k = len(d.angles)
     if k < (1 if dynamic else 2):
         raise ValueError("fit_disk: a disk in equilibrium needs at least two contacts; an accelerating one "
                          "(dynamic=True) at least one")
-    m = _Model(d, px_per_m, thickness, fringe_value, youngs, poisson, field)
+    if not (np.isfinite(blur_px) and blur_px >= 0):
+        raise ValueError(f"blur_px = {blur_px}: give the lens blur as a Gaussian sigma >= 0 pixels")
+    m = _Model(d, px_per_m, thickness, fringe_value, youngs, poisson, field, blur_px)
     if m.mask.sum() < 4 * k:
         raise ValueError(f"fit_disk: only {m.mask.sum()} pixels inside the disk; the image is too small to fit "
                          f"{k} contacts")
-    eqn = balance_rows(m.angles)
-    rhs = np.zeros(3)
-    if not tangential:                  # every tangential component zero
-        eqn = np.vstack([eqn, np.hstack([np.zeros((k, k)), np.eye(k)])])
-        rhs = np.zeros(3 + k)
+    m.tangential = bool(tangential)
+    m.balanced = not dynamic or acceleration is not None
     if dynamic and acceleration is not None:
         if density is None or not density > 0:
             raise ValueError("fit_disk: a known acceleration needs the disk's density (kg/m^3) for its inertia")
         mass = density * np.pi * m.r ** 2 * thickness
         ax, ay, alpha = np.asarray(acceleration, float).reshape(3)
-        rhs[:3] = mass * ax, mass * ay, 0.5 * mass * m.r * alpha        # (I alpha) / R, I = m R^2 / 2
-        m.offset = np.linalg.lstsq(eqn, rhs, rcond=None)[0]
-        m.basis = null_space(eqn)
-    elif dynamic:
-        free = np.eye(2 * k)
-        m.basis = free[:, :k] if not tangential else free
-    elif not tangential:
-        m.basis = null_space(eqn)
-    return m, eqn
+        m.rhs = np.array([mass * ax, mass * ay, 0.5 * mass * m.r * alpha])        # (I alpha) / R, I = m R^2 / 2
+    return m
 
 
 def fit_disk(d: DiskImage, px_per_m: float, thickness: float, fringe_value: float, youngs: float, poisson: float,
              field: str = "dark", max_force: float = 5000.0, tangential: bool = True, dynamic: bool = False,
-             acceleration=None, density: float | None = None, start_normal=None) -> DiskFit:
-    """Contact forces of one disk from its image.
+             acceleration=None, density: float | None = None, start_normal=None, limits: Limits | None = None,
+             blur_px: float = 0.0) -> DiskFit:
+    """Contact forces of one disk from its image, within ``limits`` (default: dry, mu = 0.5).
 
-    Static (default): force and moment balance enforced.  ``dynamic=True``: the
-    disk may accelerate; with ``acceleration = (a_x, a_y, alpha)`` (m/s^2, rad/s^2)
-    and ``density`` the forces balance with its inertia, else all forces are free.
+    Static (default): force and moment balance kept.  ``dynamic=True``: the disk
+    may accelerate; with ``acceleration = (a_x, a_y, alpha)`` (m/s^2, rad/s^2) and
+    ``density`` the forces balance with its inertia, else all forces are free.
     ``start_normal``: relative normal loads to start from; by default the fringe
     signal at each contact (:func:`contact_signal`).  The overall scale is scanned.
     """
-    m, eqn = disk_model(d, px_per_m, thickness, fringe_value, youngs, poisson, field, tangential, dynamic,
-                        acceleration, density)
-    return fit_model(d, m, eqn, dynamic, max_force, start_normal)
+    m = disk_model(d, px_per_m, thickness, fringe_value, youngs, poisson, field, tangential, dynamic, acceleration,
+                   density, blur_px)
+    return fit_model(d, m, limits or Limits(), max_force, start_normal)
 
 
-def fit_model(d: DiskImage, m, eqn, dynamic: bool, max_force: float = 5000.0, start_normal=None) -> DiskFit:
-    """:func:`fit_disk` on the model and equilibrium rows :func:`disk_model` built for ``d`` with ``dynamic``
-    (so that a caller that needs the model again builds it once)."""
+class Unknowns:
+    """The bounded coordinates of a set of contacts, x = (s_1..K, w_1..K if tangential), and their forces."""
+
+    def __init__(self, k: int, limits: Limits, tangential: bool):
+        self.k, self.limits = k, limits
+        self.tangential = tangential and limits.mu > 0
+        self.size = 2 * k if self.tangential else k
+
+    def forces(self, x):
+        x = np.asarray(x, float)
+        w = x[self.k:] if self.tangential else np.zeros(self.k)
+        return self.limits.forces(x[:self.k], w)
+
+    def of_forces(self, fn, ft):
+        s, w = self.limits.coordinates(fn, ft)
+        return np.concatenate([s, w]) if self.tangential else s
+
+    def bounds(self, max_force: float):
+        lo = np.concatenate([np.zeros(self.k), -np.ones(self.k if self.tangential else 0)])
+        hi = np.concatenate([np.full(self.k, max_force), np.ones(self.k if self.tangential else 0)])
+        return lo, hi
+
+    def scales(self, force_scale: float):
+        return np.concatenate([np.full(self.k, force_scale), np.ones(self.k if self.tangential else 0)])
+
+    def bound(self, x, scale: float) -> list[str]:
+        x = np.asarray(x, float)
+        return self.limits.bound(x[:self.k], x[self.k:] if self.tangential else np.zeros(self.k), scale)
+
+    def jacobian(self, x) -> np.ndarray:
+        """d(F_n, F_t)/dx, (2K, size)."""
+        x = np.asarray(x, float)
+        k, mu = self.k, self.limits.mu
+        g = np.zeros((2 * k, self.size))
+        g[np.arange(k), np.arange(k)] = 1.0
+        if self.tangential:
+            g[k + np.arange(k), np.arange(k)] = mu * x[k:]
+            g[k + np.arange(k), k + np.arange(k)] = mu * x[:k]
+        return g
+
+
+def balance_weight(m, force_scale: float) -> float:
+    """Weight of a disk's balance rows: BALANCE_WEIGHT sqrt(pixels) per load scale."""
+    return BALANCE_WEIGHT * np.sqrt(m.mask.sum()) / force_scale
+
+
+def correlation_area(m, residual) -> float:
+    """Pixels per independent residual: the area under the residual image's autocorrelation (within R/4).
+
+    The model's misfit, unlike pixel noise, is correlated over many pixels, and
+    s^2 (J^T J)^-1 counts every pixel as independent; scaling it by this area
+    counts independent patches instead."""
+    img = np.zeros((m.rows, m.cols))
+    img[m.mask] = residual - residual.mean()
+    spec = np.abs(np.fft.rfft2(img, s=(2 * m.rows, 2 * m.cols))) ** 2
+    ac = np.fft.irfft2(spec, s=(2 * m.rows, 2 * m.cols))
+    ones = np.zeros((m.rows, m.cols))
+    ones[m.mask] = 1.0
+    cnt = np.fft.irfft2(np.abs(np.fft.rfft2(ones, s=(2 * m.rows, 2 * m.cols))) ** 2, s=(2 * m.rows, 2 * m.cols))
+    if not ac[0, 0] > 0:
+        return 1.0
+    rho = np.divide(ac, np.maximum(cnt, 1.0)) / (ac[0, 0] / cnt[0, 0])
+    lag = np.fft.fftfreq(2 * m.rows, 1 / (2 * m.rows))[:, None] ** 2 + np.fft.fftfreq(2 * m.cols, 1 / (2 * m.cols)) ** 2
+    near = (lag <= (0.25 * m.r * m.ppm) ** 2) & (cnt > 0.5 * cnt[0, 0])
+    return float(max(1.0, np.sum(rho[near])))
+
+
+def fit_model(d: DiskImage, m, limits: Limits, max_force: float = 5000.0, start_normal=None) -> DiskFit:
+    """:func:`fit_disk` on the model :func:`disk_model` built for ``d`` (so that a caller that needs the model
+    again builds it once)."""
     t0 = time.perf_counter()
     k = m.angles.size
+    u = Unknowns(k, limits, m.tangential)
     # starts: relative normal loads -- the fringe signal at each contact, its square (the signal saturates
     # where fringes crowd), equal loads, and each contact dominant in turn -- each made the closest balanced set
-    # (an accelerating disk also tries it unbalanced), its scale scanned; the cheapest start is refined
+    # (an accelerating disk also tries it unbalanced) and then the closest the limits allow; its scale scanned
     if start_normal is None:
         start_normal = contact_signal(d.image, d.centre_px, d.radius_px, m.angles)
     rel = np.maximum(np.asarray(start_normal, float).reshape(k), 0.0)
     patterns = [rel, rel ** 2, np.ones(k)] + [0.2 + 0.8 * (np.arange(k) == j) for j in range(k)]
+    eqn = m.eqn if u.tangential else m.eqn[:, :k]
     static = null_space(eqn)
     units = []
     for pat in patterns:
         if not pat.max() > 0:
             continue
-        target = np.concatenate([pat / pat.max(), np.zeros(k)])
+        target = pat / pat.max()
+        target = np.concatenate([target, np.zeros(k)]) if u.tangential else target
         if static.size:
             units.append(static @ (static.T @ target))
-        if dynamic:
+        if not m.balanced:
             units.append(target)
-    if not dynamic and not any(np.linalg.norm(u) > 1e-9 for u in units):
+    units = [x / x[:k].max() for x in units if x[:k].max() > 1e-9]
+    if m.balanced and not units:
         raise ValueError("fit_disk: these contact angles cannot carry balanced compressive loads")
-    # the scan: every start on a coarse grid of scales, then the three best on a finer grid about their own
+
+    def split(p):
+        return (p[:k], p[k:]) if u.tangential else (p, np.zeros(k))
+
+    def cost_at(p):
+        fn, ft = split(p)
+        s, w = limits.coordinates(fn, ft)
+        fn, ft = limits.forces(s, w)
+        sh = m.shade(fn, ft)
+        light, bg = m.photometry(sh)
+        return float(np.sum((bg + light * sh - m.data) ** 2))
+
+    # the scan: every start on a coarse grid of scales, then the best on a finer grid about their own
     coarse = np.geomspace(max_force * 1e-4, max_force, 24)
     ratio = coarse[1] / coarse[0]
-    tried = []
-    for unit in units:
-        if not unit[:k].max() > 1e-9:
+    tried = sorted(((cost_at(sc * x), sc, j) for j, x in enumerate(units) for sc in coarse), key=lambda t: t[0])
+    starts, seen = [], set()
+    for _, sc0, j in tried:
+        if j in seen:
             continue
-        unit = unit / unit[:k].max()
-        for sc in coarse:
-            q = m.basis.T @ (sc * unit - m.offset)
-            tried.append((float(np.sum(m.residual(q) ** 2)), sc, unit))
-    best = (np.inf, None, None)
-    for _, sc0, unit in sorted(tried, key=lambda x: x[0])[:3]:
-        for sc in sc0 * ratio ** np.linspace(-1, 1, 9):
-            q = m.basis.T @ (sc * unit - m.offset)
-            cost = float(np.sum(m.residual(q) ** 2))
-            if cost < best[0]:
-                best = (cost, q, sc)
-    sol = least_squares(m.residual, best[1], x_scale=best[2], diff_step=1e-4, method="trf")
-    fn, ft = m.forces(sol.x)
-    rms = float(np.sqrt(np.mean(sol.fun ** 2)))
-    return DiskFit(m.angles, fn, ft, rms, int(m.mask.sum()), m.calls, time.perf_counter() - t0, sol.x)
+        seen.add(j)
+        fine = [(cost_at(sc * units[j]), sc) for sc in sc0 * ratio ** np.linspace(-1, 1, 9)]
+        starts.append((*min(fine), j))
+        if len(starts) == 2:
+            break
+    sols = [_refine(m, u, split(sc * units[j]), sc, max_force) for _, sc, j in sorted(starts)]
+    sols.sort(key=lambda t: t[0].cost)
+    sol, scale = sols[0]
+    x, light, bg = sol.x[:u.size], sol.x[u.size], sol.x[u.size + 1]
+    fn, ft = u.forces(x)
+    res = m.intensity(fn, ft, light, bg) - m.data
+    rms = float(np.sqrt(np.mean(res ** 2)))
+    area = correlation_area(m, res)
+    # statistical part, with pixels counted in independent patches; then the spread of an equally good answer
+    jf = sol.jac[:, :u.size] if not hasattr(sol.jac, "toarray") else sol.jac.toarray()[:, :u.size]
+    cov = np.linalg.pinv(jf.T @ jf) * float(res @ res) / max(res.size - u.size - 2, 1) * area
+    g = u.jacobian(x)
+    var = np.einsum("ij,jk,ik->i", g, cov, g)
+    spread = np.zeros(2 * k)
+    for other, _ in sols[1:]:
+        if other.cost <= 1.1 * sol.cost:
+            spread = np.maximum(spread, np.abs(np.concatenate(u.forces(other.x[:u.size])) - np.concatenate([fn, ft])))
+    sig = np.sqrt(np.maximum(var, 0.0) + spread ** 2)
+    top = max(float(np.abs(fn).max()), 1e-9)
+    return DiskFit(m.angles, fn, ft, rms, int(m.mask.sum()), m.calls, time.perf_counter() - t0, x, sig[:k],
+                   sig[k:], u.bound(x, top), m.balance(fn, ft), float(light), float(bg), area)
+
+
+def _refine(m, u: Unknowns, start, scale: float, max_force: float):
+    """Bounded least squares of one disk from a start (F_n, F_t): its forces' coordinates, light and background."""
+    light, bg = m.photometry(m.shade(*u.limits.forces(*u.limits.coordinates(*start))))
+    x0 = np.concatenate([u.of_forces(*start), [light, bg]])
+    lo, hi = u.bounds(max_force)
+    lo = np.concatenate([lo, [LIGHT_BOUNDS[0], BACKGROUND_BOUNDS[0]]])
+    hi = np.concatenate([hi, [LIGHT_BOUNDS[1], BACKGROUND_BOUNDS[1]]])
+    wb = balance_weight(m, scale) if m.balanced else 0.0
+
+    def residual(p):
+        fn, ft = u.forces(p[:u.size])
+        r = p[u.size + 1] + p[u.size] * m.shade(fn, ft) - m.data
+        return np.concatenate([r, wb * m.balance(fn, ft)]) if m.balanced else r
+    x0 = np.clip(x0, lo, hi)
+    sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=np.concatenate([u.scales(scale), [0.1, 0.05]]),
+                        diff_step=1e-4, method="trf")
+    return sol, scale
 
 
 def fit_disks(disks: list[DiskImage], threads: int = 2, **kw) -> list[DiskFit]:

@@ -49,10 +49,11 @@ class Optics:
     poisson: float
     density: float = 1200.0
     field: str = "dark"
+    blur_px: float = 0.0          # the lens's blur, a Gaussian sigma in pixels
 
     def kwargs(self) -> dict:
         return dict(px_per_m=self.px_per_m, thickness=self.thickness, fringe_value=self.fringe_value,
-                    youngs=self.youngs, poisson=self.poisson, field=self.field)
+                    youngs=self.youngs, poisson=self.poisson, field=self.field, blur_px=self.blur_px)
 
 
 @dataclass
@@ -61,7 +62,8 @@ class Contacts:
 
     ``angle_a`` / ``angle_b``: the contact's direction seen from each side (radians,
     y up; ``angle_b`` is nan for walls); ``signal``: its G^2; ``rejected``: the
-    neighbour pairs whose fringe signal was below ``threshold``.
+    neighbour pairs whose fringe signal was below ``threshold``; ``walls``: what
+    each wall is (``wall_kind``).
     """
 
     a: np.ndarray
@@ -71,6 +73,7 @@ class Contacts:
     signal: np.ndarray
     threshold: float
     rejected: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), int))
+    walls: list = field(default_factory=list)     # per wall: source (mask, edge), kind, inward normal (x, y up)
 
     @property
     def n(self) -> int:
@@ -98,8 +101,18 @@ def noise_signal(fringe: np.ndarray) -> float:
     return float(sigma) ** 2
 
 
+def wall_kind(normal_xy) -> str:
+    """floor, platen, left or right from a wall's inward normal (x, y up); "wall" when it is slanted."""
+    nx, ny = normal_xy
+    if abs(ny) >= 0.9:
+        return "floor" if ny > 0 else "platen"
+    if abs(nx) >= 0.9:
+        return "left" if nx > 0 else "right"
+    return "wall"
+
+
 def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None, walls: np.ndarray | None = None,
-                  signal_factor: float = 4.0) -> Contacts:
+                  signal_factor: float = 4.0, lines: list | None = None) -> Contacts:
     """Touching neighbours (rims within ``gap_px``) and disk-wall contacts, validated by the fringe signal.
 
     ``gap_px`` defaults to 0.15 of the median radius: generous, since detected
@@ -108,7 +121,9 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
     A candidate is kept when the larger G^2 of its two sides
     (``inversion.contact_signal``) exceeds ``signal_factor`` times the noise's.
     ``walls`` is a boolean mask (True on walls and frames); each connected part is
-    one wall, touching a disk whose rim comes within ``gap_px`` of it.
+    one wall, touching a disk whose rim comes within ``gap_px`` of it.  ``lines``:
+    straight walls (``detect.Wall``, from ``detect.detect_walls``), touching a disk
+    whose rim comes within ``gap_px`` of the line, or crosses it.
     """
     gap_px = 0.15 * float(np.median(disks.radii)) if gap_px is None else gap_px
     if not gap_px >= 0:
@@ -120,18 +135,36 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
     for i, j in pairs:
         if np.hypot(*(c[j] - c[i])) - r[i] - r[j] <= gap_px:
             cand.append((int(i), int(j), _direction(c[i], c[j]), _direction(c[j], c[i])))
+    info = []
     if walls is not None:
         mask = np.asarray(walls, bool)
         if mask.shape != np.shape(fringe)[:2]:
-            raise ValueError(f"wall mask {mask.shape} does not match the image {np.shape(fringe)[:2]}; give a mask "
-                             "of the photograph's size")
+            raise ValueError(f"--mask: the wall mask is {mask.shape[1]} x {mask.shape[0]} px but the photograph "
+                             f"{np.shape(fringe)[1]} x {np.shape(fringe)[0]}; give a mask of the photograph's size")
         labels, n_walls = ndimage.label(mask)
         for w in range(1, n_walls + 1):
             dist, (iy, ix) = ndimage.distance_transform_edt(labels != w, return_indices=True)
+            dirs = []
             for i in range(disks.n):
                 col, row = (int(np.clip(round(v), 0, s - 1)) for v, s in zip(c[i], mask.shape[::-1]))
                 if dist[row, col] <= r[i] + gap_px:
-                    cand.append((i, -w, _direction(c[i], (ix[row, col], iy[row, col])), np.nan))
+                    a = _direction(c[i], (ix[row, col], iy[row, col]))
+                    cand.append((i, -len(info) - 1, a, np.nan))
+                    dirs.append((np.cos(a), np.sin(a)))
+            inward = -np.mean(dirs, axis=0) if dirs else np.array([np.nan, np.nan])
+            inward = inward / np.hypot(*inward) if dirs and np.hypot(*inward) > 0 else inward
+            info.append({"source": "mask", "kind": wall_kind(inward) if dirs else "wall",
+                         "normal_xy": inward.tolist()})
+    for wall in lines or []:
+        near = wall.distance(c) - r <= gap_px
+        t = wall.along(c)
+        near &= (t >= -r) & (t <= wall.length + r)
+        a = float(np.arctan2(wall.normal[1], -wall.normal[0]))      # towards the wall, y up
+        for i in np.flatnonzero(near):
+            cand.append((int(i), -len(info) - 1, a, np.nan))
+        inward = [float(wall.normal[0]), float(-wall.normal[1])]
+        info.append({"source": "edge", "kind": wall_kind(inward), "normal_xy": inward,
+                     "p0_px": wall.p0.tolist(), "p1_px": wall.p1.tolist()})
     img = np.asarray(fringe, float)
 
     def signal(d, angle):             # on the disk's own window: the cost does not grow with the image
@@ -147,18 +180,27 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
             sig.append(s)
     k = np.array(keep, float).reshape(-1, 4)
     return Contacts(k[:, 0].astype(int), k[:, 1].astype(int), k[:, 2], k[:, 3], np.array(sig), threshold,
-                    np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2))
+                    np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info)
+
+
+UNCERTAIN = 0.25           # a force whose standard uncertainty exceeds this share of it is flagged "uncertain"
+MOST_AT_BOUND = 0.5        # above this share of contacts on a bound, the fit warns
 
 
 @dataclass
 class Network:
-    """The force network: per contact its normal and tangential force (N) with their standard errors.
+    """The force network: per contact its normal and tangential force (N) with their standard uncertainties.
 
     ``mismatch_before`` / ``mismatch_after``: |difference| (N) of the force a
     contact carries as seen from its two disks, from the single-disk fits and
-    after the joint solve (nan for wall contacts and unfitted disks).  Per disk:
-    ``fitted`` (False where it has too few contacts to solve), ``rms`` the rms of
-    its residual image, ``model`` its fitted fringe image.
+    after the joint solve (which shares one force per contact, so 0; nan for wall
+    contacts and unfitted disks).  ``bound`` per contact: "normal" (no load
+    within the limits), "coulomb" (sliding) or "".  Per disk: ``fitted`` (False
+    where it has too few contacts to solve), ``rms`` of its residual image,
+    ``balance_before`` / ``balance_after`` its net force (x, y) and moment / R (N)
+    from the single fit and the joint solve (the d'Alembert force when
+    ``dynamic``), its fitted ``light`` and ``background``; ``fitted_image`` the
+    model.
     """
 
     disks: Disks
@@ -174,9 +216,42 @@ class Network:
     rms: np.ndarray
     fitted_image: np.ndarray
     dynamic: bool
+    limits: inversion.Limits = field(default_factory=inversion.Limits)
+    bound: list = field(default_factory=list)
+    balance_before: np.ndarray | None = None
+    balance_after: np.ndarray | None = None
+    light: np.ndarray | None = None
+    background: np.ndarray | None = None
+    missed: list = field(default_factory=list)
+
+    def status(self) -> list[str]:
+        """Per contact what granwave can tell of it: "ok"; "no load" (F_n on its lower bound); "sliding" (F_t on
+        the Coulomb bound: the friction is the bound, not a measurement); "uncertain" (uncertainty above
+        UNCERTAIN of the force); "unsolved" (neither disk fitted)."""
+        out = []
+        for k in range(self.contacts.n):
+            b = self.bound[k] if k < len(self.bound) else ""
+            if not np.isfinite(self.normal[k]):
+                out.append("unsolved")
+            elif b == "normal":
+                out.append("no load")
+            elif self.sigma_normal[k] > UNCERTAIN * abs(self.normal[k]):
+                out.append("uncertain")
+            elif b == "coulomb":
+                out.append("sliding")
+            else:
+                out.append("ok")
+        return out
+
+    def force_on_disk_a(self, k: int) -> np.ndarray:
+        """The force (x, y up; N) contact k exerts on its disk ``a``."""
+        a = self.contacts.angle_a[k]
+        u, t = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+        return -self.normal[k] * u + self.tangential[k] * t
 
     def rows(self) -> list[dict]:
         out = []
+        status = self.status()
         for k in range(self.contacts.n):
             a, b = int(self.contacts.a[k]), int(self.contacts.b[k])
             out.append({"contact": k, "disk_a": a, "disk_b": b if b >= 0 else None, "wall": -1 - b if b < 0 else None,
@@ -185,11 +260,126 @@ class Network:
                         "tangential_N": float(self.tangential[k]),
                         "sigma_tangential_N": float(self.sigma_tangential[k]),
                         "mismatch_before_N": float(self.mismatch_before[k]),
-                        "mismatch_after_N": float(self.mismatch_after[k])})
+                        "mismatch_after_N": float(self.mismatch_after[k]),
+                        "bound": self.bound[k] if k < len(self.bound) else "", "status": status[k]})
+        return out
+
+    def cut_loads(self, n_cuts: int = 7) -> dict:
+        """The load carried across horizontal and vertical cuts between the disks' centres.
+
+        A horizontal cut at row y parts the disks whose centres lie above it from
+        those below; the load across it is the sum of the vertical forces the lower
+        part exerts on the upper through the contacts that cross it (N, pushing up
+        > 0), with its uncertainty from the contacts' (added in quadrature).  In a
+        packing compressed between a platen and a floor, with light disks and
+        frictionless sides, statics asks the same load at every height.  Vertical
+        cuts likewise, the horizontal load (pushing left > 0).
+        """
+        c, d = self.contacts, self.disks
+        ok = [k for k in range(c.n) if c.b[k] >= 0 and np.isfinite(self.normal[k])]
+        forces = {k: self.force_on_disk_a(k) for k in ok}
+        out = {}
+        for name, axis, comp in (("horizontal", 1, 1), ("vertical", 0, 0)):
+            pos = d.centres[:, axis]
+            lines = np.linspace(pos.min(), pos.max(), n_cuts + 2)[1:-1] if d.n > 1 else []
+            table = []
+            for y in lines:
+                load, var, n = 0.0, 0.0, 0
+                for k in ok:
+                    pa, pb = pos[c.a[k]], pos[c.b[k]]
+                    if (pa - y) * (pb - y) >= 0:
+                        continue
+                    # the upper (left) part: rows (columns) below the cut line's
+                    sign = 1.0 if pa < y else -1.0
+                    f = sign * forces[k][comp] * (1.0 if axis == 1 else -1.0)
+                    load += f
+                    var += self.sigma_normal[k] ** 2 + self.sigma_tangential[k] ** 2
+                    n += 1
+                if n:
+                    table.append({("row_px" if axis == 1 else "col_px"): float(y),
+                                  ("height_m" if axis == 1 else "x_m"): float(
+                                      ((d.centres[:, 1].max() - y) if axis == 1 else (y - d.centres[:, 0].min()))
+                                      / self.optics.px_per_m),
+                                  "load_N": float(load), "sigma_N": float(np.sqrt(var)), "contacts": n})
+            loads = np.array([r["load_N"] for r in table])
+            out[name] = {"cuts": table, "spread": float(np.ptp(loads) / abs(loads.mean()))
+                         if loads.size and loads.mean() != 0 else None}
+        return out
+
+    def wall_totals(self) -> list[dict]:
+        """Per wall: its contacts, the total force the disks put on it (x, y up; N) and its part along the wall's
+        inward normal (N, pressing the wall > 0)."""
+        c = self.contacts
+        out = []
+        for w, info in enumerate(c.walls):
+            ks = [k for k in range(c.n) if c.b[k] == -1 - w and np.isfinite(self.normal[k])]
+            total = -sum((self.force_on_disk_a(k) for k in ks), np.zeros(2))
+            var = sum(self.sigma_normal[k] ** 2 for k in ks)
+            normal = np.asarray(info.get("normal_xy", [np.nan, np.nan]), float)
+            out.append(info | {"wall": w, "contacts": len(ks), "force_N": total.tolist(),
+                               "load_N": float(-(total @ normal)) if np.isfinite(normal).all() else
+                               float(np.hypot(*total)), "sigma_N": float(np.sqrt(var))})
+        return out
+
+    def weight(self, gravity: float = 9.81) -> float:
+        """The disks' weight (N), from their radii, the thickness and the density."""
+        r = self.disks.radii / self.optics.px_per_m
+        return float(np.sum(self.optics.density * np.pi * r ** 2 * self.optics.thickness) * gravity)
+
+    def checks(self) -> dict:
+        """What a referee asks of a force network first (``network.json``'s ``checks``): the share of contacts
+        on a bound, the third-law mismatch before and after the joint solve, what is left of each disk's balance,
+        the load across cuts, the wall totals and the weight, and warnings."""
+        c = self.contacts
+        solved = np.isfinite(self.normal)
+        flags = [self.bound[k] for k in range(c.n) if solved[k]]
+        n_normal, n_coulomb = flags.count("normal"), flags.count("coulomb")
+        share = (n_normal + n_coulomb) / max(len(flags), 1)
+        top = float(np.nanmax(np.abs(self.normal))) if solved.any() else 0.0
+        both = np.isfinite(self.mismatch_before)
+        bal = np.hypot(self.balance_after[:, 0], self.balance_after[:, 1]) if self.balance_after is not None else \
+            np.zeros(0)
+        bal0 = np.hypot(self.balance_before[:, 0], self.balance_before[:, 1]) if self.balance_before is not None \
+            else np.zeros(0)
+        walls = self.wall_totals()
+        kinds = {w["kind"]: w for w in walls}
+        out = {"contacts": int(c.n), "solved": int(solved.sum()),
+               "at_bound": {"normal": n_normal, "coulomb": n_coulomb, "share": share},
+               "status": {s: self.status().count(s) for s in ("ok", "no load", "sliding", "uncertain", "unsolved")},
+               "third_law": {"contacts_seen_from_both_disks": int(both.sum()),
+                             "mismatch_before_median_N": _nanstat(np.nanmedian, self.mismatch_before),
+                             "mismatch_before_max_N": _nanstat(np.nanmax, self.mismatch_before),
+                             "mismatch_after_max_N": _nanstat(np.nanmax, self.mismatch_after)},
+               ("dalembert" if self.dynamic else "balance"): {
+                   "net_force_before_max_N": _nanstat(np.nanmax, bal0), "net_force_after_median_N":
+                   _nanstat(np.nanmedian, bal), "net_force_after_max_N": _nanstat(np.nanmax, bal),
+                   "largest_contact_force_N": top},
+               "cuts": self.cut_loads(), "walls": walls, "weight_N": self.weight(),
+               "detection": {"disks": int(self.disks.n), "score_min": float(self.disks.score.min()) if self.disks.n
+                             else None, "possible_missed": self.missed},
+               "warnings": self.warnings()}
+        if "platen" in kinds and "floor" in kinds:
+            p, f = kinds["platen"]["load_N"], kinds["floor"]["load_N"]
+            out["uniaxial"] = {"platen_N": p, "floor_N": f, "weight_N": self.weight(),
+                               "floor_minus_platen_minus_weight_N": f - p - self.weight()}
+        return out
+
+    def warnings(self) -> list[str]:
+        """Signs that the optics given do not fit the photograph."""
+        out = []
+        flags = [b for b, v in zip(self.bound, self.normal) if np.isfinite(v)]
+        share = sum(1 for b in flags if b) / max(len(flags), 1)
+        if flags and share > MOST_AT_BOUND:
+            out.append(f"{share:.0%} of the contacts ended on a bound (no load or sliding): the fringe value, the "
+                       "thickness or the field (dark/light) given are likely wrong for this photograph, or mu too "
+                       "small")
+        if self.missed:
+            out.append(f"{len(self.missed)} bright regions of the particle image hold no detected disk (see "
+                       "detection.png): check the radius range")
         return out
 
     def write(self, folder: str | Path) -> dict[str, Path]:
-        """network.csv (one row per contact), network.json (disks and contacts)."""
+        """network.csv (one row per contact), network.json (optics, limits, disks, contacts and ``checks``)."""
         import csv
 
         folder = Path(folder)
@@ -204,13 +394,38 @@ class Network:
                 w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
         atomic_write(folder / "network.csv", write_csv)
         ppm = self.optics.px_per_m
-        disks = [{"disk": d, "x_px": float(self.disks.centres[d, 0]), "y_px": float(self.disks.centres[d, 1]),
-                  "r_px": float(self.disks.radii[d]), "r_m": float(self.disks.radii[d] / ppm),
-                  "fitted": bool(self.fitted[d]), "rms": float(self.rms[d])} for d in range(self.disks.n)]
-        atomic_write(folder / "network.json", lambda p: p.write_text(json.dumps(
-            {"optics": self.optics.__dict__, "dynamic": self.dynamic, "disks": disks, "contacts": rows},
-            indent=1, default=lambda x: None if x != x else x)))
+        disks = []
+        for d in range(self.disks.n):
+            row = {"disk": d, "x_px": float(self.disks.centres[d, 0]), "y_px": float(self.disks.centres[d, 1]),
+                   "r_px": float(self.disks.radii[d]), "r_m": float(self.disks.radii[d] / ppm),
+                   "detection_score": float(self.disks.score[d]), "fitted": bool(self.fitted[d]),
+                   "rms": float(self.rms[d])}
+            if self.balance_after is not None:
+                row |= {("dalembert" if self.dynamic else "balance_residual") + "_N": self.balance_after[d, :2].tolist(),
+                        ("dalembert" if self.dynamic else "balance_residual") + "_moment_over_R_N":
+                        float(self.balance_after[d, 2]), "light": float(self.light[d]),
+                        "background": float(self.background[d])}
+            disks.append(row)
+        doc = {"optics": self.optics.__dict__, "limits": self.limits.__dict__, "dynamic": self.dynamic,
+               "checks": self.checks(), "disks": disks, "contacts": rows}
+        atomic_write(folder / "network.json", lambda p: p.write_text(json.dumps(_plain(doc), indent=1)))
         return {"csv": folder / "network.csv", "json": folder / "network.json"}
+
+
+def _plain(x):
+    """JSON-ready: numpy to Python, nan and inf to null."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating, np.integer, float)):
+        return float(x) if np.isfinite(x) else None
+    return x.item() if isinstance(x, np.generic) else x
+
+
+def _nanstat(f, a):
+    a = np.asarray(a, float)
+    return float(f(a)) if np.isfinite(a).any() else None
 
 
 def _crop(image, centre, radius, pad: int = 3):
@@ -222,34 +437,18 @@ def _crop(image, centre, radius, pad: int = 3):
     return image[r0:r1, c0:c1], (centre[0] - c0, centre[1] - r0), (r0, c0)
 
 
-class _Cached:
-    """A disk model whose last two residuals are kept: a finite-difference step that does not move this disk's
-    forces costs nothing."""
-
-    def __init__(self, model):
-        self.model = model
-        self.memo: list[tuple[bytes, np.ndarray]] = []
-
-    def residual(self, q):
-        key = np.asarray(q, float).tobytes()
-        for k, v in self.memo:
-            if k == key:
-                return v
-        v = self.model.residual(q)
-        self.memo = (self.memo + [(key, v)])[-2:]
-        return v
-
-
 def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, dynamic: bool = False,
-          tangential: bool = True, joint: bool = True, coupling: float = 10.0, threads: int = 2,
-          max_force: float = 5000.0, progress=None) -> Network:
+          tangential: bool = True, joint: bool = True, threads: int = 2, max_force: float = 5000.0,
+          limits: inversion.Limits | None = None, hidden: np.ndarray | None = None, progress=None) -> Network:
     """Every disk's contact forces from the fringe image, then the network reconciled (module docstring).
 
     ``dynamic``: disks may accelerate (a frame taken during a pulse); static
-    disks need two contacts, dynamic ones one.  ``coupling`` weighs Newton's third
-    law against the images in the joint solve.  ``progress(done, total)`` is called
-    as disks are fitted.
+    disks need two contacts, dynamic ones one.  ``limits``: what a contact can
+    carry (default dry, mu = 0.5).  ``hidden``: pixels (boolean image) where no
+    disk can be seen, such as the frame, left out of every fit.
+    ``progress(done, total)`` is called as disks are fitted.
     """
+    limits = limits or inversion.Limits()
     img = np.asarray(fringe, float)
     need = 1 if dynamic else 2
     per_disk = [contacts.of_disk(d) for d in range(disks.n)]
@@ -257,13 +456,15 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
     windows = {}
     for d in todo:
         win, centre, _ = _crop(img, disks.centres[d], disks.radii[d])
-        windows[d] = inversion.DiskImage(win, centre, float(disks.radii[d]), np.array([a for _, a in per_disk[d]]))
+        seen = None if hidden is None else ~_crop(np.asarray(hidden, bool), disks.centres[d], disks.radii[d])[0]
+        windows[d] = inversion.DiskImage(win, centre, float(disks.radii[d]), np.array([a for _, a in per_disk[d]]),
+                                         seen)
     kw = optics.kwargs() | dict(tangential=tangential, dynamic=dynamic)
-    built = {d: inversion.disk_model(windows[d], **kw) for d in todo}      # for the single fits and the joint solve
+    models = {d: inversion.disk_model(windows[d], **kw) for d in todo}      # for the single fits and the joint solve
     done = [0]
 
     def fit(d):
-        f = inversion.fit_model(windows[d], *built[d], dynamic, max_force=max_force)
+        f = inversion.fit_model(windows[d], models[d], limits, max_force=max_force)
         done[0] += 1
         if progress:
             progress(done[0], len(todo))
@@ -272,132 +473,131 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
     pool = ThreadPoolExecutor(max_workers=threads)
     try:
         fits = dict(zip(todo, pool.map(fit, todo)))
-        models = {d: _Cached(built[d][0]) for d in todo}
-        return _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, models, fits, pool)
+        return _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk,
+                      todo, models, fits, pool, max_force)
     finally:
         pool.shutdown()
 
 
-def _solve(img, disks, contacts, optics, dynamic, joint, coupling, per_disk, todo, models, fits, pool):
-    """The joint solve and the network, from the single-disk fits and their cached models (see :func:`solve`)."""
-    slot = {}                                 # (contact, disk) -> index of that contact among the disk's
-    for d in todo:
-        for k, (c, _) in enumerate(per_disk[d]):
-            slot[(c, d)] = k
-    cols, start = {}, 0
-    for d in todo:
-        n = models[d].model.basis.shape[1]
-        cols[d] = np.arange(start, start + n)
-        start += n
-    z0 = np.concatenate([fits[d].coordinates for d in todo]) if todo else np.zeros(0)
-    shared = [c for c in range(contacts.n) if contacts.b[c] >= 0 and contacts.a[c] in models
-              and contacts.b[c] in models]
+def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo, models, fits, pool, max_force):
+    """The joint solve and the network, from the single-disk fits and their models (see :func:`solve`).
 
-    def side(z, c, d):
-        """(F_n, F_t) of contact c as disk d sees it, and its linear map from z."""
-        m = models[d].model
-        k, K = slot[(c, d)], m.angles.size
-        rows = m.basis[[k, K + k]]
-        return m.offset[[k, K + k]] + rows @ z[cols[d]], rows
+    Its unknowns are one (s, w) per contact (``inversion.Unknowns``), shared by the
+    contact's two disks, so Newton's third law holds exactly; each disk keeps its
+    fitted light and background, and its balance rows."""
+    slot = {(c, d): k for d in todo for k, (c, _) in enumerate(per_disk[d])}
+    seen = sorted({c for d in todo for c, _ in per_disk[d]})
+    index = {c: i for i, c in enumerate(seen)}
+    tang = bool(todo) and models[todo[0]].tangential
+    u = inversion.Unknowns(len(seen), limits, tang)
 
-    before = _mismatch(z0, shared, contacts, side)
-    scale = max(np.median(np.abs(np.concatenate([fits[d].normal for d in todo]))) if todo else 1.0, 1.0)
-    weight = coupling * np.sqrt(np.mean([models[d].model.mask.sum() for d in todo])) / scale if todo else 0.0
+    def sides(c):
+        return [d for d in (int(contacts.a[c]), int(contacts.b[c])) if d >= 0 and (c, d) in slot]
+
+    def single(c, d):
+        k, f = slot[(c, d)], fits[d]
+        return np.array([f.normal[k], f.tangential[k]])
+    fn0 = np.array([np.mean([single(c, d)[0] for d in sides(c)]) for c in seen])
+    ft0 = np.array([np.mean([single(c, d)[1] for d in sides(c)]) for c in seen])
+    z0 = u.of_forces(fn0, ft0)
+    scale = max(float(np.median(fn0[fn0 > 0])) if np.any(fn0 > 0) else 1.0, 1e-6)
+    cols = {d: np.array([index[c] for c, _ in per_disk[d]]) for d in todo}
+
+    def disk_forces(z, d):
+        fn, ft = u.forces(z)
+        return fn[cols[d]], ft[cols[d]]
+
+    weights = {d: inversion.balance_weight(models[d], scale) if models[d].balanced else 0.0 for d in todo}
+
+    def disk_residual(z, d):
+        m, f = models[d], fits[d]
+        fn, ft = disk_forces(z, d)
+        r = f.background + f.light * m.shade(fn, ft) - m.data
+        return np.concatenate([r, weights[d] * m.balance(fn, ft)]) if m.balanced else r
 
     def residual(z):
-        parts = list(pool.map(lambda d: models[d].residual(z[cols[d]]), todo))
-        for c in shared:
-            pa, _ = side(z, c, int(contacts.a[c]))
-            pb, _ = side(z, c, int(contacts.b[c]))
-            parts.append(weight * (pa - pb))
+        parts = list(pool.map(lambda d: disk_residual(z, d), todo))
         return np.concatenate(parts) if parts else np.zeros(0)
 
-    z = z0
-    jac = None
+    z, jac = z0, None
+    shared = [c for c in seen if len(sides(c)) == 2]
+    lo, hi = u.bounds(max_force)
     if joint and shared:
-        pattern = _sparsity(todo, models, cols, shared, contacts, start)
-        sol = least_squares(residual, z0, jac_sparsity=pattern, x_scale=scale, diff_step=1e-4, method="trf",
-                            tr_solver="lsmr")
+        sol = least_squares(residual, np.clip(z0, lo, hi), bounds=(lo, hi), jac_sparsity=_sparsity(todo, models,
+                            cols, u), x_scale=u.scales(scale), diff_step=1e-4, method="trf", tr_solver="lsmr")
         z, jac = sol.x, sol.jac
-    res = residual(z)
-    after = _mismatch(z, shared, contacts, side) if joint else before
     if jac is None and todo:
-        jac = sparse.csr_matrix(_dense_jacobian(residual, z, scale))
-    cov = _covariance(jac, res, z.size) if todo else np.zeros((0, 0))
-    normal, tang, sn, st = (np.full(contacts.n, np.nan) for _ in range(4))
-    for c in range(contacts.n):
-        sides = [int(contacts.a[c])] + ([int(contacts.b[c])] if contacts.b[c] >= 0 else [])
-        sides = [d for d in sides if d in models]
-        if not sides:
-            continue
-        g = np.zeros((2, z.size))
-        value = np.zeros(2)
-        for d in sides:
-            p, rows = side(z, c, d)
-            value += p / len(sides)
-            g[:, cols[d]] += rows / len(sides)
-        normal[c], tang[c] = value
+        jac = sparse.csr_matrix(_dense_jacobian(residual, z, lo, hi))
+    fn, ft = u.forces(z)
+    n = contacts.n
+    normal, tang_f, sn, st, before = (np.full(n, np.nan) for _ in range(5))
+    bound = [""] * n
+    if todo:
+        pix = np.concatenate([disk_residual(z, d)[:models[d].data.size] for d in todo])
+        area = float(np.median([fits[d].correlation_px for d in todo]))
+        jt = jac.toarray() if sparse.issparse(jac) else np.asarray(jac)
+        cov = np.linalg.pinv(jt.T @ jt) * float(pix @ pix) / max(pix.size - z.size, 1) * area
+        g = u.jacobian(z)
         var = np.einsum("ij,jk,ik->i", g, cov, g)
-        sn[c], st[c] = np.sqrt(np.maximum(var, 0.0))
+        flags = u.bound(z, max(float(np.abs(fn).max()), 1e-9))
+    for i, c in enumerate(seen):
+        normal[c], tang_f[c] = fn[i], ft[i]
+        got = np.array([single(c, d) for d in sides(c)])
+        model_err = np.max([fits[d].sigma_normal[slot[(c, d)]] for d in sides(c)])
+        model_err_t = np.max([fits[d].sigma_tangential[slot[(c, d)]] for d in sides(c)])
+        half = np.abs(got[0] - got[-1]) / 2            # the two sides' disagreement: an error the model made
+        sn[c] = np.sqrt(var[i] + model_err ** 2 + half[0] ** 2)
+        st[c] = np.sqrt(var[u.k + i] + model_err_t ** 2 + half[1] ** 2)
+        if len(got) == 2:
+            before[c] = float(np.hypot(*(got[0] - got[1])))
+        bound[c] = flags[i]
+    after = np.where(np.isfinite(before), 0.0, np.nan) if joint else before
     rms = np.full(disks.n, np.nan)
+    bal0, bal1 = np.full((disks.n, 3), np.nan), np.full((disks.n, 3), np.nan)
+    light, background = np.full(disks.n, np.nan), np.full(disks.n, np.nan)
     fitted_image = np.full(img.shape, np.nan)
     for d in todo:
-        m = models[d].model
-        r_d = m.residual(z[cols[d]])
-        rms[d] = float(np.sqrt(np.mean(r_d ** 2)))
+        m, f = models[d], fits[d]
+        fd, td = disk_forces(z, d) if joint else (f.normal, f.tangential)      # without a joint solve, its own fit
+        model = f.background + f.light * m.shade(fd, td)
+        rms[d] = float(np.sqrt(np.mean((model - m.data) ** 2)))
+        bal0[d], bal1[d] = f.balance, m.balance(fd, td)
+        light[d], background[d] = f.light, f.background
         _, _, (r0, c0) = _crop(img, disks.centres[d], disks.radii[d])
         rr, cc = np.nonzero(m.mask)
-        fitted_image[r0 + rr, c0 + cc] = m.intensity(z[cols[d]])
+        fitted_image[r0 + rr, c0 + cc] = model
     fitted = np.zeros(disks.n, bool)
     fitted[todo] = True
-    return Network(disks, contacts, optics, normal, tang, sn, st, before, after, fitted, rms, fitted_image, dynamic)
+    return Network(disks, contacts, optics, normal, tang_f, sn, st, before, after, fitted, rms, fitted_image, dynamic,
+                   limits, bound, bal0, bal1, light, background)
 
 
-def _mismatch(z, shared, contacts, side) -> np.ndarray:
-    out = np.full(contacts.n, np.nan)
-    for c in shared:
-        pa, _ = side(z, c, int(contacts.a[c]))
-        pb, _ = side(z, c, int(contacts.b[c]))
-        out[c] = float(np.hypot(*(pa - pb)))
-    return out
-
-
-def _sparsity(todo, models, cols, shared, contacts, n_cols):
-    """Which unknowns each residual depends on: a disk's pixels on its own forces, a tie on its two disks'."""
+def _sparsity(todo, models, cols, u):
+    """Which unknowns each residual depends on: a disk's pixels and balance rows on its own contacts' (s, w)."""
     rows, cidx, r0 = [], [], 0
     for d in todo:
-        n_px = int(models[d].model.mask.sum())
-        rr, cc = np.meshgrid(np.arange(r0, r0 + n_px), cols[d], indexing="ij")
+        m = models[d]
+        n_rows = int(m.data.size) + (3 if m.balanced else 0)
+        mine = np.concatenate([cols[d], u.k + cols[d]]) if u.tangential else cols[d]
+        rr, cc = np.meshgrid(np.arange(r0, r0 + n_rows), mine, indexing="ij")
         rows.append(rr.ravel())
         cidx.append(cc.ravel())
-        r0 += n_px
-    for c in shared:
-        both = np.concatenate([cols[int(contacts.a[c])], cols[int(contacts.b[c])]])
-        for k in range(2):
-            rows.append(np.full(both.size, r0 + k))
-            cidx.append(both)
-        r0 += 2
+        r0 += n_rows
     rows, cidx = np.concatenate(rows), np.concatenate(cidx)
-    return sparse.csr_matrix((np.ones(rows.size), (rows, cidx)), shape=(r0, n_cols))
+    return sparse.csr_matrix((np.ones(rows.size), (rows, cidx)), shape=(r0, u.size))
 
 
-def _dense_jacobian(fun, z, scale):
+def _dense_jacobian(fun, z, lo, hi):
+    """Forward differences, stepping back from an upper bound."""
     f0 = fun(z)
     out = np.empty((f0.size, z.size))
     for k in range(z.size):
-        h = 1e-4 * max(abs(z[k]), scale)
+        h = 1e-4 * max(abs(z[k]), 1.0)
+        h = -h if z[k] + h > hi[k] else h
         step = z.copy()
         step[k] += h
         out[:, k] = (fun(step) - f0) / h
     return out
-
-
-def _covariance(jac, res, n) -> np.ndarray:
-    """s^2 (J^T J)^-1, s^2 the residual variance: the unknowns' covariance of a least-squares fit."""
-    jtj = (jac.T @ jac)
-    jtj = jtj.toarray() if sparse.issparse(jtj) else np.asarray(jtj)
-    dof = max(res.size - n, 1)
-    return float(res @ res) / dof * np.linalg.pinv(jtj)
 
 
 def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarray:
@@ -428,11 +628,15 @@ def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarr
 
 def solve_photograph(particles: np.ndarray, fringe: np.ndarray, radius_px: tuple[float, float] | None,
                      optics: Optics, disks: Disks | None = None, walls: np.ndarray | None = None,
-                     dynamic: bool = False, flat: bool = True, progress=None, **solve_kw) -> Network:
+                     dynamic: bool = False, flat: bool = True, find_walls: bool = True, progress=None,
+                     **solve_kw) -> Network:
     """The whole pipeline on a photograph's two channels (or two images): detect, contact, solve, reconcile.
 
     Give ``radius_px = (min, max)`` to detect the disks, or ``disks`` to use known
-    ones.  ``flat`` divides out uneven lighting (:func:`flatten`).
+    ones.  Walls: the frame's straight edges (``detect.detect_walls``) unless
+    ``walls``, a mask of them, is given or ``find_walls`` is off; what lies beyond a
+    wall is left out of the fits.  ``flat`` divides out uneven lighting
+    (:func:`flatten`).
     """
     particles = np.asarray(particles, float)
     fringe = np.asarray(fringe, float)
@@ -441,14 +645,24 @@ def solve_photograph(particles: np.ndarray, fringe: np.ndarray, radius_px: tuple
                          "size; give two images of the same scene, or one colour photograph")
     if disks is None:
         if radius_px is None:
-            raise ValueError("give the disks' radius range in pixels, or a disk file")
+            raise ValueError("--radius: give the disks' radius range in pixels, or a disk file")
         disks = detect.detect_disks(particles, radius_px)
+    lines = detect.detect_walls(particles, disks) if walls is None and find_walls else []
+    hidden = None
+    if walls is not None:
+        hidden = np.asarray(walls, bool)
+    elif lines:
+        rows, cols = np.mgrid[0:particles.shape[0], 0:particles.shape[1]]
+        pts = np.stack([cols, rows], -1).reshape(-1, 2)
+        hidden = np.any([w.distance(pts) < 0 for w in lines], axis=0).reshape(particles.shape)
     image = flatten(fringe, particles, disks) if flat else fringe
-    contacts = find_contacts(disks, image, walls=walls)
+    contacts = find_contacts(disks, image, walls=walls, lines=lines)
     if contacts.n == 0:
         raise ValueError(f"{disks.n} disks but no loaded contact: the fringe image shows no load above its noise; "
                          "check the fringe channel, or the gap tolerance")
-    return solve(image, disks, contacts, optics, dynamic=dynamic, progress=progress, **solve_kw)
+    net = solve(image, disks, contacts, optics, dynamic=dynamic, progress=progress, hidden=hidden, **solve_kw)
+    net.missed = detect.missed(particles, disks, lines)
+    return net
 
 
 def fringe_value_from_load(network: Network, contacts, known_load: float) -> float:
@@ -466,33 +680,52 @@ def fringe_value_from_load(network: Network, contacts, known_load: float) -> flo
     return network.optics.fringe_value * known_load / fitted
 
 
-def figures(network: Network, photo: np.ndarray, fringe: np.ndarray, folder: str | Path) -> list[Path]:
-    """detection.png (the disks found, over the photograph), network.png (contact forces as lines whose width
-    grows with force) and fringes.png (observed and fitted fringes side by side)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle
+def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
+    """The figures of a solve, as matplotlib Figures (the caller saves them):
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    - ``detection``: every disk found over the photograph, coloured by its
+      detection score, the walls found, and -- boxed in red -- the bright regions no
+      disk covers (``Network.missed``), so that what was missed shows at once;
+    - ``network``: contact forces as lines whose width grows with force, dashed
+      where granwave cannot tell the force (``Network.status``);
+    - ``fringes``: observed and fitted fringes side by side;
+    - ``cuts``: the load across horizontal and vertical cuts, with the wall totals.
+    """
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Rectangle
+
     d, c = network.disks, network.contacts
     show = np.asarray(photo)
-    paths = []
-    fig, ax = plt.subplots(figsize=(8, 8 * show.shape[0] / show.shape[1]))
+    aspect = show.shape[0] / show.shape[1]
+    out = {}
+    fig = Figure(figsize=(8, 8 * aspect))
+    ax = fig.add_subplot()
     ax.imshow(show, cmap="gray")
+    colours = colormaps["viridis"]
     for k in range(d.n):
-        ax.add_patch(Circle(d.centres[k], d.radii[k], fill=False, color="cyan", lw=1))
-        ax.text(*d.centres[k], str(k), color="yellow", ha="center", va="center", fontsize=7)
+        ax.add_patch(Circle(d.centres[k], d.radii[k], fill=False, color=colours(float(np.clip(d.score[k], 0, 1))),
+                            lw=1.5))
+        ax.text(*d.centres[k], f"{k}\n{d.score[k]:.2f}", color="yellow", ha="center", va="center", fontsize=6)
+    for w in c.walls:
+        if "p0_px" in w:
+            (x0, y0), (x1, y1) = w["p0_px"], w["p1_px"]
+            ax.plot([x0, x1], [y0, y1], color="orange", lw=2)
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2, w["kind"], color="orange", fontsize=7)
+    rmin = float(d.radii.min()) if d.n else 10.0
+    for col, row, area in network.missed:
+        half = max(np.sqrt(area) / 2, rmin / 2)
+        ax.add_patch(Rectangle((col - half, row - half), 2 * half, 2 * half, fill=False, color="red", lw=2))
     ax.set_axis_off()
-    ax.set_title(f"{d.n} disks detected")
-    paths.append(folder / "detection.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    ax.set_title(f"{d.n} disks detected (colour and number: detection score); "
+                 f"{len(network.missed)} possible misses boxed in red")
+    out["detection"] = fig
 
-    fig, ax = plt.subplots(figsize=(8, 8 * show.shape[0] / show.shape[1]))
+    fig = Figure(figsize=(8, 8 * aspect))
+    ax = fig.add_subplot()
     ax.imshow(show, cmap="gray", alpha=0.6)
-    top = np.nanmax(np.abs(network.normal)) if c.n else 1.0
+    top = np.nanmax(np.abs(network.normal)) if c.n and np.isfinite(network.normal).any() else 1.0
+    status = network.status()
     for k in range(c.n):
         if not np.isfinite(network.normal[k]) or network.normal[k] <= 0:
             continue
@@ -503,21 +736,40 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray, folder: str
         else:
             end = start + d.radii[a] * np.array([np.cos(c.angle_a[k]), -np.sin(c.angle_a[k])])
         ax.plot([start[0], end[0]], [start[1], end[1]], color="red", lw=0.5 + 6 * network.normal[k] / top,
-                solid_capstyle="round")
+                solid_capstyle="round", ls="-" if status[k] in ("ok", "sliding") else ":")
     ax.set_axis_off()
-    ax.set_title(f"contact forces (widest line {top:.3g} N)")
-    paths.append(folder / "network.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    ax.set_title(f"contact forces (widest line {top:.3g} N; dotted: uncertain)")
+    out["network"] = fig
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 6 * show.shape[0] / show.shape[1]))
+    fig = Figure(figsize=(12, 6 * aspect))
+    axes = fig.subplots(1, 2)
     axes[0].imshow(fringe, cmap="gray", vmin=0, vmax=1)
     axes[0].set_title("observed fringes")
     axes[1].imshow(np.nan_to_num(network.fitted_image, nan=0.0), cmap="gray", vmin=0, vmax=1)
     axes[1].set_title("fitted fringes")
     for ax in axes:
         ax.set_axis_off()
-    paths.append(folder / "fringes.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return paths
+    out["fringes"] = fig
+
+    cuts = network.cut_loads()
+    fig = Figure(figsize=(10, 4))
+    axes = fig.subplots(1, 2)
+    for ax, name, key, label in ((axes[0], "horizontal", "height_m", "height above the lowest centre (mm)"),
+                                 (axes[1], "vertical", "x_m", "distance from the leftmost centre (mm)")):
+        rows = cuts[name]["cuts"]
+        if rows:
+            pos = 1e3 * np.array([r[key] for r in rows])
+            load = np.array([r["load_N"] for r in rows])
+            err = np.array([r["sigma_N"] for r in rows])
+            ax.errorbar(load, pos, xerr=err, marker="o", color="k", label="across the cut")
+        for w in network.wall_totals():
+            if (name == "horizontal") == (w["kind"] in ("floor", "platen")) and w["kind"] != "wall":
+                ax.axvline(w["load_N"], ls="--", color="C0" if w["kind"] in ("floor", "left") else "C1",
+                           label=f"{w['kind']} {w['load_N']:.3g} N")
+        ax.set_xlabel(f"{'vertical' if name == 'horizontal' else 'horizontal'} load across the cut (N)")
+        ax.set_ylabel(label)
+        ax.set_title(f"{name} cuts")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    out["cuts"] = fig
+    return out
