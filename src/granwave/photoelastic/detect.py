@@ -204,57 +204,45 @@ def covered(shape, disks: Disks, grow: float = 0.0) -> np.ndarray:
     return out
 
 
-def detect_walls(image: np.ndarray, disks: Disks, sigma: float = 2.0, min_length: float | None = None,
-                 seed: int = 0) -> list[Wall]:
+def detect_walls(image: np.ndarray, disks: Disks, sigma: float = 2.0, min_votes: float | None = None) -> list[Wall]:
     """The frame's straight edges (sides, floor, platen) that face the packing, from the particle image.
 
-    Canny edges away from the disks' rims, then a probabilistic line Hough
-    transform (scikit-image); collinear segments are merged into one line.  A line
-    is a wall when the disks' centres all lie on one side of it and one disk comes
-    within half a radius of it; of parallel walls on the same side (a frame bar's
-    two edges), the nearest the disks is kept.  ``min_length`` defaults to two
-    of the largest disk's diameters.
+    Canny edges, then a straight-line Hough transform (scikit-image's
+    ``hough_line``): a line collects the votes of all its edge pixels however often
+    the disks that touch it break it, and a rim's arc or a fringe gives few.  A
+    line is a wall when the disks' centres all lie on one side of it and one disk
+    comes within half a radius of it; of parallel walls on the same side (a frame
+    bar's two edges), the nearest the disks is kept.  ``min_votes`` (edge pixels on
+    the line) defaults to three of the largest disk's radii.
     """
     from skimage.feature import canny
-    from skimage.transform import probabilistic_hough_line
+    from skimage.transform import hough_line, hough_line_peaks
 
     img = np.asarray(image, float)
     if disks.n == 0:
         return []
-    rmax, rmin = float(disks.radii.max()), float(disks.radii.min())
-    length = 4 * rmax if min_length is None else float(min_length)
-    edges = canny(img, sigma=sigma) & ~covered(img.shape, disks, grow=3.0)
-    segs = probabilistic_hough_line(edges, threshold=10, line_length=int(min(length, 0.9 * max(img.shape))),
-                                    line_gap=max(3, int(rmin / 4)), rng=seed)
-    lines: list[list] = []              # [normal, rho, weight, endpoints]
-    for (x0, y0), (x1, y1) in segs:
-        d = np.array([x1 - x0, y1 - y0], float)
-        n = np.array([-d[1], d[0]]) / np.hypot(*d)
-        n = n if (n[1] > 1e-9 or (abs(n[1]) <= 1e-9 and n[0] > 0)) else -n      # one orientation per line
-        rho = float(n @ (x0, y0))
-        for ln in lines:
-            if abs(np.cross(ln[0], n)) < np.sin(np.radians(2.0)) and abs(ln[1] - rho) < 3.0:
-                w = ln[2] + np.hypot(*d)
-                ln[1] = (ln[1] * ln[2] + rho * np.hypot(*d)) / w
-                ln[2] = w
-                ln[3] += [(x0, y0), (x1, y1)]
-                break
-        else:
-            lines.append([n, rho, float(np.hypot(*d)), [(x0, y0), (x1, y1)]])
+    rmax = float(disks.radii.max())
+    votes = 3 * rmax if min_votes is None else float(min_votes)
+    edges = canny(img, sigma=sigma)
+    acc, thetas, rhos = hough_line(edges, theta=np.linspace(-np.pi / 2, np.pi / 2, 720, endpoint=False))
+    _, peak_t, peak_r = hough_line_peaks(acc, thetas, rhos, min_distance=3, min_angle=3, threshold=votes,
+                                         num_peaks=40)
+    ey, ex = np.nonzero(edges)
+    pts = np.column_stack([ex, ey]).astype(float)
     walls = []
-    for n, rho, _, ends in lines:
+    for th, rho in zip(peak_t, peak_r):
+        n = np.array([np.cos(th), np.sin(th)])
         dist = disks.centres @ n - rho
         side = 1.0 if np.median(dist) > 0 else -1.0
         dist = side * dist
         if np.mean(dist > 0) < 0.95 or not np.any(dist - disks.radii < 0.5 * disks.radii):
             continue
-        normal = side * n
-        pts = np.array(ends, float)
-        t = pts @ np.array([-n[1], n[0]])
+        on = np.abs(pts @ n - rho) < 1.5
+        along = pts[on] @ np.array([-n[1], n[0]])
+        lo, hi = np.percentile(along, [1, 99])
         foot = rho * n
-        p0 = foot + t.min() * np.array([-n[1], n[0]])
-        p1 = foot + t.max() * np.array([-n[1], n[0]])
-        walls.append((float(np.median(dist)), Wall(p0, p1, normal)))
+        tang = np.array([-n[1], n[0]])
+        walls.append((float(np.median(dist)), Wall(foot + lo * tang, foot + hi * tang, side * n)))
     kept: list[Wall] = []
     for _, w in sorted(walls, key=lambda x: x[0]):
         if all(w.normal @ k.normal < np.cos(np.radians(10.0)) for k in kept):

@@ -44,7 +44,6 @@ from scipy.optimize import least_squares
 from granwave.photoelastic import disk as pdisk
 from granwave.photoelastic import kernels
 
-BALANCE_WEIGHT = 30.0        # balance rows over the pixels: 1 % of the load scale unbalanced costs like rms 0.3
 LIGHT_BOUNDS = (0.4, 2.0)    # a disk's fitted light intensity, over the flattened image's full scale
 BACKGROUND_BOUNDS = (-0.05, 0.5)
 
@@ -66,23 +65,41 @@ class Limits:
         if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
             raise ValueError(f"cohesion = {self.cohesion}: give a tensile strength >= 0 N (0 for dry disks)")
 
-    def forces(self, s, w):
-        """(F_n, F_t) from the bounded coordinates (s, w)."""
-        s = np.asarray(s, float)
-        return s - self.cohesion, self.mu * s * np.asarray(w, float)
+    def cone(self, k: int, tangential: bool = True):
+        """The linear map from k contacts' coordinates x >= 0 to their forces: (F_n, F_t) = T x + offset.
 
-    def coordinates(self, fn, ft):
-        """(s, w) of the nearest forces the limits allow."""
-        s = np.maximum(np.asarray(fn, float) + self.cohesion, 0.0)
-        lim = self.mu * s
-        w = np.divide(np.asarray(ft, float), lim, out=np.zeros_like(s), where=lim > 0)
-        return s, np.clip(w, -1.0, 1.0)
+        With friction, x = (u, v) per contact, u = mu (F_n + c) + F_t and
+        v = mu (F_n + c) - F_t: both >= 0 is exactly F_n >= -c and |F_t| <= mu (F_n + c),
+        so bounds x >= 0 keep the limits and the forces stay linear in x.  Without
+        (mu = 0 or ``tangential`` off), x = F_n + c and F_t = 0.  T is (2k, 2k) or
+        (2k, k); forces are ordered (F_n 1..k, F_t 1..k), coordinates (u or s 1..k, v 1..k)."""
+        j = np.arange(k)
+        off = np.concatenate([np.full(k, -self.cohesion), np.zeros(k)])
+        if tangential and self.mu > 0:
+            t = np.zeros((2 * k, 2 * k))
+            t[j, j] = t[j, k + j] = 1.0 / (2 * self.mu)
+            t[k + j, j], t[k + j, k + j] = 0.5, -0.5
+        else:
+            t = np.zeros((2 * k, k))
+            t[j, j] = 1.0
+        return t, off
 
-    def bound(self, s, w, scale: float) -> list[str]:
+    def coordinates(self, fn, ft, tangential: bool = True) -> np.ndarray:
+        """The coordinates (``cone``) of the nearest forces the limits allow."""
+        s = np.asarray(fn, float) + self.cohesion
+        if not (tangential and self.mu > 0):
+            return np.maximum(s, 0.0)
+        ft = np.asarray(ft, float)
+        return np.maximum(np.concatenate([self.mu * s + ft, self.mu * s - ft]), 0.0)
+
+    def bound(self, fn, ft, scale: float) -> list[str]:
         """Per contact the bound it sits on: "normal" (F_n = -cohesion: no load seen), "coulomb" (sliding) or ""."""
+        tol = 1e-6 * scale
         out = []
-        for sk, wk in zip(np.atleast_1d(s), np.atleast_1d(w)):
-            out.append("normal" if sk <= 1e-3 * scale else ("coulomb" if self.mu > 0 and abs(wk) >= 0.999 else ""))
+        for n_, t_ in zip(np.atleast_1d(fn), np.atleast_1d(ft)):
+            lim = self.mu * (n_ + self.cohesion)
+            out.append("normal" if n_ + self.cohesion <= tol else
+                       ("coulomb" if self.mu > 0 and abs(t_) >= lim - tol else ""))
         return out
 
 
@@ -100,7 +117,7 @@ class DiskFit:
     pixels: int
     evaluations: int
     seconds: float
-    coordinates: np.ndarray | None = None    # the fitted (s, w), bounded coordinates of the forces (``Limits``)
+    coordinates: np.ndarray | None = None    # the fitted unknowns (F_n, F_t, light, background)
     sigma_normal: np.ndarray | None = None
     sigma_tangential: np.ndarray | None = None
     bound: list | None = None
@@ -108,6 +125,7 @@ class DiskFit:
     light: float = 1.0
     background: float = 0.0
     correlation_px: float = 1.0
+    max_order: float = 0.0                   # the largest fitted fringe order over the disk's pixels
 
 
 def balance_rows(angles) -> np.ndarray:
@@ -205,10 +223,7 @@ class _Model:
         for k, v in self._memo:
             if k == key:
                 return v
-        pos, fvec = pdisk.forces_at_angles(self.r, self.angles, fn, ft, (self.cx, self.cy))
-        breg = pdisk.hertz_widths(fvec, pos, np.array([self.cx, self.cy]), self.r, self.h, self.e, self.nu)
-        kernels.one_disk_fringe(self.buf, 0.0, self.rows / self.ppm, self.ppm, self.cx, self.cy, self.r, self.h,
-                                self.f, pos, fvec, breg)
+        self.orders(fn, ft)
         self.calls += 1
         s = np.sin(np.pi * self.buf) ** 2
         s = s if self.dark else 1.0 - s
@@ -218,6 +233,14 @@ class _Model:
             s = s[self.mask]
         self._memo = (self._memo + [(key, s)])[-2:]
         return s
+
+    def orders(self, fn, ft) -> np.ndarray:
+        """The fringe order N at the fitted pixels."""
+        pos, fvec = pdisk.forces_at_angles(self.r, self.angles, fn, ft, (self.cx, self.cy))
+        breg = pdisk.hertz_widths(fvec, pos, np.array([self.cx, self.cy]), self.r, self.h, self.e, self.nu)
+        kernels.one_disk_fringe(self.buf, 0.0, self.rows / self.ppm, self.ppm, self.cx, self.cy, self.r, self.h,
+                                self.f, pos, fvec, breg)
+        return self.buf[self.mask]
 
     def intensity(self, fn, ft, light=1.0, background=0.0):
         return background + light * self.shade(fn, ft)
@@ -282,50 +305,48 @@ def fit_disk(d: DiskImage, px_per_m: float, thickness: float, fringe_value: floa
     return fit_model(d, m, limits or Limits(), max_force, start_normal)
 
 
-class Unknowns:
-    """The bounded coordinates of a set of contacts, x = (s_1..K, w_1..K if tangential), and their forces."""
+def bounded_lsq(fun, normal, x0, scale, lo, hi, max_iter: int = 40, rtol: float = 1e-6):
+    """Least squares, min |fun(x)|^2 within bounds lo <= x <= hi.
 
-    def __init__(self, k: int, limits: Limits, tangential: bool):
-        self.k, self.limits = k, limits
-        self.tangential = tangential and limits.mu > 0
-        self.size = 2 * k if self.tangential else k
+    Levenberg-Marquardt: each step solves the damped Gauss-Newton model under
+    the bounds as a small bounded linear least squares (``scipy.optimize.lsq_linear``
+    on the Cholesky factor of the model), so every iterate keeps them.
+    ``normal(x, f)`` gives J^T J and J^T f at x (f = fun(x)): a large problem never
+    forms J, and the few unknowns' normal equations stay small.  ``scale``: the
+    unknowns' typical sizes.  Returns x, f, J^T J at x and the number of steps.
+    """
+    from scipy.optimize import lsq_linear
 
-    def forces(self, x):
-        x = np.asarray(x, float)
-        w = x[self.k:] if self.tangential else np.zeros(self.k)
-        return self.limits.forces(x[:self.k], w)
-
-    def of_forces(self, fn, ft):
-        s, w = self.limits.coordinates(fn, ft)
-        return np.concatenate([s, w]) if self.tangential else s
-
-    def bounds(self, max_force: float):
-        lo = np.concatenate([np.zeros(self.k), -np.ones(self.k if self.tangential else 0)])
-        hi = np.concatenate([np.full(self.k, max_force), np.ones(self.k if self.tangential else 0)])
-        return lo, hi
-
-    def scales(self, force_scale: float):
-        return np.concatenate([np.full(self.k, force_scale), np.ones(self.k if self.tangential else 0)])
-
-    def bound(self, x, scale: float) -> list[str]:
-        x = np.asarray(x, float)
-        return self.limits.bound(x[:self.k], x[self.k:] if self.tangential else np.zeros(self.k), scale)
-
-    def jacobian(self, x) -> np.ndarray:
-        """d(F_n, F_t)/dx, (2K, size)."""
-        x = np.asarray(x, float)
-        k, mu = self.k, self.limits.mu
-        g = np.zeros((2 * k, self.size))
-        g[np.arange(k), np.arange(k)] = 1.0
-        if self.tangential:
-            g[k + np.arange(k), np.arange(k)] = mu * x[k:]
-            g[k + np.arange(k), k + np.arange(k)] = mu * x[:k]
-        return g
-
-
-def balance_weight(m, force_scale: float) -> float:
-    """Weight of a disk's balance rows: BALANCE_WEIGHT sqrt(pixels) per load scale."""
-    return BALANCE_WEIGHT * np.sqrt(m.mask.sum()) / force_scale
+    d = np.asarray(scale, float)
+    lo_y, hi_y = np.asarray(lo, float) / d, np.asarray(hi, float) / d
+    y = np.clip(np.asarray(x0, float) / d, lo_y, hi_y)
+    x = y * d
+    f = fun(x)
+    cost = float(f @ f)
+    lam, steps = 1e-3, 0
+    h, g = normal(x, f)
+    for steps in range(1, max_iter + 1):
+        hs, gs = h * np.outer(d, d), g * d
+        diag = np.maximum(np.diag(hs), 1e-12 * max(np.diag(hs).max(), 1e-300))
+        while True:
+            a = hs + lam * np.diag(diag)
+            low = np.linalg.cholesky(a)
+            step = lsq_linear(low.T, -np.linalg.solve(low, gs), bounds=(lo_y - y, hi_y - y), method="bvls").x
+            xn = (y + step) * d
+            fn = fun(xn)
+            cn = float(fn @ fn)
+            if cn < cost:
+                break
+            lam *= 4.0
+            if lam > 1e10:
+                return x, f, h, steps
+        gain = cost - cn
+        y, x, f, cost = y + step, xn, fn, cn
+        lam = max(lam / 3.0, 1e-9)
+        h, g = normal(x, f)
+        if gain < rtol * cost or np.linalg.norm(step) < 1e-9 * (np.linalg.norm(y) + 1e-9):
+            break
+    return x, f, h, steps
 
 
 def correlation_area(m, residual) -> float:
@@ -334,19 +355,68 @@ def correlation_area(m, residual) -> float:
     The model's misfit, unlike pixel noise, is correlated over many pixels, and
     s^2 (J^T J)^-1 counts every pixel as independent; scaling it by this area
     counts independent patches instead."""
+    shape = (2 * m.rows, 2 * m.cols)
     img = np.zeros((m.rows, m.cols))
     img[m.mask] = residual - residual.mean()
-    spec = np.abs(np.fft.rfft2(img, s=(2 * m.rows, 2 * m.cols))) ** 2
-    ac = np.fft.irfft2(spec, s=(2 * m.rows, 2 * m.cols))
+    ac = np.fft.irfft2(np.abs(np.fft.rfft2(img, s=shape)) ** 2, s=shape)
     ones = np.zeros((m.rows, m.cols))
     ones[m.mask] = 1.0
-    cnt = np.fft.irfft2(np.abs(np.fft.rfft2(ones, s=(2 * m.rows, 2 * m.cols))) ** 2, s=(2 * m.rows, 2 * m.cols))
+    cnt = np.fft.irfft2(np.abs(np.fft.rfft2(ones, s=shape)) ** 2, s=shape)
     if not ac[0, 0] > 0:
         return 1.0
-    rho = np.divide(ac, np.maximum(cnt, 1.0)) / (ac[0, 0] / cnt[0, 0])
-    lag = np.fft.fftfreq(2 * m.rows, 1 / (2 * m.rows))[:, None] ** 2 + np.fft.fftfreq(2 * m.cols, 1 / (2 * m.cols)) ** 2
+    rho = ac / np.maximum(cnt, 1.0) / (ac[0, 0] / cnt[0, 0])
+    lag = np.fft.fftfreq(shape[0], 1 / shape[0])[:, None] ** 2 + np.fft.fftfreq(shape[1], 1 / shape[1]) ** 2
     near = (lag <= (0.25 * m.r * m.ppm) ** 2) & (cnt > 0.5 * cnt[0, 0])
     return float(max(1.0, np.sum(rho[near])))
+
+
+def covariance(h, sigma2: float, free) -> np.ndarray:
+    """sigma^2 (J^T J)^-1 over the unknowns not held at a bound (``free``); zero for those that are."""
+    free = np.asarray(free, bool)
+    out = np.zeros_like(h)
+    if free.any():
+        out[np.ix_(free, free)] = sigma2 * np.linalg.pinv(h[np.ix_(free, free)])
+    return out
+
+
+def force_jacobian(m, fn, ft, light, columns: int) -> np.ndarray:
+    """d(pixels)/d(F_n 1..K, F_t 1..K) of a disk's model (its first ``columns``), forward differences."""
+    base = m.shade(fn, ft)
+    k = fn.size
+    p = np.concatenate([fn, ft])
+    j = np.empty((base.size, columns))
+    for c in range(columns):
+        h = 1e-4 * max(abs(p[c]), 1e-3 * max(np.abs(p).max(), 1e-6))
+        q = p.copy()
+        q[c] += h
+        j[:, c] = light * (m.shade(q[:k], q[k:]) - base) / h
+    return j
+
+
+class _Layout:
+    """One disk's unknowns x = (its contacts' cone coordinates, ``Limits.cone``; light; background)."""
+
+    def __init__(self, m, limits: Limits, max_force: float):
+        self.k = k = m.angles.size
+        self.tangential = m.tangential and limits.mu > 0
+        self.t, self.off = limits.cone(k, self.tangential)
+        self.nf = self.t.shape[1]
+        self.n = self.nf + 2
+        self.limits = limits
+        cap = 2 * max(limits.mu, 1.0) * max_force
+        self.lo = np.concatenate([np.zeros(self.nf), [LIGHT_BOUNDS[0], BACKGROUND_BOUNDS[0]]])
+        self.hi = np.concatenate([np.full(self.nf, cap), [LIGHT_BOUNDS[1], BACKGROUND_BOUNDS[1]]])
+        # balance rows on the coordinates, weighted so that it is kept to well below a per cent of the load
+        self.eqn = m.eqn @ self.t
+        self.rhs = m.rhs - m.eqn @ self.off
+        self.balanced = m.balanced
+
+    def forces(self, x):
+        p = self.t @ np.asarray(x, float)[:self.nf] + self.off
+        return p[:self.k], p[self.k:]
+
+    def pack(self, fn, ft, light, bg):
+        return np.concatenate([self.limits.coordinates(fn, ft, self.tangential), [light, bg]])
 
 
 def fit_model(d: DiskImage, m, limits: Limits, max_force: float = 5000.0, start_normal=None) -> DiskFit:
@@ -354,22 +424,22 @@ def fit_model(d: DiskImage, m, limits: Limits, max_force: float = 5000.0, start_
     again builds it once)."""
     t0 = time.perf_counter()
     k = m.angles.size
-    u = Unknowns(k, limits, m.tangential)
+    lay = _Layout(m, limits, max_force)
     # starts: relative normal loads -- the fringe signal at each contact, its square (the signal saturates
     # where fringes crowd), equal loads, and each contact dominant in turn -- each made the closest balanced set
-    # (an accelerating disk also tries it unbalanced) and then the closest the limits allow; its scale scanned
+    # (an accelerating disk also tries it unbalanced); its scale scanned
     if start_normal is None:
         start_normal = contact_signal(d.image, d.centre_px, d.radius_px, m.angles)
     rel = np.maximum(np.asarray(start_normal, float).reshape(k), 0.0)
     patterns = [rel, rel ** 2, np.ones(k)] + [0.2 + 0.8 * (np.arange(k) == j) for j in range(k)]
-    eqn = m.eqn if u.tangential else m.eqn[:, :k]
+    eqn = m.eqn if lay.tangential else m.eqn[:, :k]
     static = null_space(eqn)
     units = []
     for pat in patterns:
         if not pat.max() > 0:
             continue
         target = pat / pat.max()
-        target = np.concatenate([target, np.zeros(k)]) if u.tangential else target
+        target = np.concatenate([target, np.zeros(k)]) if lay.tangential else target
         if static.size:
             units.append(static @ (static.T @ target))
         if not m.balanced:
@@ -379,69 +449,76 @@ def fit_model(d: DiskImage, m, limits: Limits, max_force: float = 5000.0, start_
         raise ValueError("fit_disk: these contact angles cannot carry balanced compressive loads")
 
     def split(p):
-        return (p[:k], p[k:]) if u.tangential else (p, np.zeros(k))
+        return (p[:k], p[k:]) if lay.tangential else (p, np.zeros(k))
 
     def cost_at(p):
-        fn, ft = split(p)
-        s, w = limits.coordinates(fn, ft)
-        fn, ft = limits.forces(s, w)
+        fn, ft = lay.forces(lay.pack(*split(p), 1.0, 0.0))
         sh = m.shade(fn, ft)
         light, bg = m.photometry(sh)
-        return float(np.sum((bg + light * sh - m.data) ** 2))
+        return float(np.sum((bg + light * sh - m.data) ** 2)), light, bg
 
-    # the scan: every start on a coarse grid of scales, then the best on a finer grid about their own
+    # the scan: every start on a coarse grid of scales; the best two starts on a finer grid about their own
     coarse = np.geomspace(max_force * 1e-4, max_force, 24)
     ratio = coarse[1] / coarse[0]
-    tried = sorted(((cost_at(sc * x), sc, j) for j, x in enumerate(units) for sc in coarse), key=lambda t: t[0])
+    tried = sorted(((cost_at(sc * x)[0], sc, j) for j, x in enumerate(units) for sc in coarse), key=lambda t: t[0])
     starts, seen = [], set()
     for _, sc0, j in tried:
         if j in seen:
             continue
         seen.add(j)
         fine = [(cost_at(sc * units[j]), sc) for sc in sc0 * ratio ** np.linspace(-1, 1, 9)]
-        starts.append((*min(fine), j))
+        (c, light, bg), sc = min(fine, key=lambda t: t[0][0])
+        starts.append((c, sc, j, light, bg))
         if len(starts) == 2:
             break
-    sols = [_refine(m, u, split(sc * units[j]), sc, max_force) for _, sc, j in sorted(starts)]
-    sols.sort(key=lambda t: t[0].cost)
-    sol, scale = sols[0]
-    x, light, bg = sol.x[:u.size], sol.x[u.size], sol.x[u.size + 1]
-    fn, ft = u.forces(x)
-    res = m.intensity(fn, ft, light, bg) - m.data
-    rms = float(np.sqrt(np.mean(res ** 2)))
-    area = correlation_area(m, res)
-    # statistical part, with pixels counted in independent patches; then the spread of an equally good answer
-    jf = sol.jac[:, :u.size] if not hasattr(sol.jac, "toarray") else sol.jac.toarray()[:, :u.size]
-    cov = np.linalg.pinv(jf.T @ jf) * float(res @ res) / max(res.size - u.size - 2, 1) * area
-    g = u.jacobian(x)
-    var = np.einsum("ij,jk,ik->i", g, cov, g)
-    spread = np.zeros(2 * k)
-    for other, _ in sols[1:]:
-        if other.cost <= 1.1 * sol.cost:
-            spread = np.maximum(spread, np.abs(np.concatenate(u.forces(other.x[:u.size])) - np.concatenate([fn, ft])))
-    sig = np.sqrt(np.maximum(var, 0.0) + spread ** 2)
+    sols = [_refine(m, lay, lay.pack(*split(sc * units[j]), light, bg), sc) for _, sc, j, light, bg in sorted(starts)]
+    sols.sort(key=lambda t: t[0])
+    cost, x, res, h = sols[0]
+    fn, ft = lay.forces(x)
+    npx = m.data.size
+    rms = float(np.sqrt(np.mean(res[:npx] ** 2)))
+    area = correlation_area(m, res[:npx])
     top = max(float(np.abs(fn).max()), 1e-9)
-    return DiskFit(m.angles, fn, ft, rms, int(m.mask.sum()), m.calls, time.perf_counter() - t0, x, sig[:k],
-                   sig[k:], u.bound(x, top), m.balance(fn, ft), float(light), float(bg), area)
+    free = np.concatenate([x[:lay.nf] > 1e-6 * top, [True, True]])
+    # statistical part, with pixels counted in independent patches; then the spread of an equally good answer
+    cov = covariance(h, cost / max(npx - lay.n, 1) * area, free)
+    tf = np.zeros((2 * k, lay.n))
+    tf[:, :lay.nf] = lay.t
+    var = np.maximum(np.einsum("ij,jk,ik->i", tf, cov, tf), 0.0)
+    spread = np.zeros(2 * k)
+    for other in sols[1:]:
+        if other[0] <= 1.1 * cost:
+            spread = np.maximum(spread, np.abs(np.concatenate(lay.forces(other[1])) - np.concatenate([fn, ft])))
+    sig = np.sqrt(var + spread ** 2)
+    return DiskFit(m.angles, fn, ft, rms, int(m.mask.sum()), m.calls, time.perf_counter() - t0, x, sig[:k], sig[k:],
+                   limits.bound(fn, ft, top), m.balance(fn, ft), float(x[lay.nf]), float(x[lay.nf + 1]), area,
+                   float(m.orders(fn, ft).max()))
 
 
-def _refine(m, u: Unknowns, start, scale: float, max_force: float):
-    """Bounded least squares of one disk from a start (F_n, F_t): its forces' coordinates, light and background."""
-    light, bg = m.photometry(m.shade(*u.limits.forces(*u.limits.coordinates(*start))))
-    x0 = np.concatenate([u.of_forces(*start), [light, bg]])
-    lo, hi = u.bounds(max_force)
-    lo = np.concatenate([lo, [LIGHT_BOUNDS[0], BACKGROUND_BOUNDS[0]]])
-    hi = np.concatenate([hi, [LIGHT_BOUNDS[1], BACKGROUND_BOUNDS[1]]])
-    wb = balance_weight(m, scale) if m.balanced else 0.0
+SINGLE_BALANCE = 100.0       # a single fit's balance rows: 2 % of the load unbalanced costs like an rms of 2
 
-    def residual(p):
-        fn, ft = u.forces(p[:u.size])
-        r = p[u.size + 1] + p[u.size] * m.shade(fn, ft) - m.data
-        return np.concatenate([r, wb * m.balance(fn, ft)]) if m.balanced else r
-    x0 = np.clip(x0, lo, hi)
-    sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=np.concatenate([u.scales(scale), [0.1, 0.05]]),
-                        diff_step=1e-4, method="trf")
-    return sol, scale
+
+def _refine(m, lay: _Layout, x0, scale: float):
+    """One disk's bounded least squares from x0: its pixels, and its balance as heavily weighted rows."""
+    w = SINGLE_BALANCE * np.sqrt(m.data.size) / scale if lay.balanced else 0.0
+
+    def fun(x):
+        fn, ft = lay.forces(x)
+        r = x[lay.nf + 1] + x[lay.nf] * m.shade(fn, ft) - m.data
+        return np.concatenate([r, w * (lay.eqn @ x[:lay.nf] - lay.rhs)]) if w else r
+
+    def normal(x, f):
+        fn, ft = lay.forces(x)
+        jf = force_jacobian(m, fn, ft, x[lay.nf], lay.nf if not lay.tangential else 2 * lay.k)
+        j = np.column_stack([jf @ lay.t[:jf.shape[1]], m.shade(fn, ft), np.ones(m.data.size)])
+        h, g = j.T @ j, j.T @ f[:m.data.size]
+        if w:
+            a = np.hstack([w * lay.eqn, np.zeros((3, 2))])
+            h, g = h + a.T @ a, g + a.T @ f[m.data.size:]
+        return h, g
+    scale_x = np.concatenate([np.full(lay.nf, scale), [0.1, 0.05]])
+    x, f, h, _ = bounded_lsq(fun, normal, x0, scale_x, lay.lo, lay.hi)
+    return float(f[:m.data.size] @ f[:m.data.size]), x, f, h
 
 
 def fit_disks(disks: list[DiskImage], threads: int = 2, **kw) -> list[DiskFit]:

@@ -29,12 +29,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage, sparse
-from scipy.optimize import least_squares
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from granwave.photoelastic import detect, inversion
 from granwave.photoelastic.detect import Disks
+from granwave.photoelastic.inversion import bounded_lsq, covariance, force_jacobian
 from granwave.io.files import atomic_write
 
 
@@ -183,6 +183,7 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
                     np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info)
 
 
+JOINT_BALANCE = 10.0
 UNCERTAIN = 0.25           # a force whose standard uncertainty exceeds this share of it is flagged "uncertain"
 MOST_AT_BOUND = 0.5        # above this share of contacts on a bound, the fit warns
 
@@ -482,72 +483,122 @@ def solve(fringe: np.ndarray, disks: Disks, contacts: Contacts, optics: Optics, 
 def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo, models, fits, pool, max_force):
     """The joint solve and the network, from the single-disk fits and their models (see :func:`solve`).
 
-    Its unknowns are one (s, w) per contact (``inversion.Unknowns``), shared by the
-    contact's two disks, so Newton's third law holds exactly; each disk keeps its
-    fitted light and background, and its balance rows."""
+    Its unknowns are one (F_n, F_t) per contact, shared by the contact's two disks
+    (so Newton's third law holds exactly) as coordinates whose bounds keep the
+    limits (``Limits.cone``), one light intensity for the whole flattened image,
+    and each disk's background, in a bounded least squares
+    (``inversion.bounded_lsq``); each disk's balance is three weighted rows, and
+    what is left of it is reported.
+    One light for all disks is what lets a disk whose fringe orders stay below 1/2
+    -- whose own light and load trade off, I ~ light F^2 -- take its load's size
+    from the disks that show a whole fringe."""
     slot = {(c, d): k for d in todo for k, (c, _) in enumerate(per_disk[d])}
     seen = sorted({c for d in todo for c, _ in per_disk[d]})
     index = {c: i for i, c in enumerate(seen)}
-    tang = bool(todo) and models[todo[0]].tangential
-    u = inversion.Unknowns(len(seen), limits, tang)
+    nc = len(seen)
+    tang = bool(todo) and models[todo[0]].tangential and limits.mu > 0
+    t_all, off_all = limits.cone(nc, tang)
+    nf = t_all.shape[1]
+    n = nf + 1 + len(todo)
+    bg_col = {d: nf + 1 + i for i, d in enumerate(todo)}
+    cols = {d: np.array([index[c] for c, _ in per_disk[d]], int) for d in todo}
+    both = {d: np.concatenate([cols[d], nc + cols[d]]) for d in todo}               # its forces' rows of t_all
+    mine = {d: np.concatenate([cols[d], nc + cols[d]]) if tang else cols[d] for d in todo}    # its coordinates
 
     def sides(c):
         return [d for d in (int(contacts.a[c]), int(contacts.b[c])) if d >= 0 and (c, d) in slot]
 
+    # the start: the light of the disks that show at least half a fringe, and each disk's loads rescaled to it
+    lights = np.array([fits[d].light for d in todo])
+    sure = np.array([fits[d].max_order >= 0.5 for d in todo])
+    light0 = float(np.median(lights[sure] if sure.any() else lights)) if todo else 1.0
+    rescale = {d: 1.0 if fits[d].max_order >= 0.5 else float(np.sqrt(fits[d].light / light0)) for d in todo}
+
     def single(c, d):
         k, f = slot[(c, d)], fits[d]
         return np.array([f.normal[k], f.tangential[k]])
-    fn0 = np.array([np.mean([single(c, d)[0] for d in sides(c)]) for c in seen])
-    ft0 = np.array([np.mean([single(c, d)[1] for d in sides(c)]) for c in seen])
-    z0 = u.of_forces(fn0, ft0)
+    fn0 = np.array([np.mean([single(c, d)[0] * rescale[d] for d in sides(c)]) for c in seen])
+    ft0 = np.array([np.mean([single(c, d)[1] * rescale[d] for d in sides(c)]) for c in seen])
+    x0 = np.concatenate([limits.coordinates(fn0, ft0, tang), [light0], [fits[d].background for d in todo]])
     scale = max(float(np.median(fn0[fn0 > 0])) if np.any(fn0 > 0) else 1.0, 1e-6)
-    cols = {d: np.array([index[c] for c, _ in per_disk[d]]) for d in todo}
 
-    def disk_forces(z, d):
-        fn, ft = u.forces(z)
-        return fn[cols[d]], ft[cols[d]]
+    def forces(x, d):
+        p = t_all[both[d]] @ x[:nf] + off_all[both[d]]
+        return p[:cols[d].size], p[cols[d].size:]
 
-    weights = {d: inversion.balance_weight(models[d], scale) if models[d].balanced else 0.0 for d in todo}
+    # balance as rows of weight JOINT_BALANCE per load scale: 10 % of the load unbalanced costs about what a 10 %
+    # error in a contact's load costs the disk's image, so balance settles what the image leaves open, and a disk
+    # whose contacts were not all found shows a residual instead of pulling the network to zero
+    weight = {d: JOINT_BALANCE / scale if models[d].balanced and joint else 0.0 for d in todo}
+    a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
+    b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
 
-    def disk_residual(z, d):
-        m, f = models[d], fits[d]
-        fn, ft = disk_forces(z, d)
-        r = f.background + f.light * m.shade(fn, ft) - m.data
-        return np.concatenate([r, weights[d] * m.balance(fn, ft)]) if m.balanced else r
+    def disk_residual(x, d):
+        r = x[bg_col[d]] + x[nf] * models[d].shade(*forces(x, d)) - models[d].data
+        return np.concatenate([r, weight[d] * (a_bal[d] @ x[:nf] - b_bal[d])]) if weight[d] else r
 
-    def residual(z):
-        parts = list(pool.map(lambda d: disk_residual(z, d), todo))
+    def fun(x):
+        parts = list(pool.map(lambda d: disk_residual(x, d), todo))
         return np.concatenate(parts) if parts else np.zeros(0)
+    rows = {}
+    r0 = 0
+    for d in todo:
+        rows[d] = slice(r0, r0 + models[d].data.size)
+        r0 += models[d].data.size + (3 if weight[d] else 0)
 
-    z, jac = z0, None
-    shared = [c for c in seen if len(sides(c)) == 2]
-    lo, hi = u.bounds(max_force)
-    if joint and shared:
-        sol = least_squares(residual, np.clip(z0, lo, hi), bounds=(lo, hi), jac_sparsity=_sparsity(todo, models,
-                            cols, u), x_scale=u.scales(scale), diff_step=1e-4, method="trf", tr_solver="lsmr")
-        z, jac = sol.x, sol.jac
-    if jac is None and todo:
-        jac = sparse.csr_matrix(_dense_jacobian(residual, z, lo, hi))
-    fn, ft = u.forces(z)
-    n = contacts.n
-    normal, tang_f, sn, st, before = (np.full(n, np.nan) for _ in range(5))
-    bound = [""] * n
+    def block(x, f, d):
+        """This disk's part of J^T J and J^T f, on its own unknowns (its contacts' coordinates, the light, its
+        background)."""
+        m = models[d]
+        fn, ft = forces(x, d)
+        k = fn.size
+        jf = force_jacobian(m, fn, ft, x[nf], 2 * k if tang else k)
+        j = np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], m.shade(fn, ft), np.ones(m.data.size)])
+        idx = np.concatenate([mine[d], [nf, bg_col[d]]])
+        return idx, j.T @ j, j.T @ f[rows[d]]
+
+    def normal(x, f):
+        h, g = np.zeros((n, n)), np.zeros(n)
+        for idx, hd, gd in pool.map(lambda d: block(x, f, d), todo):
+            h[np.ix_(idx, idx)] += hd
+            g[idx] += gd
+        for d in todo:
+            if weight[d]:
+                a = weight[d] * a_bal[d]
+                h[:nf, :nf] += a.T @ a
+                g[:nf] += a.T @ (a @ x[:nf] - weight[d] * b_bal[d])
+        return h, g
+    cap = 2 * max(limits.mu, 1.0) * max_force
+    lo = np.concatenate([np.zeros(nf), [inversion.LIGHT_BOUNDS[0]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[0])])
+    hi = np.concatenate([np.full(nf, cap), [inversion.LIGHT_BOUNDS[1]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[1])])
+    xscale = np.concatenate([np.full(nf, scale), [0.1], np.full(len(todo), 0.05)])
+    if joint and todo:
+        x, f, h, _ = bounded_lsq(fun, normal, x0, xscale, lo, hi)
+    else:
+        x = x0
+        f = fun(x)
+        h = normal(x, f)[0] if todo else np.zeros((n, n))
+    p_all = t_all @ x[:nf] + off_all
+    fn_all, ft_all = p_all[:nc], p_all[nc:]
+    top = max(float(np.abs(fn_all).max()), 1e-9) if nc else 1.0
+    nn = contacts.n
+    normal_f, tang_f, sn, st, before = (np.full(nn, np.nan) for _ in range(5))
+    bound = [""] * nn
     if todo:
-        pix = np.concatenate([disk_residual(z, d)[:models[d].data.size] for d in todo])
         area = float(np.median([fits[d].correlation_px for d in todo]))
-        jt = jac.toarray() if sparse.issparse(jac) else np.asarray(jac)
-        cov = np.linalg.pinv(jt.T @ jt) * float(pix @ pix) / max(pix.size - z.size, 1) * area
-        g = u.jacobian(z)
-        var = np.einsum("ij,jk,ik->i", g, cov, g)
-        flags = u.bound(z, max(float(np.abs(fn).max()), 1e-9))
+        free = np.concatenate([x[:nf] > 1e-6 * top, np.ones(n - nf, bool)])
+        cov = covariance(h, float(f @ f) / max(f.size - n, 1) * area, free)
+        tf = np.hstack([t_all, np.zeros((2 * nc, n - nf))])
+        var = np.maximum(np.einsum("ij,jk,ik->i", tf, cov, tf), 0.0)
+        flags = limits.bound(fn_all, ft_all, top)
     for i, c in enumerate(seen):
-        normal[c], tang_f[c] = fn[i], ft[i]
+        normal_f[c], tang_f[c] = fn_all[i], ft_all[i]
         got = np.array([single(c, d) for d in sides(c)])
-        model_err = np.max([fits[d].sigma_normal[slot[(c, d)]] for d in sides(c)])
-        model_err_t = np.max([fits[d].sigma_tangential[slot[(c, d)]] for d in sides(c)])
+        model_err = max(fits[d].sigma_normal[slot[(c, d)]] for d in sides(c))
+        model_err_t = max(fits[d].sigma_tangential[slot[(c, d)]] for d in sides(c))
         half = np.abs(got[0] - got[-1]) / 2            # the two sides' disagreement: an error the model made
         sn[c] = np.sqrt(var[i] + model_err ** 2 + half[0] ** 2)
-        st[c] = np.sqrt(var[u.k + i] + model_err_t ** 2 + half[1] ** 2)
+        st[c] = np.sqrt(var[nc + i] + model_err_t ** 2 + half[1] ** 2)
         if len(got) == 2:
             before[c] = float(np.hypot(*(got[0] - got[1])))
         bound[c] = flags[i]
@@ -557,47 +608,23 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     light, background = np.full(disks.n, np.nan), np.full(disks.n, np.nan)
     fitted_image = np.full(img.shape, np.nan)
     for d in todo:
-        m, f = models[d], fits[d]
-        fd, td = disk_forces(z, d) if joint else (f.normal, f.tangential)      # without a joint solve, its own fit
-        model = f.background + f.light * m.shade(fd, td)
+        m, fd = models[d], fits[d]
+        if joint:
+            fs, ts = forces(x, d)
+            li, bg = x[nf], x[bg_col[d]]
+        else:                              # without a joint solve, each disk's own fit
+            fs, ts, li, bg = fd.normal, fd.tangential, fd.light, fd.background
+        model = bg + li * m.shade(fs, ts)
         rms[d] = float(np.sqrt(np.mean((model - m.data) ** 2)))
-        bal0[d], bal1[d] = f.balance, m.balance(fd, td)
-        light[d], background[d] = f.light, f.background
+        bal0[d], bal1[d] = fd.balance, m.balance(fs, ts)
+        light[d], background[d] = li, bg
         _, _, (r0, c0) = _crop(img, disks.centres[d], disks.radii[d])
         rr, cc = np.nonzero(m.mask)
         fitted_image[r0 + rr, c0 + cc] = model
     fitted = np.zeros(disks.n, bool)
     fitted[todo] = True
-    return Network(disks, contacts, optics, normal, tang_f, sn, st, before, after, fitted, rms, fitted_image, dynamic,
-                   limits, bound, bal0, bal1, light, background)
-
-
-def _sparsity(todo, models, cols, u):
-    """Which unknowns each residual depends on: a disk's pixels and balance rows on its own contacts' (s, w)."""
-    rows, cidx, r0 = [], [], 0
-    for d in todo:
-        m = models[d]
-        n_rows = int(m.data.size) + (3 if m.balanced else 0)
-        mine = np.concatenate([cols[d], u.k + cols[d]]) if u.tangential else cols[d]
-        rr, cc = np.meshgrid(np.arange(r0, r0 + n_rows), mine, indexing="ij")
-        rows.append(rr.ravel())
-        cidx.append(cc.ravel())
-        r0 += n_rows
-    rows, cidx = np.concatenate(rows), np.concatenate(cidx)
-    return sparse.csr_matrix((np.ones(rows.size), (rows, cidx)), shape=(r0, u.size))
-
-
-def _dense_jacobian(fun, z, lo, hi):
-    """Forward differences, stepping back from an upper bound."""
-    f0 = fun(z)
-    out = np.empty((f0.size, z.size))
-    for k in range(z.size):
-        h = 1e-4 * max(abs(z[k]), 1.0)
-        h = -h if z[k] + h > hi[k] else h
-        step = z.copy()
-        step[k] += h
-        out[:, k] = (fun(step) - f0) / h
-    return out
+    return Network(disks, contacts, optics, normal_f, tang_f, sn, st, before, after, fitted, rms, fitted_image,
+                   dynamic, limits, bound, bal0, bal1, light, background)
 
 
 def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarray:
