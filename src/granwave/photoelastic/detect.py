@@ -85,58 +85,109 @@ def read_image(path: str | Path, which: str = "grey", field: str = "channel") ->
     return channel(img, which, field)
 
 
-def detect_disks(image: np.ndarray, radius_px: tuple[float, float], sigma: float = 2.0, threshold: float = 0.4,
-                 overlap: float = 0.1, max_disks: int = 10000) -> Disks:
-    """Disks of radii within ``radius_px = (min, max)`` pixels in a particle image.
+def detect_disks(image: np.ndarray, radius_px: tuple[float, float], sigma: float = 2.0, threshold: float = 0.3,
+                 overlap: float = 0.1, max_disks: int = 10000, min_score: float = 0.35) -> Disks:
+    """Disks of radii within ``radius_px = (min, max)`` pixels in a particle image, also where the image edge
+    or a frame cuts them.
 
-    ``threshold`` is the least Hough score (the fraction of a circle's rim found
-    as edges) a disk must reach.  Raises ValueError with what to change when no
-    disk is found.
+    A circular Hough transform (scikit-image) on Canny edges, on the image reduced
+    so that the smallest disk is about 15 px (its accumulators stay small however
+    wide the radius range), with centres allowed outside the image; candidates
+    down to ``threshold`` (the fraction of a circle's rim found as edges) are
+    kept if their inside is bright (the particle image's Otsu foreground over 85 %
+    of the disk seen) -- which fringes crossing the rim, bright or many, do not
+    change.  Circles that overlap a stronger one by more than ``overlap`` of their
+    radius are dropped (real disks touch but do not overlap); each is refined to
+    sub-pixel accuracy by a least-squares circle through its own full-resolution
+    edge pixels.  Each disk's score is the fraction of its rim inside the image
+    found as edges; below ``min_score`` it is dropped.  Raises ValueError naming
+    --radius when no disk is found.
     """
     from skimage.feature import canny
-    from skimage.measure import CircleModel
-    from skimage.transform import hough_circle, hough_circle_peaks
+    from skimage.filters import threshold_otsu
+    from skimage.measure import CircleModel, ransac
+    from skimage.transform import downscale_local_mean, hough_circle, hough_circle_peaks
 
     img = np.asarray(image, float)
     lo, hi = (float(r) for r in radius_px)
     if not 2 <= lo <= hi:
         raise ValueError(f"--radius {lo:g},{hi:g}: give the radius range in pixels, 2 <= min <= max")
-    if hi > 0.5 * min(img.shape):
+    if hi > 0.5 * max(img.shape):
         raise ValueError(f"--radius {lo:g},{hi:g}: a disk of {hi:g} px does not fit a {img.shape[1]} x "
                          f"{img.shape[0]} image; give the radius range in pixels")
     if not np.ptp(img) > 0:
         raise ValueError("no disks found: the image is uniform (all black or all one grey); check the file and "
                          "the channel chosen for the particles")
-    edges = canny(img, sigma=sigma)
-    step = max(1.0, (hi - lo) / 40)
-    radii = np.arange(lo, hi + 0.5 * step, step)
-    acc = hough_circle(edges, radii)
-    score, cx, cy, r = hough_circle_peaks(acc, radii, min_xdistance=max(1, int(lo / 2)),
-                                          min_ydistance=max(1, int(lo / 2)), threshold=threshold,
+    f = max(1, int(lo // 15))
+    small = downscale_local_mean(img, (f, f)) if f > 1 else img
+    edges_small = canny(small, sigma=max(1.0, sigma / f))
+    radii = np.arange(np.floor(lo / f), np.ceil(hi / f) + 1).astype(int)
+    acc = hough_circle(edges_small, radii, full_output=True)
+    pad = int(radii.max())
+    score, cx, cy, r = hough_circle_peaks(acc, radii, min_xdistance=max(1, int(lo / (2 * f))),
+                                          min_ydistance=max(1, int(lo / (2 * f))), threshold=threshold,
                                           total_num_peaks=max_disks)
-    keep: list[int] = []
-    for k in np.argsort(-score):
-        if all(np.hypot(cx[k] - cx[j], cy[k] - cy[j]) > r[k] + r[j] - overlap * min(r[k], r[j]) for j in keep):
-            keep.append(int(k))
-    if not keep:
-        raise ValueError(f"--radius {lo:g},{hi:g}: no disks found with radii in this range (Hough score >= "
-                         f"{threshold:g}); measure a disk's radius in pixels and give a range around it, or check "
-                         "the particle channel")
+    cx, cy, r = (cx - pad + 0.5) * f - 0.5, (cy - pad + 0.5) * f - 0.5, r * f
+    fg = img > threshold_otsu(img)
+    rows, cols = img.shape
+    edges = canny(img, sigma=sigma)
     ey, ex = np.nonzero(edges)
-    centres, rad = [], []
-    for k in keep:
-        near = np.abs(np.hypot(ex - cx[k], ey - cy[k]) - r[k]) < max(2.0, 1.5 * step)
-        model = CircleModel.from_estimate(np.column_stack([ex[near], ey[near]]).astype(float)) \
-            if near.sum() >= 8 else None
-        if model:
-            (x0, y0), r0 = model.center, model.radius
-            if np.hypot(x0 - cx[k], y0 - cy[k]) < 2 * step + 2 and lo - step <= r0 <= hi + step:
-                centres.append((x0, y0))
-                rad.append(r0)
-                continue
-        centres.append((float(cx[k]), float(cy[k])))
-        rad.append(float(r[k]))
-    return Disks(np.array(centres, float), np.array(rad, float), score[keep])
+
+    def bright(x0, y0, rad):
+        r0, r1 = max(0, int(y0 - rad)), min(rows, int(y0 + rad) + 1)
+        c0, c1 = max(0, int(x0 - rad)), min(cols, int(x0 + rad) + 1)
+        if r1 <= r0 or c1 <= c0:
+            return 0.0
+        yy, xx = np.mgrid[r0:r1, c0:c1]
+        inside = np.hypot(xx - x0, yy - y0) < 0.85 * rad
+        return float(fg[r0:r1, c0:c1][inside].mean()) if inside.sum() > 0.1 * np.pi * rad ** 2 else 0.0
+    cand = [k for k in np.argsort(-score) if bright(cx[k], cy[k], r[k]) >= 0.85]
+    rng = np.random.default_rng(0)
+    step = float(f)
+    found = []
+    for k in cand:
+        x0, y0, r0 = float(cx[k]), float(cy[k]), float(r[k])
+        # RANSAC circle through the edge pixels about the coarse one: blind to a neighbour's rim, a frame's edge
+        # or a fringe crossing the band; then the band narrowed about the fit
+        for band in (3.0 * step + 1.0, 3.0, 1.5):
+            near = np.abs(np.hypot(ex - x0, ey - y0) - r0) < band
+            if near.sum() < 8:
+                break
+            pts = np.column_stack([ex[near], ey[near]]).astype(float)
+            model, inl = ransac(pts, CircleModel, min_samples=3, residual_threshold=1.0, max_trials=200, rng=rng)
+            if model is None or inl is None or inl.sum() < 8:
+                break
+            model = CircleModel.from_estimate(pts[inl])
+            (x1, y1), r1 = model.center, model.radius
+            if not (np.hypot(x1 - x0, y1 - y0) < 2 * step + 3 and lo - step <= r1 <= hi + step):
+                break
+            x0, y0, r0 = float(x1), float(y1), float(r1)
+        found.append((rim_score(edges, x0, y0, r0), x0, y0, r0))
+    # the overlap test on the refined circles: coarse ones err by a pixel or two, and touching disks would clash
+    centres, rad, scores = [], [], []
+    for sc, x0, y0, r0 in sorted(found, reverse=True):
+        if sc < min_score:
+            break
+        if all(np.hypot(x0 - x1, y0 - y1) > r0 + r1 - overlap * min(r0, r1) for (x1, y1), r1 in zip(centres, rad)):
+            centres.append((x0, y0))
+            rad.append(r0)
+            scores.append(sc)
+    if not centres:
+        raise ValueError(f"--radius {lo:g},{hi:g}: no disks found with radii in this range; measure a disk's "
+                         "radius in pixels and give a range around it, or check the particle channel")
+    return Disks(np.array(centres, float), np.array(rad, float), np.array(scores))
+
+
+def rim_score(edges: np.ndarray, x0: float, y0: float, r: float, tol: float = 1.5) -> float:
+    """The fraction of a circle's rim, where it lies inside the image, that has an edge pixel within ``tol`` px."""
+    rows, cols = edges.shape
+    a = np.linspace(0, 2 * np.pi, max(32, int(2 * np.pi * r)), endpoint=False)
+    x, y = x0 + r * np.cos(a), y0 + r * np.sin(a)
+    seen = (x >= 0) & (x <= cols - 1) & (y >= 0) & (y <= rows - 1)
+    if not seen.any():
+        return 0.0
+    near = ndimage.binary_dilation(edges, iterations=int(np.ceil(tol)))
+    return float(near[np.round(y[seen]).astype(int), np.round(x[seen]).astype(int)].mean())
 
 
 def read_disks_csv(path: str | Path) -> Disks:
