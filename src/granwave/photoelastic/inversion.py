@@ -169,6 +169,8 @@ def contact_signal(image, centre_px, radius_px: float, angles, reach: float = 0.
     img = np.asarray(image, float)
     if img.ndim == 3:
         img = img[..., :3].mean(axis=2)
+    if min(img.shape) < 3:                   # a disk all but out of the picture shows no fringes
+        return np.zeros(len(angles))
     gy, gx = np.gradient(img)
     g2 = gx ** 2 + gy ** 2
     rows, cols = np.mgrid[0:img.shape[0], 0:img.shape[1]]

@@ -92,13 +92,19 @@ def _direction(frm, to) -> float:
 def noise_signal(fringe: np.ndarray) -> float:
     """G^2 of the image's own noise: sigma^2 for central differences of white noise of std sigma.
 
-    sigma by Immerkaer's estimator (Comput. Vis. Image Underst. 64, 1996): the mean
-    |Laplacian-difference| of the image, blind to its smooth content."""
+    sigma from Immerkaer's Laplacian-difference (Comput. Vis. Image Underst. 64,
+    1996), blind to the image's smooth content, taken by its median rather than
+    its mean (std = 1.4826 median |.| for Gaussian noise) so that disk edges, dust
+    and scratches do not count as noise."""
     img = np.asarray(fringe, float)
     kernel = np.array([[1.0, -2.0, 1.0], [-2.0, 4.0, -2.0], [1.0, -2.0, 1.0]])
     lap = ndimage.convolve(img, kernel)[1:-1, 1:-1]
-    sigma = np.sqrt(np.pi / 2) * np.abs(lap).mean() / 6.0
+    sigma = 1.4826 * np.median(np.abs(lap)) / 6.0
     return float(sigma) ** 2
+
+
+CONTACT_REACH = 0.1        # the G^2 that validates a contact is taken within this many radii of it, where a
+                           # load below one fringe still shows (farther, the disk's own field dilutes it)
 
 
 def wall_kind(normal_xy) -> str:
@@ -119,7 +125,8 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
     radii err by a pixel or so and the fringe signal weeds out open gaps.
 
     A candidate is kept when the larger G^2 of its two sides
-    (``inversion.contact_signal``) exceeds ``signal_factor`` times the noise's.
+    (``inversion.contact_signal`` within CONTACT_REACH radii of the contact)
+    exceeds ``signal_factor`` times the noise's.
     ``walls`` is a boolean mask (True on walls and frames); each connected part is
     one wall, touching a disk whose rim comes within ``gap_px`` of it.  ``lines``:
     straight walls (``detect.Wall``, from ``detect.detect_walls``), touching a disk
@@ -169,7 +176,7 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
 
     def signal(d, angle):             # on the disk's own window: the cost does not grow with the image
         win, centre, _ = _crop(img, c[d], r[d])
-        return inversion.contact_signal(win, centre, r[d], [angle])[0]
+        return inversion.contact_signal(win, centre, r[d], [angle], reach=CONTACT_REACH)[0]
     keep, rejected, sig = [], [], []
     for i, j, ai, aj in cand:
         s = signal(i, ai)
@@ -631,26 +638,30 @@ def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarr
     """The fringe image divided by each disk's lighting, read off the particle image.
 
     Under uneven light a disk's particle-image brightness and its fringes' full
-    scale fall together; each disk's pixels are divided by its median particle
-    brightness over the brightest disk's, so sin^2 (pi N) again spans 0..1.
+    scale fall together; each disk's pixels (out to its rim) are divided by its
+    median particle brightness (within 0.9 of its radius) over the brightest
+    disk's, so sin^2 (pi N) again spans about 0..1 on every disk.  Nothing is
+    clipped: a light field's bright disks may rise above 1, and the fitted light
+    takes them as they are.
     """
     img = np.asarray(fringe, float).copy()
     rows, cols = np.mgrid[0:img.shape[0], 0:img.shape[1]]
     light = np.zeros(disks.n)
     masks = []
     for d in range(disks.n):
-        win = (slice(max(0, int(disks.centres[d, 1] - disks.radii[d]) - 1), int(disks.centres[d, 1] + disks.radii[d]) + 2),
-               slice(max(0, int(disks.centres[d, 0] - disks.radii[d]) - 1), int(disks.centres[d, 0] + disks.radii[d]) + 2))
-        inside = np.hypot(cols[win] - disks.centres[d, 0], rows[win] - disks.centres[d, 1]) < 0.9 * disks.radii[d]
-        masks.append((win, inside))
-        light[d] = np.median(particles[win][inside]) if inside.any() else np.nan
+        win = (slice(max(0, int(disks.centres[d, 1] - disks.radii[d]) - 2), max(0, int(disks.centres[d, 1] + disks.radii[d]) + 3)),
+               slice(max(0, int(disks.centres[d, 0] - disks.radii[d]) - 2), max(0, int(disks.centres[d, 0] + disks.radii[d]) + 3)))
+        dist = np.hypot(cols[win] - disks.centres[d, 0], rows[win] - disks.centres[d, 1])
+        core = dist < 0.9 * disks.radii[d]
+        masks.append((win, dist < disks.radii[d] + 1.0))
+        light[d] = np.median(particles[win][core]) if core.any() else np.nan
     top = np.nanmax(light)
     if not top > 0:
         raise ValueError("flatten: the particle image is dark inside every disk; check the particle channel")
-    for (win, inside), li in zip(masks, light):
+    for (win, disk_px), li in zip(masks, light):
         if li > 0:
-            img[win][inside] = fringe[win][inside] * top / li
-    return np.clip(img, 0.0, 1.0)
+            img[win][disk_px] = fringe[win][disk_px] * top / li
+    return np.maximum(img, 0.0)
 
 
 def solve_photograph(particles: np.ndarray, fringe: np.ndarray, radius_px: tuple[float, float] | None,
