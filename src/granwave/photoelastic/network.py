@@ -74,6 +74,7 @@ class Contacts:
     threshold: float
     rejected: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), int))
     walls: list = field(default_factory=list)     # per wall: source (mask, edge), kind, inward normal (x, y up)
+    hidden: np.ndarray | None = None               # per contact: its point lies behind a wall's edge, out of sight
 
     @property
     def n(self) -> int:
@@ -162,13 +163,16 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
             inward = inward / np.hypot(*inward) if dirs and np.hypot(*inward) > 0 else inward
             info.append({"source": "mask", "kind": wall_kind(inward) if dirs else "wall",
                          "normal_xy": inward.tolist()})
+    behind = set()
     for wall in lines or []:
-        near = wall.distance(c) - r <= gap_px
+        dist = wall.distance(c) - r
         t = wall.along(c)
-        near &= (t >= -r) & (t <= wall.length + r)
+        near = (dist <= gap_px) & (t >= -r) & (t <= wall.length + r)
         a = float(np.arctan2(wall.normal[1], -wall.normal[0]))      # towards the wall, y up
         for i in np.flatnonzero(near):
             cand.append((int(i), -len(info) - 1, a, np.nan))
+            if dist[i] < -1.0:                     # the wall's edge covers the disk's rim there
+                behind.add((int(i), -len(info) - 1))
         inward = [float(wall.normal[0]), float(-wall.normal[1])]
         info.append({"source": "edge", "kind": wall_kind(inward), "normal_xy": inward,
                      "p0_px": wall.p0.tolist(), "p1_px": wall.p1.tolist()})
@@ -186,8 +190,9 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
         if s > threshold:
             sig.append(s)
     k = np.array(keep, float).reshape(-1, 4)
+    hidden = np.array([(int(i), int(j)) in behind for i, j, _, _ in keep], bool)
     return Contacts(k[:, 0].astype(int), k[:, 1].astype(int), k[:, 2], k[:, 3], np.array(sig), threshold,
-                    np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info)
+                    np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info, hidden)
 
 
 JOINT_BALANCE = 10.0
@@ -235,12 +240,16 @@ class Network:
     def status(self) -> list[str]:
         """Per contact what granwave can tell of it: "ok"; "no load" (F_n on its lower bound); "sliding" (F_t on
         the Coulomb bound: the friction is the bound, not a measurement); "uncertain" (uncertainty above
-        UNCERTAIN of the force); "unsolved" (neither disk fitted)."""
+        UNCERTAIN of the force); "hidden" (its point lies behind a frame's edge: the force is read from the rest
+        of the disk); "unsolved" (neither disk fitted)."""
         out = []
+        hidden = self.contacts.hidden
         for k in range(self.contacts.n):
             b = self.bound[k] if k < len(self.bound) else ""
             if not np.isfinite(self.normal[k]):
                 out.append("unsolved")
+            elif hidden is not None and hidden[k]:
+                out.append("hidden")
             elif b == "normal":
                 out.append("no load")
             elif self.sigma_normal[k] > UNCERTAIN * abs(self.normal[k]):
@@ -353,7 +362,8 @@ class Network:
         kinds = {w["kind"]: w for w in walls}
         out = {"contacts": int(c.n), "solved": int(solved.sum()),
                "at_bound": {"normal": n_normal, "coulomb": n_coulomb, "share": share},
-               "status": {s: self.status().count(s) for s in ("ok", "no load", "sliding", "uncertain", "unsolved")},
+               "status": {s: self.status().count(s) for s in ("ok", "no load", "sliding", "uncertain", "hidden",
+                                                              "unsolved")},
                "third_law": {"contacts_seen_from_both_disks": int(both.sum()),
                              "mismatch_before_median_N": _nanstat(np.nanmedian, self.mismatch_before),
                              "mismatch_before_max_N": _nanstat(np.nanmax, self.mismatch_before),
@@ -520,6 +530,9 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     sure = np.array([fits[d].max_order >= 0.5 for d in todo])
     light0 = float(np.median(lights[sure] if sure.any() else lights)) if todo else 1.0
     rescale = {d: 1.0 if fits[d].max_order >= 0.5 else float(np.sqrt(fits[d].light / light0)) for d in todo}
+    # the disks' own lights scatter about the one light fitted, and below a fringe a load goes as light^-1/2:
+    # half that scatter is a share of every force granwave cannot tell
+    spread = 0.5 * float(np.std(lights[sure]) / np.mean(lights[sure])) if sure.sum() > 1 else 0.0
 
     def single(c, d):
         k, f = slot[(c, d)], fits[d]
@@ -604,8 +617,8 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         model_err = max(fits[d].sigma_normal[slot[(c, d)]] for d in sides(c))
         model_err_t = max(fits[d].sigma_tangential[slot[(c, d)]] for d in sides(c))
         half = np.abs(got[0] - got[-1]) / 2            # the two sides' disagreement: an error the model made
-        sn[c] = np.sqrt(var[i] + model_err ** 2 + half[0] ** 2)
-        st[c] = np.sqrt(var[nc + i] + model_err_t ** 2 + half[1] ** 2)
+        sn[c] = np.sqrt(var[i] + model_err ** 2 + half[0] ** 2 + (spread * fn_all[i]) ** 2)
+        st[c] = np.sqrt(var[nc + i] + model_err_t ** 2 + half[1] ** 2 + (spread * ft_all[i]) ** 2)
         if len(got) == 2:
             before[c] = float(np.hypot(*(got[0] - got[1])))
         bound[c] = flags[i]
