@@ -167,3 +167,29 @@ def test_a_fit_on_its_bounds_at_most_contacts_warns_with_the_likely_cause(family
     (text,) = [w for w in stuck.warnings() if "bound" in w]
     assert "fringe value" in text and "thickness" in text and "field" in text
     assert not [w for w in net.warnings() if "bound" in w]
+
+
+def test_bad_input_gets_one_line_naming_the_option(tmp_path):
+    """A grey photograph when a colour channel is asked for, a mask of the wrong size, no disk in the radius
+    range: exit 2 and one line that names the option, no traceback."""
+    import typer
+    from PIL import Image
+    from typer.testing import CliRunner
+
+    from granwave.cli.image import solve_image
+    app = typer.Typer()
+    app.command()(solve_image)
+    rows, cols = np.mgrid[0:120, 0:120]
+    disk_px = (np.hypot(cols - 60, rows - 60) < 15).astype(np.uint8) * 200
+    Image.fromarray(disk_px).save(tmp_path / "grey.png")
+    Image.fromarray(np.dstack([disk_px, disk_px // 2, 0 * disk_px])).save(tmp_path / "colour.png")
+    Image.fromarray(np.zeros((50, 50), np.uint8)).save(tmp_path / "mask.png")
+    base = ["--out", str(tmp_path / "out"), "--pixel-size", "0.5 mm", "--radius", "12,18"]
+    for photo, extra, said in [("grey.png", [], "--particle-channel red: the image is grey"),
+                               ("colour.png", ["--mask", str(tmp_path / "mask.png")], "--mask: the mask is 50 x 50"),
+                               ("colour.png", ["--radius", "40,45"], "--radius 40,45: no disks found"),
+                               ("colour.png", ["--mu", "-1"], "--mu = -1"),
+                               ("colour.png", ["--cohesion", "-2 N"], "--cohesion = -2")]:
+        run = CliRunner().invoke(app, [str(tmp_path / photo)] + base + extra)
+        assert run.exit_code == 2 and said in run.output and "Traceback" not in run.output, run.output
+        assert len([line for line in run.output.splitlines() if line.startswith("error:")]) == 1
