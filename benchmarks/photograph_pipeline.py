@@ -19,6 +19,13 @@ pipeline then runs from detection to the dynamic joint solve.
 (b) Time of ``solve_photograph`` (detection included, the picture made
     beforehand) on about 30 disks of mean radius 60 px, ``threads=2``, repeated;
     median, min and max.
+(c) ``--photographs``: the photographs granwave did not draw
+    (``tests/data/photographs``, 30 disks of 44 and 66 px in family_a), timed
+    from reading the PNG to the joint solve (detection, walls, contacts, single
+    fits, joint solve), repeated; with the median normal-force error against
+    their truth.json.
+
+    python benchmarks/photograph_pipeline.py --photographs --repeat 3
 
 ``NUMBA_NUM_THREADS`` is set to 2 (the pipeline's default ``threads=2``).
 """
@@ -183,6 +190,38 @@ def timing(n_repeat: int = 3, radius_px: float = 60.0, noise: float = 0.02) -> d
     return out
 
 
+def photographs(n_repeat: int = 3) -> dict:
+    """solve_photograph on tests/data/photographs/family_a, from the PNG to the joint solve, ``n_repeat`` times."""
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parent.parent / "tests" / "data" / "photographs" / "family_a"
+    truth = json.loads((folder / "truth.json").read_text())
+    optics = network.Optics(1 / truth["pixel_size_m"], truth["thickness_m"], truth["fringe_value_N_per_m"],
+                            truth["youngs_Pa"], truth["poisson"], truth["density_kg_per_m3"], truth["field"], 0.9)
+    runs, cpu = [], []
+    for _ in range(n_repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        img = detect.read_image(folder / "photo.png", "raw")
+        net = network.solve_photograph(detect.channel(img, "red"), detect.channel(img, "green"), (40, 70), optics)
+        runs.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    centres = np.array([d["centre_px"] for d in truth["disks"]])
+    ids = np.hypot(*(net.disks.centres[:, None] - centres[None]).transpose(2, 0, 1)).argmin(axis=1)
+    pairs = {frozenset((c["a"], c["b"])): c["normal_N"] for c in truth["contacts"]}
+    top = max(pairs.values())
+    err = []
+    for k in range(net.contacts.n):
+        other = int(ids[net.contacts.b[k]]) if net.contacts.b[k] >= 0 else \
+            net.contacts.walls[-1 - net.contacts.b[k]]["kind"]
+        want = pairs.get(frozenset((int(ids[net.contacts.a[k]]), other)))
+        if want is not None and want > 0.1 * top:
+            err.append(abs(net.normal[k] - want) / want)
+    s = np.array(runs)
+    return {"disks": int(net.disks.n), "contacts": int(net.contacts.n), "runs_s": runs, "cpu_s": cpu,
+            "median_s": float(np.median(s)), "min_s": float(s.min()), "max_s": float(s.max()),
+            "force_err_median": float(np.median(err)), "numba_threads": os.environ.get("NUMBA_NUM_THREADS")}
+
+
 def table(rows, key):
     print(f"\n{key:>9} | missed | centre px (med / max) | loaded (not found) | err median | err p90 | err max | s")
     for r in rows:
@@ -202,7 +241,15 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--skip", default="", help="comma list of parts to skip: noise,radius,timing")
+    ap.add_argument("--photographs", action="store_true", help="only time the photographs of tests/data")
     args = ap.parse_args()
+    if args.photographs:
+        out = photographs(args.repeat)
+        print(json.dumps(out, indent=1))
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(out, fh, indent=1)
+        return
     noises = [float(x) for x in args.noise.split(",")]
     radii = [float(x) for x in args.radii.split(",")]
     if args.quick:

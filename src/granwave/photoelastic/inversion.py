@@ -2,17 +2,19 @@
 
 For a disk with K known contact points the unknowns are each contact's normal and
 tangential force.  A dry contact carries no tension and no more friction than
-Coulomb allows, so each contact is parametrised as
+Coulomb allows; each contact's forces are written as
 
-    F_n = s - c,   F_t = mu s w,   s >= 0,  -1 <= w <= 1
+    u = mu (F_n + c) + F_t >= 0,   v = mu (F_n + c) - F_t >= 0
 
-(c the cohesion, 0 unless asked for: ``Limits``) and the fit is a bounded least
-squares (scipy's ``trf``): every answer keeps F_n >= -c and |F_t| <= mu (F_n + c),
-and a contact whose s or w ends on its bound is flagged.  Force and moment
-balance are rows of the same least squares, weighted far above the pixels, and
-what is left of them is reported per disk (``DiskFit.balance``).  Each disk's
-light intensity and background are fitted with its forces (a dark field is never
-black), and a lens blur can be given (``blur_px``).
+(c the cohesion, 0 unless asked for: ``Limits``), which is exactly F_n >= -c and
+|F_t| <= mu (F_n + c) with the forces linear in (u, v).  The fit is a bounded
+least squares (``bounded_lsq``, Levenberg-Marquardt whose steps are small bounded
+linear least squares): every answer keeps the limits, and a contact whose u or v
+ends on its bound is flagged.  Force and moment balance are rows of the same
+least squares, weighted far above the pixels, and what is left of them is
+reported per disk (``DiskFit.balance``).  Each disk's light intensity and
+background are fitted with its forces (a dark field is never black), and a lens
+blur can be given (``blur_px``).
 
 A scan of starts -- relative loads from the fringe signal at each contact, equal
 loads, each contact dominant in turn -- and of the overall load scale picks the
@@ -217,7 +219,8 @@ class _Model:
         self._memo: list[tuple[bytes, np.ndarray]] = []
 
     def shade(self, fn, ft) -> np.ndarray:
-        """sin^2(pi N) (dark field) or cos^2 at the fitted pixels, blurred by the lens.
+        """sin^2(pi N) (dark field) or cos^2 at the fitted pixels, N = h (s1 - s2) / f_sigma (Paper B eq. 9),
+        blurred by the lens.
 
         The last two are kept: a finite-difference step of a joint solve that does
         not move this disk's forces costs nothing."""
@@ -247,11 +250,12 @@ class _Model:
     def intensity(self, fn, ft, light=1.0, background=0.0):
         return background + light * self.shade(fn, ft)
 
-    def photometry(self, shade) -> tuple[float, float]:
-        """The light intensity and background that best match ``shade`` to the data, within their bounds."""
+    def photometry(self, shade, least: float = LIGHT_BOUNDS[0]) -> tuple[float, float]:
+        """The light intensity (at least ``least``) and background that best match ``shade`` to the data, within
+        their bounds."""
         a = np.column_stack([shade, np.ones_like(shade)])
         light, bg = np.linalg.lstsq(a, self.data, rcond=None)[0]
-        light = float(np.clip(light, *LIGHT_BOUNDS))
+        light = float(np.clip(light, least, max(least, LIGHT_BOUNDS[1])))
         bg = float(np.clip(np.mean(self.data - light * shade), *BACKGROUND_BOUNDS))
         return light, bg
 
@@ -453,10 +457,17 @@ def fit_model(d: DiskImage, m, limits: Limits, max_force: float = 5000.0, start_
     def split(p):
         return (p[:k], p[k:]) if lay.tangential else (p, np.zeros(k))
 
+    # the light is at least most of the span the disk's own pixels show (2nd to 98th percentile): without
+    # that floor a wrong load scale, its fringes out of phase, would be matched by a dim grey
+    lo_p, hi_p = np.percentile(m.data, [2, 98])
+    floor = float(np.clip(0.8 * (hi_p - lo_p), *LIGHT_BOUNDS))
+    lay.lo[lay.nf] = floor
+    lay.hi[lay.nf] = max(lay.hi[lay.nf], floor)
+
     def cost_at(p):
         fn, ft = lay.forces(lay.pack(*split(p), 1.0, 0.0))
         sh = m.shade(fn, ft)
-        light, bg = m.photometry(sh)
+        light, bg = m.photometry(sh, floor)
         return float(np.sum((bg + light * sh - m.data) ** 2)), light, bg
 
     # the scan: every start on a coarse grid of scales; the best two starts on a finer grid about their own

@@ -2,18 +2,21 @@
 
 The pipeline, each step usable alone:
 
-1. ``detect.detect_disks`` on the particle image (or ``detect.read_disks_csv``);
+1. ``detect.detect_disks`` on the particle image (or ``detect.read_disks_csv``),
+   and ``detect.detect_walls``, the frame's straight edges (or a wall mask);
 2. :func:`find_contacts`: neighbours within a gap tolerance, kept where the
    fringe image shows a loaded contact (its G^2 above the noise's), plus
-   contacts with the walls of a mask;
+   contacts with the walls;
 3. :func:`solve`: every disk fitted alone (``inversion.fit_disk``, in parallel,
-   started from the G^2 at its contacts), then the network reconciled.  A contact
-   seen from both its disks gets two estimates; Newton's third law says they are
-   one force.  The joint solve is a global least squares over all disks' images,
-   warm-started from the single fits, with each disk's balance kept exactly (or
-   its acceleration free, ``dynamic``) and the two sides of every contact tied by
-   a penalty of weight ``coupling``.  The mismatch of the two sides is reported per
-   contact, before and after.
+   started from the G^2 at its contacts, within the limits of a dry contact),
+   then the network reconciled.  A contact seen from both its disks gets two
+   estimates; Newton's third law says they are one force.  The joint solve is a
+   bounded least squares over all disks' images, warm-started from the single
+   fits, with one force per contact shared by its two disks, one light for the
+   whole image, and each disk's balance as weighted rows (or its acceleration
+   free, ``dynamic``).  The mismatch of the two sides before it, what is left of
+   each disk's balance after it, the load across cuts and the wall totals are
+   ``Network.checks``.
 
 Sign conventions: a contact's normal force presses into both disks; its
 tangential force is counter-clockwise along each disk's rim, the same number
@@ -553,8 +556,13 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
     b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
 
+    # each disk's pixels weighted by its own fit's rms (against the median disk's): a disk the model cannot draw
+    # -- a load it does not know of, a bad outline -- does not drag the forces it shares with good ones
+    med = float(np.median([fits[d].residual_rms for d in todo])) if todo else 1.0
+    trust = {d: min(1.0, med / max(fits[d].residual_rms, 1e-12)) for d in todo}
+
     def disk_residual(x, d):
-        r = x[bg_col[d]] + x[nf] * models[d].shade(*forces(x, d)) - models[d].data
+        r = trust[d] * (x[bg_col[d]] + x[nf] * models[d].shade(*forces(x, d)) - models[d].data)
         return np.concatenate([r, weight[d] * (a_bal[d] @ x[:nf] - b_bal[d])]) if weight[d] else r
 
     def fun(x):
@@ -573,7 +581,8 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         fn, ft = forces(x, d)
         k = fn.size
         jf = force_jacobian(m, fn, ft, x[nf], 2 * k if tang else k)
-        j = np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], m.shade(fn, ft), np.ones(m.data.size)])
+        j = trust[d] * np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], m.shade(fn, ft),
+                                        np.ones(m.data.size)])
         idx = np.concatenate([mine[d], [nf, bg_col[d]]])
         return idx, j.T @ j, j.T @ f[rows[d]]
 
