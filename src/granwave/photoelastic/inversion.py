@@ -247,9 +247,6 @@ class _Model:
                                 self.f, pos, fvec, breg)
         return self.buf[self.mask]
 
-    def intensity(self, fn, ft, light=1.0, background=0.0):
-        return background + light * self.shade(fn, ft)
-
     def photometry(self, shade, least: float = LIGHT_BOUNDS[0]) -> tuple[float, float]:
         """The light intensity (at least ``least``) and background that best match ``shade`` to the data, within
         their bounds."""
