@@ -35,9 +35,9 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from granwave.files import atomic_write
 from granwave.photoelastic import detect, inversion
 from granwave.photoelastic.detect import Disks
-from granwave.files import atomic_write
 from granwave.photoelastic.inversion import bounded_lsq, covariance, force_jacobian
 
 
