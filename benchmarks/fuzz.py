@@ -1,4 +1,4 @@
-"""Fuzz the scenario files and the CLI's options with many generated inputs (tests/test_fuzz.py).
+"""Fuzz the scenario files and the CLI's options with many generated inputs (tests/cli/test_fuzz.py).
 
     python benchmarks/fuzz.py                  # 5000 examples per property: 10,000 inputs
     python benchmarks/fuzz.py --examples 200 --seed 3

@@ -3,7 +3,7 @@
     python benchmarks/photograph_pipeline.py --json photo.json
     python benchmarks/photograph_pipeline.py --quick            # one noise level, one radius, one timing run
 
-The scene, as in ``tests/test_network.py``: a DEM packing made by gravity deposition
+The scene, as in ``tests/photoelastic/test_network.py``: a DEM packing made by gravity deposition
 (``dem.deposition.random_packing``, diameters +-20 %, no walls drawn), a 1 kN
 triangular pulse of 60 us on the charge, and the frame at 100 us, when the pulse
 has left the charge disk and the disks accelerate.  The camera draws it

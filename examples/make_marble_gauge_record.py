@@ -7,7 +7,7 @@ drop (granwave.rock.marble.calibrate_chain, the targets from granwave.report.roc
 four gauges 7 mm above the contacts of disks 1, 2, 4 and 7 through the Hertz gauge
 model, adds white noise of 2 % of the largest peak strain (seed 0) and writes the
 record in granwave's gauge CSV format, with K_n, C_n, the noise and the seed in its
-metadata so tests/test_rock_gauges.py can regenerate it.  The speed that went in
+metadata so tests/rock/test_rock_gauges.py can regenerate it.  The speed that went in
 (the noise-free contact-force peaks) is printed, and the speed that comes out.
 """
 

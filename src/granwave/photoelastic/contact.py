@@ -10,7 +10,7 @@ The scanned Paper E prints ``+ 2 b^2`` under the square root of phi1 and phi2,
 Paper F ``- 2 b^2``.  The minus sign is the right one: with it the surface
 traction under the contact is the Hertz pressure -p0 sqrt(1 - x^2/b^2) and the
 field equals the Flamant line-load kernel integrated over that pressure
-(tests/test_photoelastic.py checks both); with the plus sign the traction at the
+(tests/photoelastic/test_photoelastic.py checks both); with the plus sign the traction at the
 surface would vanish.
 """
 

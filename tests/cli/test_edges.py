@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from granwave.cli.main import app
 
 runner = CliRunner()
-EXAMPLES = Path(__file__).parents[1] / "examples"
+EXAMPLES = Path(__file__).parents[2] / "examples"
 
 CHAIN = """
 [assembly]

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-DATA = Path(__file__).parent / "data" / "photographs"
+DATA = Path(__file__).parents[1] / "data" / "photographs"
 FAMILIES = ("family_a", "family_b")
 
 

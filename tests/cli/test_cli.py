@@ -78,7 +78,7 @@ def test_bad_scenarios_name_the_field(tmp_path, old, new, words):
 def test_readme_tour_runs():
     """The README's Python tour is real code: run it as written."""
     from pathlib import Path
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+    text = (Path(__file__).parents[2] / "README.md").read_text()
     code = text.split("```python", 1)[1].split("```", 1)[0]
     env = {}
     exec(code, env)

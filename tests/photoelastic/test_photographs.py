@@ -17,7 +17,7 @@ import pytest
 from granwave.materials import HOMALITE_100 as H
 from granwave.photoelastic import detect, disk, inversion, network
 
-DATA = Path(__file__).parent / "data" / "photographs"
+DATA = Path(__file__).parents[1] / "data" / "photographs"
 R, T = 0.0127, 6.35e-3
 KW = dict(px_per_m=60 / R, thickness=T, fringe_value=H.fringe_value, youngs=H.youngs_modulus,
           poisson=H.poisson_ratio)
