@@ -184,6 +184,7 @@ def test_a_newer_checkpoint_format_is_refused(tmp_path):
 
 
 def test_threads_by_size_and_the_users_choice():
+    threads.set_threads(None)
     assert threads.threads_for(20) == 1 and threads.threads_for(10 ** 6) == threads.available()
     set_threads(1)
     try:

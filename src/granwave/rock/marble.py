@@ -24,14 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy.optimize import brentq
 
 from granwave import assembly as asm
 from granwave.analysis import calibration, waves
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, dynamic_stiffness
-from granwave.dem.simulation import set_threads
 from granwave.materials import Material
 from granwave.rock import gauges, hertz_gauge
 from granwave.rock.calcite import CALCITE
@@ -71,13 +69,8 @@ def simulate(kn: float, cn: float, n: int = N_DISKS, peak: float = PEAK, duratio
     law = ContactLaw(normal_stiffness=kn, tangential_stiffness_ratio=0.0, friction=None, normal_damping=cn)
     sim = Simulation(a, law, Loading(pulses=[Pulse([0], peak, PULSE_DURATION)]), dt=DT)
     sim.record_contacts(stride=1)
-    threads = numba.get_num_threads()
-    set_threads(1)          # a dozen disks: starting the threads costs more than the work (10x on 2 busy cores)
-    try:
-        # long enough for the peak to pass contact 10 at 900 m/s, slower than any chain here
-        sim.run(duration=duration or (ATTENUATION_OVER + 2) * DIAMETER / 900.0 + 2 * PULSE_DURATION)
-    finally:
-        set_threads(threads)
+    # long enough for the peak to pass contact 10 at 900 m/s, slower than any chain here
+    sim.run(duration=duration or (ATTENUATION_OVER + 2) * DIAMETER / 900.0 + 2 * PULSE_DURATION)
     return sim.result()
 
 
