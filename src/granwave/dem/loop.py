@@ -136,7 +136,7 @@ def _build_loop(law, single):
     frozen function object would make new in every process."""
 
     @njit(cache=True, error_model="numpy")
-    def loop(nsteps, resume_mid, dt, cg, skin, sc, ic,
+    def loop(nsteps, resume_mid, evaluate_only, dt, cg, skin, sc, ic,
              state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak,
              wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
              wall_torque_disk, has_ext, fext, fext_static,
@@ -144,7 +144,8 @@ def _build_loop(law, single):
              c_stride, c_i, c_j, c_kidx, c_time, c_fn, c_ft, c_walls, c_wall,
              d_stride, d_idx, d_time, d_pos, d_vel, d_omega, d_theta,
              e_stride, e_buf, vel_full, omega_full):
-        """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW)."""
+        """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW).  ``evaluate_only``:
+        the forces at the current state with increments over ``dt``, nothing else (the engine's start)."""
         flat = state.reshape(-1)
         fflat = force.reshape(-1)
         has_wall = cand_d.shape[0] > 0
@@ -170,7 +171,7 @@ def _build_loop(law, single):
                 if sc[S_TRAVEL] > 0.5 * skin:
                     return s, REBUILD
             t = sc[S_TIME]
-            if pk_kind.shape[0]:
+            if pk_kind.shape[0] and not evaluate_only:
                 for q in range(npulse_disks):
                     prev[q, 0] = fext[pk_disks[q], 0]
                     prev[q, 1] = fext[pk_disks[q], 1]
@@ -193,6 +194,8 @@ def _build_loop(law, single):
                 df += wf
             sc[S_LOCAL] += dd
             sc[S_FRICTION] += df
+            if evaluate_only:
+                return 0, DONE
             step = ic[I_STEP]
             if c_stride > 0 and step % c_stride == 0:
                 r = ic[I_NCONTACT]

@@ -395,8 +395,14 @@ class Simulation:
 
     # ------------------------------------------------------------- forces
     def _evaluate(self, dt):
-        """Forces at the current state (the loop does this each step; here for the start and after edits)."""
+        """Forces at the current state (the loop does this each step; here for the start and after edits), by
+        the kernels the run will use."""
         sc = self._sc
+        if not threads.parallel_path(self.pos.shape[0]):
+            args, _ = self._loop_args(0)
+            L.loop_kernel(self.law, self.pair_params.shape[0] == 1)(1, True, True, dt, self.global_damping, self.skin,
+                                                                   sc, self._ic, *args)
+            return
         dd, df = K.disk_forces(self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe,
                                self.pair_params, self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1],
                                self.time, self.force.reshape(-1))
@@ -480,7 +486,8 @@ class Simulation:
             for r in python:
                 m = min(m, r.stride - self.step_count % r.stride)
             args, sync = self._loop_args(m)
-            done, status = kernel(m, self._mid, self.dt, self.global_damping, self.skin, self._sc, self._ic, *args)
+            done, status = kernel(m, self._mid, False, self.dt, self.global_damping, self.skin, self._sc, self._ic,
+                                  *args)
             sync()
             if status == L.OVERFLOW:
                 self._overflowed()
