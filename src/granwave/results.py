@@ -213,9 +213,28 @@ class SimulationResult:
         return SimulationResult.from_dataset(ds, self.assembly, self.loading)
 
     # ---------------------------------------------------------------- the arrays, by their historic names
+    @property
+    def dataset(self) -> xr.Dataset:
+        return self._dataset
+
+    @dataset.setter
+    def dataset(self, ds: xr.Dataset) -> None:
+        self._dataset = ds
+        self._arrays = {}       # numpy views of its variables: an xarray lookup costs ~60 us, readers loop
+
     def _v(self, name, empty_shape=(0,), dtype=float):
-        ds = self.dataset
-        return ds[name].values if name in ds else np.zeros(empty_shape, dtype)
+        got = self._arrays.get(name)
+        if got is None:
+            ds = self._dataset
+            got = self._arrays[name] = ds[name].values if name in ds else np.zeros(empty_shape, dtype)
+        return got
+
+    def _pair(self, a: str, b: str) -> np.ndarray:
+        key = (a, b)
+        got = self._arrays.get(key)
+        if got is None:
+            got = self._arrays[key] = np.stack([self._v(a, dtype=np.int64), self._v(b, dtype=np.int64)], 1)
+        return got
 
     @cached_property
     def parameters(self) -> dict:
@@ -223,23 +242,23 @@ class SimulationResult:
 
     @property
     def contact_pairs(self) -> np.ndarray:
-        return np.stack([self._v("disk_a", dtype=np.int64), self._v("disk_b", dtype=np.int64)], 1)
+        return self._pair("disk_a", "disk_b")
 
     @property
     def contact_time(self) -> np.ndarray:
-        return self.dataset["time"].values
+        return self._v("time")
 
     @property
     def contact_normal(self) -> np.ndarray:
-        return self.dataset["normal_force"].values
+        return self._v("normal_force")
 
     @property
     def contact_tangential(self) -> np.ndarray:
-        return self.dataset["tangential_force"].values
+        return self._v("tangential_force")
 
     @property
     def peak_pairs(self) -> np.ndarray:
-        return np.stack([self._v("peak_disk_a", dtype=np.int64), self._v("peak_disk_b", dtype=np.int64)], 1)
+        return self._pair("peak_disk_a", "peak_disk_b")
 
     @property
     def peak_normal(self) -> np.ndarray:
@@ -251,8 +270,7 @@ class SimulationResult:
 
     @property
     def wall_peak_pairs(self) -> np.ndarray:
-        return np.stack([self._v("wall_contact_disk", dtype=np.int64),
-                         self._v("wall_contact_wall", dtype=np.int64)], 1)
+        return self._pair("wall_contact_disk", "wall_contact_wall")
 
     @property
     def wall_peak_normal(self) -> np.ndarray:
@@ -264,20 +282,19 @@ class SimulationResult:
 
     @property
     def wall_contact_pairs(self) -> np.ndarray:
-        return np.stack([self._v("recorded_wall_disk", dtype=np.int64),
-                         self._v("recorded_wall_wall", dtype=np.int64)], 1)
+        return self._pair("recorded_wall_disk", "recorded_wall_wall")
 
     @property
     def wall_contact_normal(self) -> np.ndarray:
-        return self.dataset["wall_normal_force"].values
+        return self._v("wall_normal_force")
 
     @property
     def wall_contact_tangential(self) -> np.ndarray:
-        return self.dataset["wall_tangential_force"].values
+        return self._v("wall_tangential_force")
 
     @property
     def wall_contact_direction(self) -> np.ndarray:
-        return self.dataset["wall_direction"].values
+        return self._v("wall_direction")
 
     @property
     def disk_ids(self) -> np.ndarray:
@@ -309,8 +326,7 @@ class SimulationResult:
 
     @property
     def energy(self) -> dict[str, np.ndarray]:
-        return {k.removeprefix("energy_"): self.dataset[k].values for k in self.dataset.data_vars
-                if k.startswith("energy_")}
+        return {k.removeprefix("energy_"): self._v(k) for k in self._dataset.data_vars if k.startswith("energy_")}
 
     def history(self, disk_a: int, disk_b: int) -> np.ndarray:
         """Normal force history of the contact between two disks (ids)."""
