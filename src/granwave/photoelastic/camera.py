@@ -180,36 +180,21 @@ def photograph(frame: Frame, field: str = "dark", noise: float = 0.0, blur_px: f
 
 
 def save_sequence(fr: list[Frame], folder: Path, field: str = "dark", white: bool = False) -> list[Path]:
-    """PNG per frame and an animated GIF of the sequence."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    """PNG per frame and an animated GIF of the sequence (4 frames a second), each labelled with its time."""
+    from PIL import Image, ImageDraw
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    from PIL import Image, ImageDraw
-
     if not fr:
         raise ValueError("camera: no frames to save")
-    paths = []
+    paths, images = [], []
     for k, f in enumerate(fr):
         p = folder / f"frame_{k + 1:02d}.png"
         img = Image.fromarray(np.round(255 * to_rgb(f, field, white)).astype(np.uint8))
         ImageDraw.Draw(img).text((4, 2), f"frame {k + 1}, t = {f.time * 1e6:.1f} us", fill=(255, 255, 0))
         img.save(p)
         paths.append(p)
-    fig, ax = plt.subplots(figsize=(6, 6 * fr[0].fringe_order.shape[0] / fr[0].fringe_order.shape[1]))
-    ax.set_axis_off()
-    im = ax.imshow(to_rgb(fr[0], field, white))
-    title = ax.set_title("")
-
-    def update(k):
-        im.set_data(to_rgb(fr[k], field, white))
-        title.set_text(f"frame {k + 1}, t = {fr[k].time * 1e6:.1f} us")
-        return im, title
-    anim = FuncAnimation(fig, update, frames=len(fr))
+        images.append(img)
     gif = folder / "sequence.gif"
-    anim.save(gif, writer=PillowWriter(fps=4))
-    plt.close(fig)
+    images[0].save(gif, save_all=True, append_images=images[1:], duration=250, loop=0)
     return paths + [gif]
