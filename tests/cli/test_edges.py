@@ -439,3 +439,32 @@ def test_error_text_is_printed_as_written(monkeypatch):
     r = runner.invoke(app, ["bench", "--disks", "100", "--steps", "1", "--threads", "1"])
     assert r.exit_code == 2
     assert r.stderr == "error: the LAMMPS peer needs the bench extra: pip install 'granwave[bench]' " + "x" * 80 + "\n"
+
+
+def test_a_run_killed_with_sigkill_resumes_to_the_same_bits(tmp_path):
+    """SIGKILL gives the run no chance to save: the resume starts from the last checkpoint it wrote, and the
+    append-only pieces it names, and ends where the uninterrupted run ended."""
+    import subprocess
+    import sys
+    import time
+
+    sc = chain(tmp_path, duration="0.6 s", dt='dt = "1 us"', **{"checkpoint_every = 40": "checkpoint_every = 60000",
+                                                                 'disks = "none"': 'disks = "none"\ncontact_stride = 5000'})
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    assert runner.invoke(app, ["run", str(sc), "--out", str(full)]).exit_code == 0
+    proc = subprocess.Popen([sys.executable, "-c", "from granwave.cli.main import app; app()", "run", str(sc),
+                             "--out", str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parts = cut / "checkpoint.npz.parts"
+    deadline = time.monotonic() + 120
+    while not (len(list(parts.glob("*.npz"))) >= 2 and (cut / "checkpoint.npz").exists()):
+        assert proc.poll() is None and time.monotonic() < deadline, "the run ended before two checkpoints"
+        time.sleep(0.005)
+    proc.kill()
+    proc.wait()
+    assert not (cut / "results.nc").exists()
+    r = runner.invoke(app, ["run", str(sc), "--out", str(cut), "--resume"])
+    assert r.exit_code == 0, r.output
+    a = xr.load_dataset(full / "results.nc", engine="h5netcdf")
+    b = xr.load_dataset(cut / "results.nc", engine="h5netcdf")
+    for name in ("normal_force", "peak_normal_force", "time_of_peak", "energy_kinetic", "energy_work_of_loads"):
+        assert np.array_equal(a[name].values, b[name].values), name
