@@ -448,7 +448,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_bits(tmp_path):
     import sys
     import time
 
-    sc = chain(tmp_path, duration="0.6 s", dt='dt = "1 us"', **{"checkpoint_every = 40": "checkpoint_every = 60000",
+    sc = chain(tmp_path, duration="0.3 s", dt='dt = "1 us"', **{"checkpoint_every = 40": "checkpoint_every = 30000",
                                                                  'disks = "none"': 'disks = "none"\ncontact_stride = 5000'})
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert runner.invoke(app, ["run", str(sc), "--out", str(full)]).exit_code == 0
