@@ -151,7 +151,6 @@ class WallContactRecorder(Recorder):
         super().__init__(stride)
         self.rows = {"counts": Rows((), np.int64), "keys": Rows((2,), np.int64), "normal": Rows(),
                      "tangential": Rows(), "direction": Rows((2,))}
-        self.sample_start = 0        # samples, not rows: counts has one row per sample
 
     @property
     def count(self) -> int:

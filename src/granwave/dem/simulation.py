@@ -741,7 +741,7 @@ class Simulation:
             "friction": c.friction, "cohesion_N": c.cohesion, "normal_damping_N_s_per_m": c.normal_damping,
             "tangential_damping_N_s_per_m": c.tangential_damping, "global_damping_N_s_per_m": self.global_damping,
             "n_disks": int(self.pos.shape[0]), "materials": [m.name for m in self.materials],
-            "threads": threads.threads_for(self.pos.shape[0], self.ci.size),
+            "threads": threads.threads_for(self.pos.shape[0]),
         }
 
     def save_checkpoint(self, path, metadata: dict | None = None) -> None:

@@ -47,7 +47,7 @@ def parallel_path(n_disks: int) -> bool:
     return n_disks >= PARALLEL_MIN_DISKS
 
 
-def threads_for(n_disks: int, n_pairs: int = 0) -> int:
+def threads_for(n_disks: int) -> int:
     """Threads a run of this size uses: 1 on the serial path; the user's choice, else all, on the parallel one."""
     if not parallel_path(n_disks):
         return 1
