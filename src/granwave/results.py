@@ -82,74 +82,74 @@ class SimulationResult:
         wpeaks = np.asarray(wall_peak_pairs, np.int64).reshape(-1, 2)
         wrec = w["wall_contact_pairs"].astype(np.int64).reshape(-1, 2)
         nw = wrec.shape[0]
-        ds = xr.Dataset(
-            coords={
-                "disk": ("disk", a.ids, {"long_name": "disk id from the assembly"}),
-                "contact": ("contact", np.arange(pairs.shape[0]),
-                            {"long_name": "recorded contact, ordered by (disk_a, disk_b) ascending, disk_a < disk_b"}),
-                "time": ("time", np.asarray(contact_time, float), {"units": "s", "long_name": "time of contact record"}),
-                "peak_contact": ("peak_contact", np.arange(peaks.shape[0]),
-                                 {"long_name": "contact that closed, ordered by (disk_a, disk_b) ascending as in "
-                                               "summary.json"}),
-                "wall_contact": ("wall_contact", np.arange(wpeaks.shape[0]), {"long_name": "disk-wall contact that closed"}),
-                "recorded_wall_contact": ("recorded_wall_contact", np.arange(nw),
-                                          {"long_name": "disk-wall contact that carried force at a recorded time, "
-                                                        "ordered by (disk, wall) ascending"}),
-            },
-            attrs={"title": "granwave distinct element run", "granwave_version": granwave.__version__,
-                   "conventions": "SI units; contact normal force >= 0 (compression)",
-                   "parameters": json.dumps(parameters), "materials": json.dumps([asdict(m) for m in a.materials]),
-                   "pulses": _pulses_json(loading)},
-        )
-        ds["x"] = ("disk", a.positions[:, 0], {"units": "m", "long_name": "initial x of disk centre"})
-        ds["y"] = ("disk", a.positions[:, 1], {"units": "m", "long_name": "initial y of disk centre"})
-        ds["radius"] = ("disk", a.radii, {"units": "m"})
-        ds["thickness"] = ("disk", a.thickness, {"units": "m"})
-        ds["material"] = ("disk", np.array([a.materials[m].name for m in a.material]))
-        ds["disk_a"] = ("contact", pairs[:, 0])
-        ds["disk_b"] = ("contact", pairs[:, 1])
+        coords = {
+            "disk": ("disk", a.ids, {"long_name": "disk id from the assembly"}),
+            "contact": ("contact", np.arange(pairs.shape[0]),
+                        {"long_name": "recorded contact, ordered by (disk_a, disk_b) ascending, disk_a < disk_b"}),
+            "time": ("time", np.asarray(contact_time, float), {"units": "s", "long_name": "time of contact record"}),
+            "peak_contact": ("peak_contact", np.arange(peaks.shape[0]),
+                             {"long_name": "contact that closed, ordered by (disk_a, disk_b) ascending as in "
+                                           "summary.json"}),
+            "wall_contact": ("wall_contact", np.arange(wpeaks.shape[0]), {"long_name": "disk-wall contact that closed"}),
+            "recorded_wall_contact": ("recorded_wall_contact", np.arange(nw),
+                                      {"long_name": "disk-wall contact that carried force at a recorded time, "
+                                                    "ordered by (disk, wall) ascending"}),
+        }
+        v = {}  # one Dataset call: assigning variables one by one aligns them each time (ms apiece)
+        v["x"] = ("disk", a.positions[:, 0], {"units": "m", "long_name": "initial x of disk centre"})
+        v["y"] = ("disk", a.positions[:, 1], {"units": "m", "long_name": "initial y of disk centre"})
+        v["radius"] = ("disk", a.radii, {"units": "m"})
+        v["thickness"] = ("disk", a.thickness, {"units": "m"})
+        v["material"] = ("disk", np.array([a.materials[m].name for m in a.material]))
+        v["disk_a"] = ("contact", pairs[:, 0])
+        v["disk_b"] = ("contact", pairs[:, 1])
         c = pairs.shape[0]
-        ds["normal_force"] = (("time", "contact"), np.asarray(contact_normal, float).reshape(nt, c),
-                              {"units": "N", "long_name": "contact normal force"})
-        ds["tangential_force"] = (("time", "contact"), np.asarray(contact_tangential, float).reshape(nt, c),
-                                  {"units": "N", "long_name": "contact tangential force (along t = (n_y, -n_x))"})
-        ds["peak_disk_a"] = ("peak_contact", peaks[:, 0])
-        ds["peak_disk_b"] = ("peak_contact", peaks[:, 1])
-        ds["peak_normal_force"] = ("peak_contact", np.asarray(peak_normal, float), {"units": "N"})
-        ds["time_of_peak"] = ("peak_contact", np.asarray(peak_time, float), {"units": "s"})
-        ds["wall_contact_disk"] = ("wall_contact", wpeaks[:, 0])
-        ds["wall_contact_wall"] = ("wall_contact", wpeaks[:, 1],
+        v["normal_force"] = (("time", "contact"), np.asarray(contact_normal, float).reshape(nt, c),
+                             {"units": "N", "long_name": "contact normal force"})
+        v["tangential_force"] = (("time", "contact"), np.asarray(contact_tangential, float).reshape(nt, c),
+                                 {"units": "N", "long_name": "contact tangential force (along t = (n_y, -n_x))"})
+        v["peak_disk_a"] = ("peak_contact", peaks[:, 0])
+        v["peak_disk_b"] = ("peak_contact", peaks[:, 1])
+        v["peak_normal_force"] = ("peak_contact", np.asarray(peak_normal, float), {"units": "N"})
+        v["time_of_peak"] = ("peak_contact", np.asarray(peak_time, float), {"units": "s"})
+        v["wall_contact_disk"] = ("wall_contact", wpeaks[:, 0])
+        v["wall_contact_wall"] = ("wall_contact", wpeaks[:, 1],
+                                  {"long_name": "wall index, in the order the walls were given"})
+        v["wall_peak_normal_force"] = ("wall_contact", np.asarray(wall_peak_normal, float), {"units": "N"})
+        v["wall_time_of_peak"] = ("wall_contact", np.asarray(wall_peak_time, float), {"units": "s"})
+        v["recorded_wall_disk"] = ("recorded_wall_contact", wrec[:, 0])
+        v["recorded_wall_wall"] = ("recorded_wall_contact", wrec[:, 1],
                                    {"long_name": "wall index, in the order the walls were given"})
-        ds["wall_peak_normal_force"] = ("wall_contact", np.asarray(wall_peak_normal, float), {"units": "N"})
-        ds["wall_time_of_peak"] = ("wall_contact", np.asarray(wall_peak_time, float), {"units": "s"})
-        ds["recorded_wall_disk"] = ("recorded_wall_contact", wrec[:, 0])
-        ds["recorded_wall_wall"] = ("recorded_wall_contact", wrec[:, 1],
-                                    {"long_name": "wall index, in the order the walls were given"})
-        ds["wall_normal_force"] = (("time", "recorded_wall_contact"), w["wall_contact_normal"].reshape(nt, nw),
-                                   {"units": "N", "long_name": "disk-wall normal force (>= 0: compression)"})
-        ds["wall_tangential_force"] = (("time", "recorded_wall_contact"),
-                                       w["wall_contact_tangential"].reshape(nt, nw),
-                                       {"units": "N", "long_name": "disk-wall tangential force (along t = (n_y, -n_x))"})
-        ds["wall_direction"] = (("time", "recorded_wall_contact", "xy"), w["wall_contact_direction"].reshape(nt, nw, 2),
-                                {"long_name": "unit vector n from the disk centre to the wall ((0, 0) while open); "
-                                              "the force on the disk is -(F_n n + F_t t) at centre + R n"})
+        v["wall_normal_force"] = (("time", "recorded_wall_contact"), w["wall_contact_normal"].reshape(nt, nw),
+                                  {"units": "N", "long_name": "disk-wall normal force (>= 0: compression)"})
+        v["wall_tangential_force"] = (("time", "recorded_wall_contact"),
+                                      w["wall_contact_tangential"].reshape(nt, nw),
+                                      {"units": "N", "long_name": "disk-wall tangential force (along t = (n_y, -n_x))"})
+        v["wall_direction"] = (("time", "recorded_wall_contact", "xy"), w["wall_contact_direction"].reshape(nt, nw, 2),
+                               {"long_name": "unit vector n from the disk centre to the wall ((0, 0) while open); "
+                                             "the force on the disk is -(F_n n + F_t t) at centre + R n"})
         disk_time = np.asarray(disk_time, float)
         if disk_time.size:
             nd = np.asarray(disk_ids).size
-            ds = ds.assign_coords(disk_time=("disk_time", disk_time, {"units": "s"}),
-                                  recorded_disk=("recorded_disk", np.asarray(disk_ids, np.int64)))
-            ds["position"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_position).reshape(-1, nd, 2),
-                              {"units": "m"})
-            ds["velocity"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_velocity).reshape(-1, nd, 2),
-                              {"units": "m/s"})
-            ds["spin"] = (("disk_time", "recorded_disk"), np.asarray(disk_omega).reshape(-1, nd), {"units": "rad/s"})
-            ds["rotation"] = (("disk_time", "recorded_disk"), np.asarray(disk_rotation).reshape(-1, nd),
-                              {"units": "rad"})
+            coords["disk_time"] = ("disk_time", disk_time, {"units": "s"})
+            coords["recorded_disk"] = ("recorded_disk", np.asarray(disk_ids, np.int64))
+            v["position"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_position).reshape(-1, nd, 2),
+                             {"units": "m"})
+            v["velocity"] = (("disk_time", "recorded_disk", "xy"), np.asarray(disk_velocity).reshape(-1, nd, 2),
+                             {"units": "m/s"})
+            v["spin"] = (("disk_time", "recorded_disk"), np.asarray(disk_omega).reshape(-1, nd), {"units": "rad/s"})
+            v["rotation"] = (("disk_time", "recorded_disk"), np.asarray(disk_rotation).reshape(-1, nd),
+                             {"units": "rad"})
         energy_time = np.asarray(energy_time, float)
         if energy_time.size:
-            ds = ds.assign_coords(energy_time=("energy_time", energy_time, {"units": "s"}))
-            for k, v in energy.items():
-                ds[f"energy_{k}"] = ("energy_time", np.asarray(v, float), {"units": "J"})
+            coords["energy_time"] = ("energy_time", energy_time, {"units": "s"})
+            for k, e in energy.items():
+                v[f"energy_{k}"] = ("energy_time", np.asarray(e, float), {"units": "J"})
+        attrs = {"title": "granwave distinct element run", "granwave_version": granwave.__version__,
+                 "conventions": "SI units; contact normal force >= 0 (compression)",
+                 "parameters": json.dumps(parameters), "materials": json.dumps([asdict(m) for m in a.materials]),
+                 "pulses": _pulses_json(loading)}
+        ds = xr.Dataset(v, coords=coords, attrs=attrs)
         self.dataset, self.assembly, self.loading = ds, assembly, loading
 
     @classmethod

@@ -11,6 +11,9 @@ any frames with a fringe-order image (``photoelastic.camera.Frame``: ``time``,
 
 from __future__ import annotations
 
+import functools
+import itertools
+
 import numpy as np
 from scipy import ndimage
 
@@ -21,12 +24,21 @@ _EIGHT = np.ones((3, 3), bool)
 
 def _pixel_centres(frame):
     """x, y (m) of every pixel centre of a frame, and its pixels per metre."""
-    rows, cols = frame.fringe_order.shape
-    x0, x1, _, y1 = frame.extent
+    return _grid(frame.fringe_order.shape, tuple(map(float, frame.extent)))
+
+
+@functools.lru_cache(maxsize=8)
+def _grid(shape, extent):
+    """The pixel grid of a frame (a camera's frames share theirs); read-only, as it is shared."""
+    rows, cols = shape
+    x0, x1, _, y1 = extent
     ppm = cols / (x1 - x0)
     x = x0 + (np.arange(cols) + 0.5) / ppm
     y = y1 - (np.arange(rows) + 0.5) / ppm
-    return np.meshgrid(x, y), ppm
+    grid = np.meshgrid(x, y)
+    for g in grid:
+        g.flags.writeable = False
+    return grid, ppm
 
 
 def _unit(direction) -> np.ndarray:
@@ -87,25 +99,29 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
     line ends at the first front past ``far``.  ``band``: follow the front along
     one path only (see :func:`front_position`).
     """
-    frames = list(frames)
-    if not frames:
+    frames = iter(frames)             # drawn lazily: the frames after the front has left are never made
+    first = next(frames, None)
+    if first is None:
         raise ValueError("fringe_front_speed: no frames")
     u = _unit(direction)
     if origin is None:
-        (x, y), _ = _pixel_centres(frames[0])
-        s = np.where(np.isfinite(frames[0].fringe_order), x * u[0] + y * u[1], np.inf)
+        (x, y), _ = _pixel_centres(first)
+        s = np.where(np.isfinite(first.fringe_order), x * u[0] + y * u[1], np.inf)
         k = np.unravel_index(np.argmin(s), s.shape)
         origin = (x[k], y[k])
     lo, hi = (-np.inf, np.inf) if window is None else window
     times, dist = [], []
-    for fr in frames:
+    seen, inscribed = None, 0.0
+    for fr in itertools.chain([first], frames):
         (x, y), ppm = _pixel_centres(fr)
         material = np.isfinite(fr.fringe_order)
         if band is not None:               # the path ends where its strip leaves the material
             material &= _in_band(x, y, origin, u, band)
         end = ((x[material] - origin[0]) * u[0] + (y[material] - origin[1]) * u[1]).max()
-        # padded, so material cut by the image border counts as ending there
-        margin = ndimage.distance_transform_edt(np.pad(material, 1)).max() / ppm if edge is None else edge
+        if edge is None and (seen is None or not np.array_equal(material, seen)):
+            # padded, so material cut by the image border counts as ending there
+            seen, inscribed = material, ndimage.distance_transform_edt(np.pad(material, 1)).max()
+        margin = inscribed / ppm if edge is None else edge
         d = front_position(fr, u, origin, order, min_pixels, band)
         if not np.isfinite(d):
             continue

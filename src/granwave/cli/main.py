@@ -206,7 +206,8 @@ def bench(case: str = typer.Option("bench", help="chain (20 disks) | hcp (10 x 1
           threads: str = typer.Option("1,2", help="thread counts to time, comma separated"),
           laws: str = typer.Option("linear,hertz", help="contact laws to time, comma separated: linear, hertz"),
           peer: str = typer.Option("lammps", help="'lammps' to time LAMMPS gran/hooke/history and "
-                                                  "gran/hertz/history beside us, 'none'"),
+                                                  "gran/hertz/history beside us, on as many MPI ranks as "
+                                                  "threads, 'none'"),
           json_out: Optional[Path] = typer.Option(None, "--json", help="write the figures to this JSON file")):
     """Particle-steps per second of the engine, beside LAMMPS GRANULAR on the same problem, for each law."""
     from granwave.dem import benchmark as B
@@ -242,24 +243,25 @@ def bench(case: str = typer.Option("bench", help="chain (20 disks) | hcp (10 x 1
                 _fail(str(exc))
             console.print(f"granwave {law}, {th} thread(s): {r['particle_steps_per_s']:.3g} particle-steps/s")
             results.append(r)
-        if peer == "lammps":
+        for th in counts if peer == "lammps" else ():      # LAMMPS at equal cores: one MPI rank a thread
             try:
-                r = B.run_lammps(disks, steps, law)
+                r = B.run_lammps(disks, steps, law, ranks=th)
             except RuntimeError as exc:
                 _fail(str(exc))
-            console.print(f"LAMMPS {r['version']}, 1 rank: {r['particle_steps_per_s']:.3g} particle-steps/s")
+            console.print(f"LAMMPS {r['version']}, {th} rank(s): {r['particle_steps_per_s']:.3g} particle-steps/s")
             results.append(r)
         summary["runs"] += results
         figures = {}
         ours = {r["threads"]: r["particle_steps_per_s"] for r in results if r["code"] == "granwave"}
+        lam = {r["threads"]: r["particle_steps_per_s"] for r in results if r["code"] == "lammps"}
         if 1 in ours:
             figures["particle_steps_per_s"] = ours[1]
             if len(ours) > 1:
                 figures["thread_speedup"] = {str(t): v / ours[1] for t, v in ours.items()}
-        lam = [r for r in results if r["code"] == "lammps"]
-        if lam and 1 in ours:
-            figures["ratio_vs_lammps_1core"] = ours[1] / lam[0]["particle_steps_per_s"]
-            console.print(f"ratio granwave/LAMMPS on one core, {law}: {figures['ratio_vs_lammps_1core']:.2f}")
+        if lam:
+            figures["ratio_vs_lammps"] = {str(t): ours[t] / lam[t] for t in lam}
+            for t, ratio in figures["ratio_vs_lammps"].items():
+                console.print(f"ratio granwave/LAMMPS on {t} core(s), {law}: {ratio:.2f}")
         summary["laws"][law] = figures
     if json_out:
         from granwave.files import atomic_write

@@ -107,8 +107,20 @@ def lammps_pair_style(law: str) -> str:
     return f"pair_style gran/hertz/history {kn} {kt} 0.0 0.0 {MU} 1"
 
 
-def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
-    """The same problem with ``gran/hooke/history`` or ``gran/hertz/history`` on one MPI rank."""
+_RANK_CHILD = """
+import json, sys
+from granwave.dem.benchmark import run_lammps
+r = run_lammps(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3])
+if r.pop("rank", 0) == 0:
+    print("RESULT " + json.dumps(r))
+"""
+
+
+def run_lammps(n_disks: int, steps: int, law: str = "linear", ranks: int = 1) -> dict:
+    """The same problem with ``gran/hooke/history`` or ``gran/hertz/history``; ``ranks`` > 1: under the
+    ``mpirun`` of the ``lammps[mpi]`` extra (MPICH), each rank a process of its own."""
+    if ranks > 1:
+        return _run_lammps_ranks(n_disks, steps, law, ranks)
     style = lammps_pair_style(law)
     _preload_mpi()
     try:
@@ -144,6 +156,26 @@ def run_lammps(n_disks: int, steps: int, law: str = "linear") -> dict:
     lmp.command("compute ke all ke")
     lmp.command("run 0")
     ke = lmp.extract_compute("ke", 0, 0)
+    ranks, rank = lmp.extract_setting("world_size"), lmp.extract_setting("world_rank")
     lmp.close()
-    return {"code": "lammps", "law": law, "version": style.split()[1], "threads": 1, "n_disks": n_disks, "steps": steps,
-            "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall, "translational_ke_J": ke}
+    out = {"code": "lammps", "law": law, "version": style.split()[1], "threads": ranks, "n_disks": n_disks,
+           "steps": steps, "wall_s": wall, "particle_steps_per_s": n_disks * steps / wall, "translational_ke_J": ke}
+    return out | ({"rank": rank} if ranks > 1 else {})
+
+
+def _run_lammps_ranks(n_disks: int, steps: int, law: str, ranks: int) -> dict:
+    import json
+    import shutil
+    import subprocess
+
+    _check_law(law)
+    mpirun = Path(sys.prefix) / "bin" / "mpirun"
+    mpirun = str(mpirun) if mpirun.exists() else shutil.which("mpirun")
+    if mpirun is None:
+        raise RuntimeError("LAMMPS on several ranks needs mpirun: pip install 'granwave[bench]' (lammps[mpi])")
+    p = subprocess.run([mpirun, "-np", str(ranks), sys.executable, "-c", _RANK_CHILD, str(n_disks), str(steps), law],
+                       capture_output=True, text=True)
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
+    if p.returncode or not lines:
+        raise RuntimeError(f"LAMMPS on {ranks} ranks failed (rc {p.returncode}): {p.stderr.strip()[-500:]}")
+    return json.loads(lines[0][len("RESULT "):])

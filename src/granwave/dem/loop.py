@@ -56,7 +56,9 @@ def pulse_amplitude(kind, peak, duration, rise, start, tab_t, tab_f, t):
 @njit(cache=True, error_model="numpy")
 def apply_pulses(t, fext_static, fext, pk_kind, pk_val, pk_dir, tab_ptr, tab_t, tab_f, disk_ptr, pk_disks):
     """fext = static loads + every pulse at time t.  ``pk_val`` rows: peak, duration, rise, start."""
-    fext[:] = fext_static
+    for i in range(fext.shape[0]):      # element by element: a slice assignment compiles its shape-error message
+        fext[i, 0] = fext_static[i, 0]
+        fext[i, 1] = fext_static[i, 1]
     for p in range(pk_kind.shape[0]):
         a = pulse_amplitude(pk_kind[p], pk_val[p, 0], pk_val[p, 1], pk_val[p, 2], pk_val[p, 3],
                             tab_t[tab_ptr[p]:tab_ptr[p + 1]], tab_f[tab_ptr[p]:tab_ptr[p + 1]], t)
@@ -137,8 +139,8 @@ def _build_loop(law, single):
 
     @njit(cache=True, error_model="numpy")
     def loop(nsteps, resume_mid, evaluate_only, dt, cg, skin, sc, ic,
-             state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak,
-             wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
+             state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak_f,
+             peak_t, wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
              wall_torque_disk, has_ext, fext, fext_static,
              pk_kind, pk_val, pk_dir, tab_ptr, tab_t, tab_f, disk_ptr, pk_disks, prev,
              c_stride, c_i, c_j, c_kidx, c_time, c_fn, c_ft, c_walls, c_wall,
@@ -185,7 +187,7 @@ def _build_loop(law, single):
                         acc += (fext[i, 0] - prev[q, 0]) * vel[i, 0] + (fext[i, 1] - prev[q, 1]) * vel[i, 1]
                     sc[S_WORK] += 0.5 * dt * acc
             dd, df = K._disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
-                                    ft_spring, peak[:, 0], peak[:, 1], t, fflat)
+                                    ft_spring, peak_f, peak_t, t, fflat)
             if has_wall:
                 wd, wf = K.wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w,
                                      pair_params, law, dt, ft_wall, wforce, wtorque, wall_peak, t, WALL_CHUNKS)

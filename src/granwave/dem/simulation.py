@@ -570,8 +570,8 @@ class Simulation:
         else:
             e_args = (0, self._none_f2)
         args = (self.state, self.theta, self.force, self.material, self.mass, self.fixed, self.row_ptr, self.ci,
-                self.cj, self.stripe, self.pair_params, self.ft_spring, self.peak, self.wall_a, self.wall_b,
-                self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall, self.wforce, self.wtorque,
+                self.cj, self.stripe, self.pair_params, self.ft_spring, self.peak[:, 0], self.peak[:, 1], self.wall_a,
+                self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1], self.ft_wall, self.wforce, self.wtorque,
                 self.wall_peak, self.wall_force_disk, self.wall_torque_disk, self.has_ext, self.fext,
                 self.fext_static, *self._pulses, *c_args, walls is not None, wall_block, *d_args, *e_args,
                 self._vel_full, self._omega_full)

@@ -53,38 +53,44 @@ def disk_forces_at(res: SimulationResult, t: float):
     else:
         centres = a.positions.copy()
     k = int(np.argmin(np.abs(res.contact_time - t)))
-    per_disk = [[] for _ in range(n)]
-    ia = a.index_of(res.contact_pairs[:, 0]) if res.contact_pairs.size else np.zeros(0, int)
-    ib = a.index_of(res.contact_pairs[:, 1]) if res.contact_pairs.size else np.zeros(0, int)
-    for c in range(res.contact_pairs.shape[0]):
-        fn, ft = res.contact_normal[k, c], res.contact_tangential[k, c]
-        if fn < 0 or (fn == 0 and ft == 0):        # never tension; a cohesive contact may shear at F_n = 0
-            continue
-        i, j = ia[c], ib[c]
+    r = a.radii
+    owners, points, forces = [], [], []         # per contact's end, in the order a disk sums its loads
+    if res.contact_pairs.size:
+        fn, ft = res.contact_normal[k], res.contact_tangential[k]
+        on = ~((fn < 0) | ((fn == 0) & (ft == 0)))     # never tension; a cohesive contact may shear at F_n = 0
+        i = a.index_of(res.contact_pairs[on, 0])
+        j = a.index_of(res.contact_pairs[on, 1])
         d = centres[j] - centres[i]
-        nvec = d / np.hypot(*d)
-        tvec = np.array([nvec[1], -nvec[0]])
-        force_on_j = fn * nvec + ft * tvec
-        per_disk[i].append((centres[i] + a.radii[i] * nvec, -force_on_j))
-        per_disk[j].append((centres[j] - a.radii[j] * nvec, force_on_j))
-    iw = a.index_of(res.wall_contact_pairs[:, 0]) if res.wall_contact_pairs.size else np.zeros(0, int)
-    for c, i in enumerate(iw):
-        fn, ft = res.wall_contact_normal[k, c], res.wall_contact_tangential[k, c]
-        if fn < 0 or (fn == 0 and ft == 0):        # never tension; a cohesive contact may shear at F_n = 0
-            continue
-        nvec = res.wall_contact_direction[k, c]
-        tvec = np.array([nvec[1], -nvec[0]])
-        per_disk[i].append((centres[i] + a.radii[i] * nvec, -(fn * nvec + ft * tvec)))
+        nvec = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+        tvec = np.stack([nvec[:, 1], -nvec[:, 0]], axis=1)
+        on_j = fn[on, None] * nvec + ft[on, None] * tvec
+        # disk i's end then disk j's, contact by contact
+        owners.append(np.stack([i, j], axis=1).ravel())
+        points.append(np.stack([centres[i] + r[i, None] * nvec, centres[j] - r[j, None] * nvec], axis=1).reshape(-1, 2))
+        forces.append(np.stack([-on_j, on_j], axis=1).reshape(-1, 2))
+    if res.wall_contact_pairs.size:
+        fn, ft = res.wall_contact_normal[k], res.wall_contact_tangential[k]
+        on = ~((fn < 0) | ((fn == 0) & (ft == 0)))
+        i = a.index_of(res.wall_contact_pairs[on, 0])
+        nvec = res.wall_contact_direction[k][on]
+        tvec = np.stack([nvec[:, 1], -nvec[:, 0]], axis=1)
+        owners.append(i)
+        points.append(centres[i] + r[i, None] * nvec)
+        forces.append(-(fn[on, None] * nvec + ft[on, None] * tvec))
     if res.loading is not None:
         for pulse in res.loading.pulses:
             amp = pulse.amplitude(res.contact_time[k])
-            u = np.asarray(pulse.direction)
-            for i in a.index_of(pulse.disks):
-                per_disk[i].append((centres[i] - a.radii[i] * u, amp * u))
+            u = np.asarray(pulse.direction, float)
+            i = a.index_of(pulse.disks)
+            owners.append(i)
+            points.append(centres[i] - r[i, None] * u)
+            forces.append(np.broadcast_to(amp * u, (i.size, 2)))
+    owner = np.concatenate(owners).astype(np.int64) if owners else np.zeros(0, np.int64)
+    order = np.argsort(owner, kind="stable")
+    fpos = np.concatenate(points).reshape(-1, 2)[order] if owners else np.zeros((0, 2))
+    fvec = np.concatenate(forces).reshape(-1, 2)[order] if owners else np.zeros((0, 2))
     ptr = np.zeros(n + 1, np.int64)
-    ptr[1:] = np.cumsum([len(p) for p in per_disk])
-    fpos = np.array([p for lst in per_disk for p, _ in lst], float).reshape(-1, 2)
-    fvec = np.array([f for lst in per_disk for _, f in lst], float).reshape(-1, 2)
+    ptr[1:] = np.cumsum(np.bincount(owner, minlength=n))
     return centres, ptr, fpos, fvec
 
 
@@ -99,29 +105,29 @@ def render_forces(centres, radii, ptr, fpos, fvec, thickness: float, fringe_valu
     if rows * cols > 50_000_000:
         raise ValueError(f"render: {rows} x {cols} pixels is too large; lower px_per_m")
     img = np.full((rows, cols), np.nan)
-    breg = np.zeros(fpos.shape[0])
-    for d in range(centres.shape[0]):
-        s = slice(ptr[d], ptr[d + 1])
-        if ptr[d + 1] > ptr[d]:
-            breg[s] = pdisk.hertz_widths(fvec[s], fpos[s], centres[d], radii[d], thickness, youngs, poisson)
+    owner = np.repeat(np.arange(centres.shape[0]), np.diff(ptr))
+    breg = pdisk.hertz_widths(fvec, fpos, centres[owner], radii[owner], thickness, youngs, poisson)
     kernels.fringe_field(img, lo[0], hi[1], px_per_m, centres, radii, thickness, fringe_value, ptr, fpos, fvec, breg)
     return Frame(0.0, img, (lo[0], lo[0] + cols / px_per_m, hi[1] - rows / px_per_m, hi[1]))
 
 
 def frames(res: SimulationResult, times, px_per_m: float = 4000.0) -> list[Frame]:
     """Fringe-order frames of a DEM result at the given times (the material of the first disk)."""
+    return list(iter_frames(res, times, px_per_m))
+
+
+def iter_frames(res: SimulationResult, times, px_per_m: float = 4000.0):
+    """:func:`frames`, drawn one at a time as they are asked for (a reader that stops early draws no more)."""
     a = res.assembly
     m = a.materials[a.material[0]]
     if m.fringe_value is None:
         raise ValueError(f"camera: material {m.name!r} has no fringe value; it is not birefringent")
-    out = []
     for t in times:
         centres, ptr, fpos, fvec = disk_forces_at(res, t)
         fr = render_forces(centres, a.radii, ptr, fpos, fvec, float(a.thickness[0]), m.fringe_value,
                            m.youngs_modulus, m.poisson_ratio, px_per_m)
         fr.time = float(t)
-        out.append(fr)
-    return out
+        yield fr
 
 
 def cranz_schardin_times(res: SimulationResult, n: int = 20, start: float | None = None, stop: float | None = None):

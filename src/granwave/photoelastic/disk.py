@@ -75,10 +75,12 @@ def stress(points, centre, radius: float, thickness: float, pos, fvec, regulariz
 
 
 def hertz_widths(fvec, pos, centre, radius, thickness, e, nu):
-    """Hertz half-length b of each contact against an equal disk, from its normal load."""
-    u = (np.asarray(pos) - centre) / radius
+    """Hertz half-length b of each contact against an equal disk, from its normal load (``centre``, ``radius``:
+    the disk's, or one per force)."""
+    r = np.asarray(radius, float)
+    u = (np.asarray(pos) - centre) / (r[:, None] if r.ndim else r)
     fn = np.maximum(-(np.asarray(fvec) * u).sum(axis=1), 0.0)
-    d = contact.delta(radius, radius, e, nu, e, nu)
+    d = contact.delta(r, r, e, nu, e, nu)
     return np.sqrt(2 * fn * d / (np.pi * thickness))
 
 
