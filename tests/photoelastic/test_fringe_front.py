@@ -95,3 +95,23 @@ def test_band_follows_the_front_along_one_path():
     assert fringes.front_position(fr, (0, -1), origin) == pytest.approx(0.0625, abs=1e-3)
     assert fringes.front_position(fr, (0, -1), origin, band=0.005) == pytest.approx(0.0225, abs=1e-3)
     assert np.isnan(fringes.front_position(fr, (1, 0), origin, band=0.002))     # nothing lit along +x
+
+
+def test_frames_after_the_front_has_left_are_never_drawn():
+    """The reading stops at the first saturated frame, so a lazy camera draws no frame past it."""
+    c = 800.0
+    res = front_result(c)
+    times = np.linspace(0.3 * D / c, (N_DISKS + 6) * D / c, 15)
+    drawn = []
+
+    def lazily():
+        for fr in camera.iter_frames(res, times, px_per_m=4000.0):
+            drawn.append(fr.time)
+            yield fr
+
+    fit = fringes.fringe_front_speed(lazily())
+    assert fit.speed == pytest.approx(c, rel=0.03)
+    # the reading stopped before the last frames, and drew none past the one where it stopped
+    assert fit.n + 1 <= len(drawn) < len(times) - 3
+    # the same reading on frames drawn all at once
+    assert fringes.fringe_front_speed(camera.frames(res, times, px_per_m=4000.0)).speed == fit.speed
