@@ -12,7 +12,9 @@ Each run is a fresh process (the OpenMP runtime reads its settings once, at load
 * ``active``: ``OMP_WAIT_POLICY=ACTIVE`` (libgomp spins; what a plain numba install does here).
 
 ``--busy`` repeats every run beside a process spinning on one core, as a shared machine has.
-Prints particle-steps per second (median, min-max) and the 2-thread/1-thread ratio of the medians.
+Prints particle-steps per second (median, min-max) on 1 thread, on 2, and with the count left to the
+engine's tuner (``threads.Tuner``: all threads or one, whichever it times faster), and the 2-thread/1-thread
+ratio of the medians.
 """
 
 import argparse
@@ -30,13 +32,14 @@ POLICIES = {"default": {},
 CHILD = r"""
 import json, sys
 from granwave.dem import benchmark as B
-print(json.dumps(B.run_granwave(int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), "linear")))
+t = int(sys.argv[3])
+print(json.dumps(B.run_granwave(int(sys.argv[1]), int(sys.argv[2]), t if t > 0 else None, "linear")))
 """
 
 
 def one(disks, steps, threads, policy):
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
-    env |= POLICIES[policy] | {"NUMBA_NUM_THREADS": "2"}
+    env |= POLICIES[policy] | ({"NUMBA_NUM_THREADS": "2"} if threads else {})      # 0: the tuner chooses
     out = subprocess.run([sys.executable, "-c", CHILD, str(disks), str(steps), str(threads)], env=env,
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])["particle_steps_per_s"]
@@ -57,11 +60,12 @@ def main():
         spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
         try:
             for policy in args.policies.split(","):
-                runs = {t: [one(args.disks, args.steps, t, policy) for _ in range(args.repeat)] for t in (1, 2)}
+                runs = {t: [one(args.disks, args.steps, t, policy) for _ in range(args.repeat)] for t in (1, 2, 0)}
                 med = {t: statistics.median(v) for t, v in runs.items()}
                 rows.append({"policy": policy, "busy": busy, "runs": runs, "ratio_2_over_1": med[2] / med[1]})
                 print(f"{'busy' if busy else 'quiet'} {policy:8s} " + "  ".join(
-                    f"{t} thread(s) {med[t]:.3g} ({min(v):.3g}-{max(v):.3g})" for t, v in runs.items())
+                    f"{t or 'tuned'}{' thread(s)' if t else ''} {med[t]:.3g} ({min(v):.3g}-{max(v):.3g})"
+                    for t, v in runs.items())
                     + f"  2/1 = {med[2] / med[1]:.2f}", flush=True)
         finally:
             if spinner:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numba
 import numpy as np
 
@@ -59,6 +61,7 @@ class Simulation:
         self._sc[L.S_FIRST] = 1.0
         self.global_damping = float(contact.global_damping)
         self.peak_rec = PeakRecorder()
+        self._tuner = None          # threads.Tuner of the parallel path, made at its first step
         self.recorders: list[Recorder] = []
         # spatial sort (cells of one diameter, row-major) for cache locality
         cell = 2.0 * a.radii.max()
@@ -472,9 +475,17 @@ class Simulation:
         Hertz stability check."""
         n = self.pos.shape[0]
         if threads.parallel_path(n):
-            with threads.using(threads.threads_for(n)):
-                for _ in range(steps):
-                    self._step_threaded()
+            if self._tuner is None:
+                self._tuner = threads.tuner()
+            left = steps
+            while left > 0:
+                k, count = self._tuner.plan(left)
+                t0 = time.perf_counter()
+                with threads.using(count):
+                    for _ in range(k):
+                        self._step_threaded()
+                self._tuner.record(count, k, time.perf_counter() - t0)
+                left -= k
             return
         kernel = L.loop_kernel(self.law, self.pair_params.shape[0] == 1)
         left = steps

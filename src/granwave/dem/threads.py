@@ -8,12 +8,19 @@ parallel kernels on every core numba may use, or on the count that
 ``NUMBA_NUM_THREADS`` in the environment, :func:`set_threads` or ``run.threads``
 fixes.  The path depends on the size alone, and the parallel kernels sum in an
 order fixed by their stripes, so results are bit-identical whatever the count.
+
+When the count is left to the engine, a :class:`Tuner` times a few steps on all
+threads and on one now and then, and runs on whichever was faster: on a machine
+whose cores other work holds, every parallel region waits for a descheduled
+thread, and one thread is then faster (benchmarks/thread_scaling.py).
 """
 
 from __future__ import annotations
 
 import os
+import time
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 import numba
 
@@ -63,3 +70,67 @@ def using(n: int):
         yield
     finally:
         numba.set_num_threads(before)
+
+
+@dataclass
+class Tuner:
+    """Chooses the thread count of the parallel path by timing it: about ``PROBE_S`` of wall time of steps on
+    each of ``counts``, then the fastest on average until the next probe.  On average, not by the median step:
+    on a shared machine most parallel steps are fast, and the few in which a thread was descheduled cost more
+    than the rest together.  Probes come 0.25 s apart at first (a run's first steps are slow for reasons of their
+    own: threads starting, memory first touched), then twice as far each time, up to ``EVERY_S``.  A count fixed
+    by the user is used as it is, untimed.  ``clock`` is for tests."""
+
+    counts: tuple[int, ...]
+    PROBE_S: float = 0.08
+    EVERY_S: float = 4.0
+    CHUNK_S: float = 0.1
+    clock: object = time.perf_counter
+    best: int = 0
+    per_step: dict = field(default_factory=dict)     # count -> seconds a step, at its last probe
+    _probe_at: float = -float("inf")
+    _interval: float = 0.25
+    _queue: list = field(default_factory=list)        # counts still to probe
+    _spent: list = field(default_factory=lambda: [0, 0.0])   # steps and seconds of the probe under way
+
+    def __post_init__(self):
+        self.best = self.counts[0]
+
+    def plan(self, left: int) -> tuple[int, int]:
+        """(steps, threads) to run next, of the ``left`` still to run."""
+        if _chosen is not None or len(self.counts) < 2:
+            return left, _chosen if _chosen is not None else self.counts[0]
+        now = self.clock()
+        if not self._queue and now >= self._probe_at:
+            # the first time twice: a first parallel region also starts the threads
+            self._queue = list(self.counts) * (1 if self.per_step else 2)
+        if self._queue:
+            guess = self.per_step.get(self._queue[0], self.per_step.get(self.best, 0.0))
+            want = self.PROBE_S - self._spent[1]
+            return min(left, max(1, int(want / guess) if guess > 0 else 1)), self._queue[0]
+        # chunks of at most CHUNK_S by the last probe, so a machine that turns busy is seen at the next probe
+        guess = self.per_step[self.best]
+        until = min(self._probe_at - now, self.CHUNK_S)
+        return min(left, max(1, int(until / guess) if guess > 0 else left)), self.best
+
+    def record(self, count: int, steps: int, seconds: float) -> None:
+        """What a planned run took."""
+        if not self._queue or self._queue[0] != count:
+            return
+        self._spent[0] += steps
+        self._spent[1] += seconds
+        if self._spent[1] < self.PROBE_S:
+            return
+        self.per_step[count] = self._spent[1] / self._spent[0]
+        self._spent = [0, 0.0]
+        self._queue.pop(0)
+        if not self._queue:
+            self.best = min(self.counts, key=lambda c: self.per_step[c])
+            self._probe_at = self.clock() + self._interval
+            self._interval = min(2 * self._interval, self.EVERY_S)
+
+
+def tuner() -> Tuner:
+    """A tuner for the parallel path: all the threads numba may use, and one."""
+    n = available()
+    return Tuner((n, 1) if n > 1 else (1,))
