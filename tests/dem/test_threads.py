@@ -46,7 +46,7 @@ def test_the_tuner_runs_on_the_faster_count(cost, best):
     assert t.best == best and t.per_step == pytest.approx(cost)
     # the slower count runs only while it is probed: one probe's worth every EVERY_S at most
     slow = 3 - best
-    probes = 2 + clock.t / t.EVERY_S + 4          # the first, doubled; the early ones 0.25 s apart
+    probes = 1 + clock.t / t.EVERY_S + 3          # the early ones closer than EVERY_S
     assert used.count(slow) * cost[slow] <= probes * 1.5 * t.PROBE_S
 
 

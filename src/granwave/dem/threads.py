@@ -75,23 +75,24 @@ def using(n: int):
 @dataclass
 class Tuner:
     """Chooses the thread count of the parallel path by timing it: about ``PROBE_S`` of wall time of steps on
-    each of ``counts``, then the fastest on average until the next probe.  On average, not by the median step:
-    on a shared machine most parallel steps are fast, and the few in which a thread was descheduled cost more
-    than the rest together.  Probes come 0.25 s apart at first (a run's first steps are slow for reasons of their
-    own: threads starting, memory first touched), then twice as far each time, up to ``EVERY_S``.  A count fixed
-    by the user is used as it is, untimed.  ``clock`` is for tests."""
+    each of ``counts`` (after one untimed step, which may start the threads), then the faster on average until
+    the next probe.  On average, not by the median step: on a shared machine most parallel steps are fast, and
+    the few in which a thread was descheduled cost more than the rest together.  Probes come 1 s apart at
+    first, then twice as far each time, up to ``EVERY_S``; between them the count runs in chunks of about
+    ``CHUNK_S``, so a machine that turns busy is seen at the next probe.  A count fixed by the user is used as
+    it is, untimed.  ``clock`` is for tests."""
 
     counts: tuple[int, ...]
-    PROBE_S: float = 0.08
+    PROBE_S: float = 0.05
     EVERY_S: float = 4.0
     CHUNK_S: float = 0.1
     clock: object = time.perf_counter
     best: int = 0
     per_step: dict = field(default_factory=dict)     # count -> seconds a step, at its last probe
     _probe_at: float = -float("inf")
-    _interval: float = 0.25
+    _interval: float = 1.0
     _queue: list = field(default_factory=list)        # counts still to probe
-    _spent: list = field(default_factory=lambda: [0, 0.0])   # steps and seconds of the probe under way
+    _spent: list = field(default_factory=lambda: [-1, 0.0])   # steps (-1: the untimed one next) and seconds
 
     def __post_init__(self):
         self.best = self.counts[0]
@@ -102,13 +103,13 @@ class Tuner:
             return left, _chosen if _chosen is not None else self.counts[0]
         now = self.clock()
         if not self._queue and now >= self._probe_at:
-            # the first time twice: a first parallel region also starts the threads
-            self._queue = list(self.counts) * (1 if self.per_step else 2)
+            self._queue = list(self.counts)
         if self._queue:
+            if self._spent[0] < 0:
+                return 1, self._queue[0]
             guess = self.per_step.get(self._queue[0], self.per_step.get(self.best, 0.0))
             want = self.PROBE_S - self._spent[1]
             return min(left, max(1, int(want / guess) if guess > 0 else 1)), self._queue[0]
-        # chunks of at most CHUNK_S by the last probe, so a machine that turns busy is seen at the next probe
         guess = self.per_step[self.best]
         until = min(self._probe_at - now, self.CHUNK_S)
         return min(left, max(1, int(until / guess) if guess > 0 else left)), self.best
@@ -117,12 +118,15 @@ class Tuner:
         """What a planned run took."""
         if not self._queue or self._queue[0] != count:
             return
+        if self._spent[0] < 0:
+            self._spent = [0, 0.0]
+            return
         self._spent[0] += steps
         self._spent[1] += seconds
         if self._spent[1] < self.PROBE_S:
             return
         self.per_step[count] = self._spent[1] / self._spent[0]
-        self._spent = [0, 0.0]
+        self._spent = [-1, 0.0]
         self._queue.pop(0)
         if not self._queue:
             self.best = min(self.counts, key=lambda c: self.per_step[c])
