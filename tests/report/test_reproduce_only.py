@@ -28,7 +28,7 @@ def no_dem(monkeypatch):
 
 
 def test_a_dbt_id_runs_no_dem_and_draws_only_its_kind(no_dem, monkeypatch, tmp_path):
-    monkeypatch.setattr(porous, "run_all", _refuse("the porous plates"))
+    monkeypatch.setattr(porous, "start", _refuse("the porous plates"))
     rep = rp.run(["dbt.exponential.speed_rises_with_depth"])
     rows = rep.rows
     assert [r.id for r in rows] == ["dbt.exponential.speed_rises_with_depth"] and rows[0].status == "computed"

@@ -333,10 +333,11 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
                   f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
                   markup=False)
     if timings:
-        wall = sum(w for w, _ in rep.timings.values())
         console.print("time by pillar: " + ", ".join(f"{k} {w:.1f} s wall ({c:.1f} s CPU)"
                                                      for k, (w, c) in rep.timings.items())
-                      + f"; {wall:.1f} s in all", markup=False)
+                      + f"; {rep.wall:.1f} s in all"
+                      + (" (the porous plates run in worker processes beside the other pillars, from the start)"
+                         if "porous" in rep.timings and len(rep.timings) > 1 else ""), markup=False)
 
 
 @app.command()

@@ -141,23 +141,46 @@ def _job(spec: Spec) -> dict:
     return simulate(spec, keep_frames=spec in FIGURE_PLATES)
 
 
-def run_all(progress=None, workers: int = WORKERS, ids=None) -> tuple[dict[str, dict], float | None]:
-    """The plates of :func:`specs` (of ``ids``; None: every id) and, when the S speed is asked, the shear-speed
-    run (else None), the slowest (finest hole meshes) first."""
+@dataclass
+class Plates:
+    """Plates queued on worker processes (:func:`start`); :meth:`collect` waits for them."""
+
+    pool: ProcessPoolExecutor
+    jobs: list
+    shear: object = None
+
+    def collect(self, progress=None) -> tuple[dict[str, dict], float | None]:
+        """Every plate's run by name, and the shear-speed run (None when not asked)."""
+        total = len(self.jobs) + 1
+        done = {}
+        try:
+            for k, job in enumerate(self.jobs):
+                res = job.result()
+                done[res["spec"].name] = res
+                if progress:
+                    progress(k + 1, total)
+            cs = self.shear.result() if self.shear else None
+        finally:
+            self.pool.shutdown(cancel_futures=True)
+        if progress:
+            progress(total, total)
+        return done, cs
+
+
+def start(workers: int = WORKERS, ids=None) -> Plates:
+    """Queue the plates of :func:`specs` (of ``ids``; None: every id), the slowest (finest hole meshes) first, and
+    the shear-speed run when the S speed is asked, on ``workers`` processes; they run while the caller goes on."""
     todo = sorted(specs(ids), key=lambda s: M.hole_element_size(s.plate(), MESH_SIZE))
-    total = len(todo) + 1
-    done = {}
-    # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        shear = pool.submit(shear_speed) if asked(ids, SHEAR) else None
-        for k, res in enumerate(pool.map(_job, todo)):
-            done[res["spec"].name] = res
-            if progress:
-                progress(k + 1, total)
-        cs = shear.result() if shear else None
-    if progress:
-        progress(total, total)
-    return done, cs
+    # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run.
+    # They are forked at the first submit, before the caller starts threads of its own.
+    pool = ProcessPoolExecutor(max_workers=workers)
+    shear = pool.submit(shear_speed) if asked(ids, SHEAR) else None
+    return Plates(pool, [pool.submit(_job, s) for s in todo], shear)
+
+
+def run_all(progress=None, workers: int = WORKERS, ids=None) -> tuple[dict[str, dict], float | None]:
+    """The plates of :func:`start`, run to the end."""
+    return start(workers, ids).collect(progress)
 
 
 def _ratio(runs, spec: Spec, theta: float = 0.0) -> float:
@@ -168,10 +191,11 @@ def _k_mm(runs, spec: Spec) -> float:
     return float(runs[spec.name]["attenuation"]["k"] * 1e-3)
 
 
-def reproduce(progress=None, ids=None) -> Part:
+def reproduce(progress=None, ids=None, plates: Plates | None = None) -> Part:
     """Paper G's figures (``porous.``) and the plate speeds (``homalite.plate_``), measured on simulated plates;
-    of ``ids`` only (None: every id), on the plates they need (:data:`NEEDS`)."""
-    runs, cs = run_all(progress, ids=ids)
+    of ``ids`` only (None: every id), on the plates they need (:data:`NEEDS`).  ``plates``: those already
+    queued by :func:`start`."""
+    runs, cs = (plates or start(ids=ids)).collect(progress)
     out: dict[str, dict] = {}
     fringe = ("half-order fringe front along theta = 0 over the zone's stretch (Paper G, Fig. 3), "
               "least-squares line of its position in the 20 camera frames")

@@ -88,6 +88,7 @@ class Reproduction:
     rows: list[Row]
     parts: dict[str, Part]
     timings: dict[str, tuple[float, float]] = field(default_factory=dict)   # family -> (wall s, CPU s)
+    wall: float = 0.0          # s, all families (the porous plates run beside the others)
 
     @property
     def notes(self) -> list[str]:
@@ -107,15 +108,16 @@ def asked(ids, *names) -> bool:
     return ids is None or any(i == n or i.startswith(n + ".") for i in ids for n in names)
 
 
-def _handlers():
+def _handlers(plates=None):
     """The families: name -> (the id prefixes they compute, their handler), in the order their figures appear.
 
     Each handler is called with the progress callback, the report's figures and the ids asked (None: every id)
-    and returns a :class:`Part`."""
+    and returns a :class:`Part`.  ``plates``: the porous plates already queued (``porous.start``)."""
     from granwave.report import continuum, granular, porous, rock, transfer
     return {"granular": (GRANULAR, granular.reproduce),
             "transfer": (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
-            "porous": (("porous.", "homalite.plate"), lambda progress, reference, ids: porous.reproduce(progress, ids)),
+            "porous": (("porous.", "homalite.plate"),
+                       lambda progress, reference, ids: porous.reproduce(progress, ids, plates)),
             "rock": (("rock.", "contact."), lambda progress, reference, ids: rock.reproduce(progress, ids)),
             "dbt": (("dbt.",), lambda progress, reference, ids: continuum.reproduce(ids))}
 
@@ -161,11 +163,17 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
     ids = {v["id"] for v in values} if only else None
     measured = measured_values()
     parts, timings = {}, {}
-    for name, (pre, fn) in _handlers().items():
-        if any(v["id"].startswith(pre) for v in values):
+    begun = time.perf_counter()
+    wanted = [name for name, (pre, _) in _handlers().items() if any(v["id"].startswith(pre) for v in values)]
+    plates = None
+    if "porous" in wanted:          # its plates run in worker processes, beside the families computed here
+        from granwave.report import porous
+        plates = porous.start(ids=ids)
+    for name, (pre, fn) in _handlers(plates).items():
+        if name in wanted:
             wall, cpu = time.perf_counter(), time.process_time()
             parts[name] = fn(progress=progress, reference=measured, ids=ids)
-            timings[name] = (time.perf_counter() - wall, time.process_time() - cpu)
+            timings[name] = (time.perf_counter() - (begun if name == "porous" else wall), time.process_time() - cpu)
     computed = {k: row for p in parts.values() for k, row in p.rows.items()}
     rows = []
     for v in values:
@@ -187,7 +195,7 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
                         status, reason, c.get("measure", ""), c.get("measure_value"), agrees,
                         verdict(status, agrees), extra, c.get("variants", {}), c.get("sensitivity", {})))
-    return Reproduction(rows, parts, timings)
+    return Reproduction(rows, parts, timings, time.perf_counter() - begun)
 
 
 UNITLESS = ("1", "bool")
