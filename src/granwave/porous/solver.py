@@ -132,7 +132,10 @@ def max_frequency(model: Model) -> float:
     f = np.flatnonzero(model.free)
     s = sp.diags(1.0 / np.sqrt(model.mass[f]))
     a = s @ model.K[f][:, f] @ s
-    lam = eigsh(a, k=1, which="LA", tol=1e-4, return_eigenvectors=False, maxiter=5000)[0]
+    # a seeded start: ARPACK's own random start advances per call, so the step (tol 1e-4) would depend on
+    # how many plates a process had solved before
+    v0 = np.random.default_rng(0).standard_normal(a.shape[0])
+    lam = eigsh(a, k=1, which="LA", tol=1e-4, v0=v0, return_eigenvectors=False, maxiter=5000)[0]
     return float(1.01 * np.sqrt(lam))
 
 
