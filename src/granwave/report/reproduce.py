@@ -14,8 +14,11 @@ to its value and ``sensitivity`` each modelling choice flipped from the report's
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 import time
 import tomllib
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -99,8 +102,28 @@ class Reproduction:
         return {k: v for p in self.parts.values() for k, v in p.parameter_sets.items()} or None
 
     def write_figures(self, folder: Path) -> list[Path]:
-        """Every part's figures drawn into ``folder``; the files, in registry order."""
-        return [f for p in self.parts.values() for f in p.write_figures(folder)]
+        """Every part's figures drawn into ``folder``, the parts side by side on worker processes (forked, so the
+        figure data need no pickling); the files, in registry order."""
+        global _DRAWING
+        parts = [p for p in self.parts.values() if p.figures and p.draw]
+        workers = min(len(parts), os.cpu_count() or 1)
+        if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+            return [f for p in parts for f in p.write_figures(folder)]
+        _DRAWING = (parts, Path(folder))
+        try:
+            with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+                drawn = list(pool.map(_draw_part, range(len(parts))))
+        finally:
+            _DRAWING = None
+        return [f for files in drawn for f in files]
+
+
+_DRAWING = None         # (parts, folder) for the forked figure workers
+
+
+def _draw_part(k: int) -> list[Path]:
+    parts, folder = _DRAWING
+    return parts[k].write_figures(folder)
 
 
 def asked(ids, *names) -> bool:
