@@ -52,10 +52,14 @@ def bin_disks(pos, cell_size):
     about 2 lists a disk, so memory and time stay O(n) however far disks fly.
     """
     n = pos.shape[0]
-    xmin = pos[:, 0].min()
-    ymin = pos[:, 1].min()
-    ncx = int((pos[:, 0].max() - xmin) / cell_size) + 1
-    ncy = int((pos[:, 1].max() - ymin) / cell_size) + 1
+    xmin, ymin, xmax, ymax = pos[0, 0], pos[0, 1], pos[0, 0], pos[0, 1]
+    for i in range(n):          # by hand: numpy's min and max compile their empty-array errors, 1 s a process
+        xmin = min(xmin, pos[i, 0])
+        ymin = min(ymin, pos[i, 1])
+        xmax = max(xmax, pos[i, 0])
+        ymax = max(ymax, pos[i, 1])
+    ncx = int((xmax - xmin) / cell_size) + 1
+    ncy = int((ymax - ymin) / cell_size) + 1
     nbucket = 0
     nlist = ncx * ncy
     if float(ncx) * float(ncy) > 2.0 * n + 64:
@@ -761,4 +765,10 @@ def gershgorin_omega_max(pos, radius, inv_mass, inv_inertia, ci, cj, material, k
         rows[3 * j] += ka * nx * sj + kb * ny * sj
         rows[3 * j + 1] += ka * ny * sj + kb * nx * sj
         rows[3 * j + 2] += kb * rj
-    return np.sqrt(rows.max())
+    top = 0.0
+    for r in rows:              # by hand, as in bin_disks; a NaN row stays NaN, as with rows.max()
+        if not r <= top:
+            top = r
+            if r != r:
+                break
+    return np.sqrt(top)

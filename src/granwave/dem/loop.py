@@ -43,7 +43,14 @@ def pulse_amplitude(kind, peak, duration, rise, start, tab_t, tab_f, t):
         x = s + tab_t[0]
         if x < tab_t[0] or x > tab_t[-1]:
             return 0.0
-        j = min(np.searchsorted(tab_t, x, side="right") - 1, tab_t.size - 2)
+        lo, hi = 0, tab_t.size          # the last tab_t[j] <= x, by bisection (np.searchsorted compiles 0.8 s)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if tab_t[mid] <= x:
+                lo = mid
+            else:
+                hi = mid
+        j = min(lo, tab_t.size - 2)
         w = (x - tab_t[j]) / (tab_t[j + 1] - tab_t[j])
         return peak * (tab_f[j] + w * (tab_f[j + 1] - tab_f[j]))
     if s <= 0.0 or s >= duration:
