@@ -142,10 +142,11 @@ def loop_kernel(law, single: bool):
 def _build_loop(law, single):
     """The loop with the kernels inlined (their prange loops run as plain loops) and ``law``, ``single``
     frozen.  Only ints and bools are frozen: numba keys its disk cache on the frozen values, which a
-    frozen function object would make new in every process.  Fast-math without ``nnan``/``ninf``: the
-    overflow check must still see a NaN or an infinite speed."""
+    frozen function object would make new in every process.  Fast-math only as reassociation (it lets the
+    contact loop vectorise) and no signed zeros: the overflow check must still see a NaN or an infinite speed,
+    and fused or reciprocal arithmetic would leave rounding where a force must be exactly zero."""
 
-    @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract", "nsz", "arcp"})
+    @njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"})
     def loop(nsteps, resume_mid, evaluate_only, dt, cg, skin, sc, ic,
              state, theta, force, material, mass, fixed, row_ptr, ci, cj, stripe, pair_params, ft_spring, peak_f,
              peak_t, wall_a, wall_b, wall_mat, cand_d, cand_w, ft_wall, wforce, wtorque, wall_peak, wall_force_disk,
