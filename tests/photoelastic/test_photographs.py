@@ -109,10 +109,6 @@ def test_load_across_cuts_and_on_the_walls(family_a, tmp_path):
     assert set(network.figures(net, net.fitted_image, net.fitted_image)) >= {"detection", "cuts"}
 
 
-@pytest.mark.xfail(reason="family_b (light field, defocus, the image edge cutting off the right wall and three "
-                          "disks): normal forces come out at about 0.55 of the truth (load across cuts 8.8 N against "
-                          "16.5 N), measured 2026-12-18; every disk seen is found, the forces keep the limits",
-                   strict=True)
 def test_a_light_field_photograph_cut_by_the_image_edge():
     truth, net = _solve("family_b", (38, 64), 0.8)
     ids, pairs = _match(truth, net)

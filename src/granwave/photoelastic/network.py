@@ -198,7 +198,7 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
                     np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info, hidden)
 
 
-JOINT_BALANCE = 10.0
+JOINT_BALANCE = 1.0
 UNCERTAIN = 0.25           # a force whose standard uncertainty exceeds this share of it is flagged "uncertain"
 MOST_AT_BOUND = 0.5        # above this share of contacts on a bound, the fit warns
 
@@ -519,8 +519,8 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     tang = bool(todo) and models[todo[0]].tangential and limits.mu > 0
     t_all, off_all = limits.cone(nc, tang)
     nf = t_all.shape[1]
-    n = nf + 1 + len(todo)
-    bg_col = {d: nf + 1 + i for i, d in enumerate(todo)}
+    n = nf + len(todo)
+    bg_col = {d: nf + i for i, d in enumerate(todo)}
     cols = {d: np.array([index[c] for c, _ in per_disk[d]], int) for d in todo}
     both = {d: np.concatenate([cols[d], nc + cols[d]]) for d in todo}               # its forces' rows of t_all
     mine = {d: np.concatenate([cols[d], nc + cols[d]]) if tang else cols[d] for d in todo}    # its coordinates
@@ -528,7 +528,9 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     def sides(c):
         return [d for d in (int(contacts.a[c]), int(contacts.b[c])) if d >= 0 and (c, d) in slot]
 
-    # the start: the light of the disks that show at least half a fringe, and each disk's loads rescaled to it
+    # the one light: that of the disks that show at least half a fringe, held through the joint solve (freed, it
+    # drifts where light and load trade off: up, and every load down, on a light field below a fringe); each
+    # disk's loads rescaled to it
     lights = np.array([fits[d].light for d in todo])
     sure = np.array([fits[d].max_order >= 0.5 for d in todo])
     light0 = float(np.median(lights[sure] if sure.any() else lights)) if todo else 1.0
@@ -542,27 +544,28 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         return np.array([f.normal[k], f.tangential[k]])
     fn0 = np.array([np.mean([single(c, d)[0] * rescale[d] for d in sides(c)]) for c in seen])
     ft0 = np.array([np.mean([single(c, d)[1] * rescale[d] for d in sides(c)]) for c in seen])
-    x0 = np.concatenate([limits.coordinates(fn0, ft0, tang), [light0], [fits[d].background for d in todo]])
+    x0 = np.concatenate([limits.coordinates(fn0, ft0, tang), [fits[d].background for d in todo]])
     scale = max(float(np.median(fn0[fn0 > 0])) if np.any(fn0 > 0) else 1.0, 1e-6)
 
     def forces(x, d):
         p = t_all[both[d]] @ x[:nf] + off_all[both[d]]
         return p[:cols[d].size], p[cols[d].size:]
 
-    # balance as rows of weight JOINT_BALANCE per load scale: 10 % of the load unbalanced costs about what a 10 %
-    # error in a contact's load costs the disk's image, so balance settles what the image leaves open, and a disk
-    # whose contacts were not all found shows a residual instead of pulling the network to zero
-    weight = {d: JOINT_BALANCE / scale if models[d].balanced and joint else 0.0 for d in todo}
-    a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
-    b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
-
-    # each disk's pixels weighted by its own fit's rms (against the median disk's): a disk the model cannot draw
+    # balance rows weighted so that a share of a disk's load unbalanced costs what the same share of error in its
+    # load's size costs its image (JOINT_BALANCE: 1 is parity): balance settles what the image leaves open, and a
+    # disk whose image says little of its load's size -- below a fringe, or with a contact not found -- bends
+    # towards balance instead of pulling the network's size down with it
+    # each disk's pixels weighted by its own fit's rms against the median disk's: a disk the model cannot draw
     # -- a load it does not know of, a bad outline -- does not drag the forces it shares with good ones
     med = float(np.median([fits[d].residual_rms for d in todo])) if todo else 1.0
     trust = {d: min(1.0, med / max(fits[d].residual_rms, 1e-12)) for d in todo}
+    weight = {d: JOINT_BALANCE * trust[d] * _scale_sensitivity(models[d], fits[d]) if models[d].balanced and joint
+              else 0.0 for d in todo}
+    a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
+    b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
 
     def disk_residual(x, d):
-        r = trust[d] * (x[bg_col[d]] + x[nf] * models[d].shade(*forces(x, d)) - models[d].data)
+        r = trust[d] * (x[bg_col[d]] + light0 * models[d].shade(*forces(x, d)) - models[d].data)
         return np.concatenate([r, weight[d] * (a_bal[d] @ x[:nf] - b_bal[d])]) if weight[d] else r
 
     def fun(x):
@@ -575,15 +578,14 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         r0 += models[d].data.size + (3 if weight[d] else 0)
 
     def block(x, f, d):
-        """This disk's part of J^T J and J^T f, on its own unknowns (its contacts' coordinates, the light, its
+        """This disk's part of J^T J and J^T f, on its own unknowns (its contacts' coordinates, its
         background)."""
         m = models[d]
         fn, ft = forces(x, d)
         k = fn.size
-        jf = force_jacobian(m, fn, ft, x[nf], 2 * k if tang else k)
-        j = trust[d] * np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], m.shade(fn, ft),
-                                        np.ones(m.data.size)])
-        idx = np.concatenate([mine[d], [nf, bg_col[d]]])
+        jf = force_jacobian(m, fn, ft, light0, 2 * k if tang else k)
+        j = trust[d] * np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], np.ones(m.data.size)])
+        idx = np.concatenate([mine[d], [bg_col[d]]])
         return idx, j.T @ j, j.T @ f[rows[d]]
 
     def normal(x, f):
@@ -598,9 +600,9 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
                 g[:nf] += a.T @ (a @ x[:nf] - weight[d] * b_bal[d])
         return h, g
     cap = 2 * max(limits.mu, 1.0) * max_force
-    lo = np.concatenate([np.zeros(nf), [inversion.LIGHT_BOUNDS[0]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[0])])
-    hi = np.concatenate([np.full(nf, cap), [inversion.LIGHT_BOUNDS[1]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[1])])
-    xscale = np.concatenate([np.full(nf, scale), [0.1], np.full(len(todo), 0.05)])
+    lo = np.concatenate([np.zeros(nf), np.full(len(todo), inversion.BACKGROUND_BOUNDS[0])])
+    hi = np.concatenate([np.full(nf, cap), np.full(len(todo), inversion.BACKGROUND_BOUNDS[1])])
+    xscale = np.concatenate([np.full(nf, scale), np.full(len(todo), 0.05)])
     if joint and todo:
         x, f, h, _ = bounded_lsq(fun, normal, x0, xscale, lo, hi)
     else:
@@ -640,7 +642,7 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         m, fd = models[d], fits[d]
         if joint:
             fs, ts = forces(x, d)
-            li, bg = x[nf], x[bg_col[d]]
+            li, bg = light0, x[bg_col[d]]
         else:                              # without a joint solve, each disk's own fit
             fs, ts, li, bg = fd.normal, fd.tangential, fd.light, fd.background
         model = bg + li * m.shade(fs, ts)
@@ -654,6 +656,18 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     fitted[todo] = True
     return Network(disks, contacts, optics, normal_f, tang_f, sn, st, before, after, fitted, rms, fitted_image,
                    dynamic, limits, bound, bal0, bal1, light, background)
+
+
+def _scale_sensitivity(m, fit) -> float:
+    """|d image / d log(load)| over |load| (1/N): what a share of error in the size of a disk's fitted loads costs
+    its image, per newton."""
+    p = np.concatenate([fit.normal, fit.tangential])
+    size = float(np.linalg.norm(p))
+    if not size > 0:
+        return 0.0
+    k = fit.normal.size
+    step = m.shade(1.01 * p[:k], 1.01 * p[k:]) - m.shade(p[:k], p[k:])
+    return float(fit.light * np.linalg.norm(step) / 0.01 / size)
 
 
 def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarray:
