@@ -1,5 +1,7 @@
 """From a photograph to the contact-force network: detection, contacts, per-disk and joint solves, round trips."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -64,7 +66,7 @@ def test_photograph_round_trip_recovers_the_dems_contact_forces(frame, tmp_path)
     # a contact granwave is sure of is within 25 %; one it misses by more is said to be uncertain
     status = dict(zip((frozenset((int(ids[c.a[k]]), int(ids[c.b[k]]))) for k in range(c.n) if c.b[k] >= 0),
                       (s for k, s in enumerate(net.status()) if c.b[k] >= 0)))
-    assert all(e < 0.25 or status[p] == "uncertain" for p, e in zip(loaded, err))
+    assert all(e < 0.25 or status[p] in ("uncertain", "misfit") for p, e in zip(loaded, err))
     assert sum(e < 0.25 for e in err) >= 0.8 * len(err)
     assert all(abs(got[p]) < 0.05 * top for p in got if forces.get(p, 0.0) == 0.0)   # open contacts carry ~0
     # Newton's third law: the joint solve brings the two sides of every contact together
@@ -196,3 +198,74 @@ def test_solve_image_command_on_a_jpeg(frame, tmp_path):
     bad = CliRunner().invoke(app, [str(black), "--out", str(tmp_path / "o3"), "--radius", "10,20",
                                    "--pixel-size", "0.5 mm"])
     assert bad.exit_code == 2 and "uniform" in bad.output
+
+
+@pytest.fixture(scope="module")
+def failing_row():
+    """Four disks of 30 px between a top and a bottom wall (masks): 0 and 1 squeezed between them; 2 squeezed
+    and also loaded from the sides, by contacts no neighbour shows (the model, knowing two, cannot draw it); 3
+    smaller, pressed from the top only, so that just one contact is found (a static disk needs two)."""
+    rad, pad = 30.5, 6               # odd windows: centres on pixels, so the walls lie straight above and below
+    kw = dict(px_per_m=PPM, thickness=6.35e-3, fringe_value=H.fringe_value, youngs=H.youngs_modulus,
+              poisson=H.poisson_ratio, noise=0.01)
+    up_down = [np.pi / 2, -np.pi / 2]
+    drawn = [inversion.synthetic_image(rad, up_down, 60.0, 0.0, seed=1, **kw),
+             inversion.synthetic_image(rad, up_down, 50.0, 0.0, seed=2, **kw),
+             inversion.synthetic_image(rad, up_down + [0.0, np.pi], [60.0, 60.0, 40.0, 40.0], 0.0, seed=3, **kw),
+             inversion.synthetic_image(24.5, [np.pi / 2], 40.0, 0.0, seed=4, accelerating=True, **kw)]
+    size = drawn[0].image.shape[0]
+    fringe = np.zeros((size + 2 * pad, 4 * (size + 8)))
+    centres, radii = [], []
+    for i, d in enumerate(drawn):
+        c0, r0 = i * (size + 8) + 4, pad + int(round(d.centre_px[1] - d.radius_px - (drawn[0].centre_px[1] - rad)))
+        h, w = d.image.shape
+        fringe[r0:r0 + h, c0:c0 + w] = d.image
+        centres.append((c0 + d.centre_px[0], r0 + d.centre_px[1]))
+        radii.append(d.radius_px)
+    rr = drawn[0].centre_px[1] + pad
+    walls = np.zeros(fringe.shape, bool)
+    walls[:int(rr - rad) + 1, :] = True
+    walls[int(rr + rad) + 1:, :] = True
+    disks = detect.Disks(np.array(centres), np.array(radii), np.ones(4))
+    contacts = network.find_contacts(disks, fringe, walls=walls)
+    a = type("A", (), {"thickness": [6.35e-3]})
+    return network.solve(fringe, disks, contacts, optics(a)), fringe
+
+
+def test_solve_image_says_which_disks_and_contacts_failed(failing_row, tmp_path):
+    """Issue 26: a disk whose rms is far above the median and a disk not solved are flagged per disk, on their
+    contacts, in network.json/.csv, in the terminal's lines and in network.png; a success is not claimed."""
+    net, fringe = failing_row
+    assert net.disk_flags() == ["", "", "misfit", "not solved"]
+    assert net.rms[2] > network.MISFIT * np.median(net.rms[:2])
+    status = net.status()
+    for k in range(net.contacts.n):
+        want = {0: "ok", 1: "ok", 2: "misfit", 3: "unsolved"}[int(net.contacts.a[k])]
+        assert status[k] == want, (k, status)
+    lines = net.failures()
+    assert any("disk 2 rms" in t and "misfit" in t for t in lines) and any("not solved" in t and "3" in t
+                                                                            for t in lines)
+    doc = json.loads(net.write(tmp_path)["json"].read_text())
+    assert [d["flag"] for d in doc["disks"]] == ["", "", "misfit", "not solved"]
+    assert doc["checks"]["disks"]["misfit"] == [2] and doc["checks"]["disks"]["not solved"] == [3]
+    assert doc["checks"]["status"]["misfit"] == 2 and len(doc["checks"]["warnings"]) == 2
+    assert (tmp_path / "network.csv").read_text().count(",misfit") == 2
+    ax = network.figures(net, fringe, fringe)["network"].axes[0]
+    assert {p.get_gid() for p in ax.patches} == {"misfit 2", "not solved 3"}
+
+
+def test_network_png_draws_no_chain_for_noise_and_marks_bounds(failing_row):
+    """Issue 26: a contact of 1 % of the largest force, or one below its own uncertainty, is not drawn as a chain;
+    a contact on a bound is marked where it sits."""
+    import dataclasses
+    net, fringe = failing_row
+    drawn = {ln.get_gid() for ln in network.figures(net, fringe, fringe)["network"].axes[0].lines}
+    assert drawn == {f"contact {k}" for k in (0, 1, 2, 4, 5, 6)}         # 3: disk 3's, not solved
+    normal, sigma, bound = net.normal.copy(), net.sigma_normal.copy(), list(net.bound)
+    normal[0] = 0.01 * np.nanmax(normal)
+    sigma[4] = 1.5 * normal[4]
+    bound[5] = "coulomb"
+    noisy = dataclasses.replace(net, normal=normal, sigma_normal=sigma, bound=bound)
+    drawn = {ln.get_gid() for ln in network.figures(noisy, fringe, fringe)["network"].axes[0].lines}
+    assert drawn == {"contact 1", "contact 2", "contact 5", "bound 5", "contact 6"}
+    assert any("Coulomb" in t and "contacts 5" in t for t in noisy.failures())

@@ -114,9 +114,15 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
                   f"load), {len(net.contacts.walls)} walls; {int(net.fitted.sum())} disks solved, median rms "
                   f"{np.nanmedian(net.rms):.3g}; largest force "
                   f"{np.nanmax(net.normal[loaded]) if loaded.any() else 0:.4g} N; "
-                  f"{checks['at_bound']['share']:.0%} of contacts on a bound")
+                  f"{checks['at_bound']['share']:.0%} of contacts on a bound; "
+                  + (f"{sum(map(bool, net.disk_flags()))} disks failed (below)" if any(net.disk_flags()) else
+                     "every disk fitted"), highlight=False)
     for w in checks["walls"]:
         console.print(f"wall {w['wall']} ({w['kind']}): {w['contacts']} contacts, {w['load_N']:.4g} N")
+    failures = net.failures()
+    for text in failures:
+        console.print(f"[yellow]flagged:[/] {text}", highlight=False)
     for text in checks["warnings"]:
-        console.print(f"[yellow]warning:[/] {text}", highlight=False)
+        if text not in failures:
+            console.print(f"[yellow]warning:[/] {text}", highlight=False)
     console.print(f"wrote {paths['csv']}, {paths['json']} and {', '.join(p.name for p in figs)}")

@@ -201,6 +201,8 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
 JOINT_BALANCE = 1.0
 UNCERTAIN = 0.25           # a force whose standard uncertainty exceeds this share of it is flagged "uncertain"
 MOST_AT_BOUND = 0.5        # above this share of contacts on a bound, the fit warns
+MISFIT = 5.0               # a disk whose rms exceeds this many times the median disk's is flagged "misfit"
+NOISE_SHARE = 0.03         # network.png draws no chain for a force below this share of the largest
 
 
 @dataclass
@@ -244,13 +246,17 @@ class Network:
         """Per contact what granwave can tell of it: "ok"; "no load" (F_n on its lower bound); "sliding" (F_t on
         the Coulomb bound: the friction is the bound, not a measurement); "uncertain" (uncertainty above
         UNCERTAIN of the force); "hidden" (its point lies behind a frame's edge: the force is read from the rest
-        of the disk); "unsolved" (neither disk fitted)."""
+        of the disk); "misfit" (a disk of it is one the model cannot draw, ``disk_flags``: its force is no
+        measurement); "unsolved" (neither disk fitted)."""
         out = []
         hidden = self.contacts.hidden
+        misfit = {d for d, f in enumerate(self.disk_flags()) if f == "misfit"}
         for k in range(self.contacts.n):
             b = self.bound[k] if k < len(self.bound) else ""
             if not np.isfinite(self.normal[k]):
                 out.append("unsolved")
+            elif {int(self.contacts.a[k]), int(self.contacts.b[k])} & misfit:
+                out.append("misfit")
             elif hidden is not None and hidden[k]:
                 out.append("hidden")
             elif b == "normal":
@@ -261,6 +267,47 @@ class Network:
                 out.append("sliding")
             else:
                 out.append("ok")
+        return out
+
+    def disk_flags(self) -> list[str]:
+        """Per disk: "not solved" (too few contacts to fit), "misfit" (its rms above MISFIT times the median
+        solved disk's: a load the model does not know of, a bad outline, a wrong contact) or ""."""
+        solved = self.fitted & np.isfinite(self.rms)
+        med = float(np.median(self.rms[solved])) if solved.any() else np.nan
+        return ["not solved" if not solved[d] else ("misfit" if self.rms[d] > MISFIT * med else "")
+                for d in range(self.disks.n)]
+
+    def failures(self) -> list[str]:
+        """What did not work, one line each, for the terminal: disks the model cannot draw and disks not solved
+        (also ``warnings``), contacts on a bound, uncertain contacts."""
+        out = self._disk_failures()
+        status = self.status()
+        for which, word in (("normal", "no load"), ("coulomb", "sliding")):
+            ks = [k for k in range(self.contacts.n) if k < len(self.bound) and self.bound[k] == which
+                  and np.isfinite(self.normal[k])]
+            if ks:
+                out.append(f"{len(ks)} contacts on the {'F_n >= -cohesion' if which == 'normal' else 'Coulomb'} "
+                           f"bound ({word}): contacts " + ", ".join(map(str, ks)))
+        n_unsure = status.count("uncertain")
+        if n_unsure:
+            out.append(f"{n_unsure} of {self.contacts.n} contacts uncertain (uncertainty above "
+                       f"{UNCERTAIN:.0%} of the force)")
+        return out
+
+    def _disk_failures(self) -> list[str]:
+        flags = self.disk_flags()
+        out = []
+        bad = [d for d, f in enumerate(flags) if f == "misfit"]
+        if bad:
+            med = float(np.median(self.rms[[f != "not solved" for f in flags]]))
+            out.append(f"{len(bad)} disks fit badly (rms above {MISFIT:g}x the median {med:.3g}): "
+                       + ", ".join(f"disk {d} rms {self.rms[d]:.3g}" for d in bad)
+                       + "; their contacts are marked misfit, not measured (a load, contact or outline the model "
+                       "does not know of)")
+        lost = [d for d, f in enumerate(flags) if f == "not solved"]
+        if lost:
+            out.append(f"{len(lost)} disks not solved (too few loaded contacts found): disks "
+                       + ", ".join(map(str, lost)))
         return out
 
     def force_on_disk_a(self, k: int) -> np.ndarray:
@@ -366,7 +413,9 @@ class Network:
         out = {"contacts": int(c.n), "solved": int(solved.sum()),
                "at_bound": {"normal": n_normal, "coulomb": n_coulomb, "share": share},
                "status": {s: self.status().count(s) for s in ("ok", "no load", "sliding", "uncertain", "hidden",
-                                                              "unsolved")},
+                                                              "misfit", "unsolved")},
+               "disks": {f: [d for d, g in enumerate(self.disk_flags()) if g == f] for f in ("misfit", "not solved")}
+               | {"rms_median": _nanstat(np.nanmedian, self.rms[self.fitted])},
                "third_law": {"contacts_seen_from_both_disks": int(both.sum()),
                              "mismatch_before_median_N": _nanstat(np.nanmedian, self.mismatch_before),
                              "mismatch_before_max_N": _nanstat(np.nanmax, self.mismatch_before),
@@ -394,6 +443,7 @@ class Network:
             out.append(f"{share:.0%} of the contacts ended on a bound (no load or sliding): the fringe value, the "
                        "thickness or the field (dark/light) given are likely wrong for this photograph, or mu too "
                        "small")
+        out += self._disk_failures()
         if self.missed:
             out.append(f"{len(self.missed)} bright regions of the particle image hold no detected disk (see "
                        "detection.png): check the radius range")
@@ -416,11 +466,12 @@ class Network:
         atomic_write(folder / "network.csv", write_csv)
         ppm = self.optics.px_per_m
         disks = []
+        flags = self.disk_flags()
         for d in range(self.disks.n):
             row = {"disk": d, "x_px": float(self.disks.centres[d, 0]), "y_px": float(self.disks.centres[d, 1]),
                    "r_px": float(self.disks.radii[d]), "r_m": float(self.disks.radii[d] / ppm),
                    "detection_score": float(self.disks.score[d]), "fitted": bool(self.fitted[d]),
-                   "rms": float(self.rms[d])}
+                   "rms": float(self.rms[d]), "flag": flags[d]}
             if self.balance_after is not None:
                 row |= {("dalembert" if self.dynamic else "balance_residual") + "_N": self.balance_after[d, :2].tolist(),
                         ("dalembert" if self.dynamic else "balance_residual") + "_moment_over_R_N":
@@ -760,8 +811,10 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
     - ``detection``: every disk found over the photograph, coloured by its
       detection score, the walls found, and -- boxed in red -- the bright regions no
       disk covers (``Network.missed``), so that what was missed shows at once;
-    - ``network``: contact forces as lines whose width grows with force, dashed
-      where granwave cannot tell the force (``Network.status``);
+    - ``network``: contact forces as lines whose width grows with force, dotted
+      where granwave cannot tell the force (``Network.status``), crossed where on a
+      bound, none for noise-level forces (below NOISE_SHARE of the largest or their
+      uncertainty); disks that fit badly or were not solved circled (``disk_flags``);
     - ``fringes``: observed and fitted fringes side by side;
     - ``cuts``: the load across horizontal and vertical cuts, with the wall totals.
     """
@@ -801,18 +854,27 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
     top = np.nanmax(np.abs(network.normal)) if c.n and np.isfinite(network.normal).any() else 1.0
     status = network.status()
     for k in range(c.n):
-        if not np.isfinite(network.normal[k]) or network.normal[k] <= 0:
+        f = network.normal[k]
+        # noise: below a few per cent of the largest force, or below its own uncertainty, no chain is drawn
+        if not np.isfinite(f) or f <= NOISE_SHARE * top or f <= network.sigma_normal[k]:
             continue
         a = int(c.a[k])
         start = d.centres[a]
-        if c.b[k] >= 0:
-            end = d.centres[int(c.b[k])]
-        else:
-            end = start + d.radii[a] * np.array([np.cos(c.angle_a[k]), -np.sin(c.angle_a[k])])
-        ax.plot([start[0], end[0]], [start[1], end[1]], color="red", lw=0.5 + 6 * network.normal[k] / top,
-                solid_capstyle="round", ls="-" if status[k] in ("ok", "sliding") else ":")
+        point = start + d.radii[a] * np.array([np.cos(c.angle_a[k]), -np.sin(c.angle_a[k])])
+        end = d.centres[int(c.b[k])] if c.b[k] >= 0 else point
+        ax.plot([start[0], end[0]], [start[1], end[1]], color="red", lw=0.5 + 6 * f / top,
+                solid_capstyle="round", ls="-" if status[k] in ("ok", "sliding") else ":", gid=f"contact {k}")
+        if network.bound[k] if k < len(network.bound) else "":
+            ax.plot(*point, marker="x", color="yellow", ms=6, gid=f"bound {k}")
+    for k, flag in enumerate(network.disk_flags()):
+        if flag:
+            ax.add_patch(Circle(d.centres[k], d.radii[k], fill=False, color="magenta", lw=2, ls="--",
+                                gid=f"{flag} {k}"))
+            ax.text(*d.centres[k], flag, color="magenta", ha="center", va="center", fontsize=7)
     ax.set_axis_off()
-    ax.set_title(f"contact forces (widest line {top:.3g} N; dotted: uncertain)")
+    ax.set_title(f"contact forces (widest line {top:.3g} N; dotted: not sure; x: on a bound; none below "
+                 f"{NOISE_SHARE:.0%} of it or its uncertainty; dashed magenta: disks misfit or not solved)",
+                 fontsize=8)
     out["network"] = fig
 
     fig = Figure(figsize=(12, 6 * aspect))
