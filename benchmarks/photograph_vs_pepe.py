@@ -93,7 +93,7 @@ def _warm_pepe():
                   allowAddForces=False, allowRemoveForces=False)
 
 
-def run_pepe(scene, photo, ppm, true_px, radius_px, max_disks=None, use_tolerance=True):
+def run_pepe(scene, photo, ppm, true_px, radius_px, max_disks=None, use_tolerance=True, brightfield=False):
     from pepe.analysis import forceOptimize, initialForceSolve
     from pepe.tracking import houghCircle
     red = np.ascontiguousarray(photo[..., 0])
@@ -113,7 +113,7 @@ def run_pepe(scene, photo, ppm, true_px, radius_px, max_disks=None, use_toleranc
     r_med = float(np.median(radii))
     t0 = time.perf_counter()
     f0, a0, b0 = initialForceSolve(green, centres, radii, fsig, ppm, contactPadding=0.15 * r_med,
-                                   contactMaskRadius=0.25 * r_med, brightfield=False)
+                                   contactMaskRadius=0.25 * r_med, brightfield=brightfield)
     t_init = time.perf_counter() - t0
     fits, per_disk, errors = [], [], []
     load = np.array([float(np.sum(f)) if len(f) else 0.0 for f in f0])
@@ -126,7 +126,7 @@ def run_pepe(scene, photo, ppm, true_px, radius_px, max_disks=None, use_toleranc
         t1 = time.perf_counter()
         try:
             res = forceOptimize(guess, np.asarray(b0[d], float), np.asarray(a0[d], float), radii[d], centres[d],
-                                green, fsig, ppm, False, allowAddForces=False, allowRemoveForces=False,
+                                green, fsig, ppm, brightfield, allowAddForces=False, allowRemoveForces=False,
                                 contactMaskRadius=0.25 * r_med, useTolerance=use_tolerance)
             fits.append((np.asarray(res[0]), np.asarray(res[1]), np.asarray(res[2])))
         except Exception as exc:  # noqa: BLE001 -- report what pepe raised and carry on
@@ -159,6 +159,68 @@ def run_granwave(scene, photo, ppm, true_px, radius_px):
     return out
 
 
+class Photograph:
+    """A test photograph of tests/data/photographs as ``run_pepe`` and ``photograph_pipeline.score`` take a scene:
+    its truth's disk-disk contact forces keyed by truth disk ids, and the solve-image inputs of its README."""
+
+    ARGS = {"family_a": ((40.0, 70.0), 0.9), "family_b": ((38.0, 64.0), 0.8)}
+
+    def __init__(self, family: str):
+        from types import SimpleNamespace
+        self.family = family
+        self.folder = Path(__file__).resolve().parent.parent / "tests" / "data" / "photographs" / family
+        self.truth = t = json.loads((self.folder / "truth.json").read_text())
+        self.range, self.blur = self.ARGS[family]
+        self.seen = sum(d["visible_fraction"] >= 0.25 for d in t["disks"])     # score's "missed" counts the rest too
+        self.a = SimpleNamespace(ids=np.arange(len(t["disks"])), n=len(t["disks"]))
+        self.true_px = np.array([d["centre_px"] for d in t["disks"]])
+        self.forces = {frozenset((c["a"], c["b"])): c["normal_N"] for c in t["contacts"] if isinstance(c["b"], int)}
+        self.optics = network.Optics(1 / t["pixel_size_m"], t["thickness_m"], t["fringe_value_N_per_m"],
+                                     t["youngs_Pa"], t["poisson"], t["density_kg_per_m3"], t["field"], self.blur)
+
+    def radius_range(self, ppm):
+        return self.range
+
+    def loaded(self, frac: float = 0.1) -> dict:
+        top = max(self.forces.values())
+        return {p: f for p, f in self.forces.items() if f > frac * top}
+
+
+def photographs(families, repeat: int, max_disks: int | None, use_tolerance: bool) -> list[dict]:
+    """granwave and pepe on the photographs granwave did not draw, ``repeat`` times each: wall and CPU seconds
+    (median, min, max) and the median normal-force error of the disk-disk contacts above a tenth of the largest."""
+    rows = []
+    for fam in families:
+        ph = Photograph(fam)
+        photo = detect.read_image(ph.folder / "photo.png", "raw")
+        photo8 = np.round(photo * 255).astype(np.uint8)
+        r_med = float(np.median([d["radius_px"] for d in ph.truth["disks"]]))
+        row = {"family": fam, "field": ph.truth["field"], "image": list(photo.shape[:2]), "disks_seen": ph.seen}
+        for who in ("granwave", "pepe"):
+            runs = []
+            for _ in range(repeat):
+                if who == "granwave":
+                    c0, t0 = time.process_time(), time.perf_counter()
+                    net = network.solve_photograph(detect.channel(photo, "red"), detect.channel(photo, "green"),
+                                                   ph.range, ph.optics)
+                    res = {"total_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0,
+                           "disks_solved": int(net.fitted.sum())}
+                    res |= pp.score(ph, net.disks.centres, ph.true_px, r_med, pp.granwave_forces(ph, net, ph.true_px))
+                else:
+                    res = run_pepe(ph, photo8, ph.optics.px_per_m, ph.true_px, r_med, max_disks, use_tolerance,
+                                   brightfield=ph.truth["field"] == "light")
+                runs.append(res)
+                print(f"{fam} {who}: " + ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
+                                                   for k, v in res.items() if k != "errors"), flush=True)
+            wall = np.array([r.get("total_s", np.nan) for r in runs])
+            cpu = np.array([r.get("cpu_s", np.nan) for r in runs])
+            row[who] = runs[-1] | {"wall_s_median": float(np.median(wall)), "wall_s_min": float(wall.min()),
+                                   "wall_s_max": float(wall.max()), "cpu_s_median": float(np.median(cpu)),
+                                   "cpu_s_min": float(cpu.min()), "cpu_s_max": float(cpu.max()), "runs": len(runs)}
+        rows.append(row)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--json")
@@ -170,9 +232,24 @@ def main():
     ap.add_argument("--pepe-max-disks", type=int, default=12,
                     help="on the 30-disk picture pepe optimises only this many disks, those its G^2 starts load most "
                          "(pepe takes tens of seconds a disk there); 0 for all")
+    ap.add_argument("--photographs", default="",
+                    help="comma list of tests/data/photographs families (family_a,family_b) to run instead of the "
+                         "camera's pictures")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each code on each photograph")
     args = ap.parse_args()
     import pepe  # noqa: F401  (fail early, with pip's name for it)
     from importlib.metadata import version
+    if args.photographs:
+        _warm_pepe()
+        out = {"pepe_version": version("pepe-granular"), "force_unit_N": FORCE_UNIT, "load_start": os.getloadavg(),
+               "pepe_max_disks": args.pepe_max_disks or None,
+               "photographs": photographs(args.photographs.split(","), args.repeat, args.pepe_max_disks or None,
+                                          not args.pepe_no_tolerance), "load_end": os.getloadavg()}
+        print(json.dumps(out, indent=1))
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(out, fh, indent=1)
+        return
     out = {"pepe_version": version("pepe-granular"), "noise": args.noise,
            "pepe_use_tolerance": not args.pepe_no_tolerance, "camera": pp.CAMERA,
            "force_unit_N": FORCE_UNIT, "load_start": os.getloadavg(), "cases": []}
