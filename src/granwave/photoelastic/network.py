@@ -278,8 +278,8 @@ class Network:
                 for d in range(self.disks.n)]
 
     def failures(self) -> list[str]:
-        """What did not work, one line each, for the terminal: disks the model cannot draw and disks not solved
-        (also ``warnings``), contacts on a bound, uncertain contacts."""
+        """What did not work, one line each, for the terminal: disks the model cannot draw (also ``warnings``),
+        disks not solved, contacts on a bound, uncertain contacts."""
         out = self._disk_failures()
         status = self.status()
         for which, word in (("normal", "no load"), ("coulomb", "sliding")):
@@ -443,7 +443,7 @@ class Network:
             out.append(f"{share:.0%} of the contacts ended on a bound (no load or sliding): the fringe value, the "
                        "thickness or the field (dark/light) given are likely wrong for this photograph, or mu too "
                        "small")
-        out += self._disk_failures()
+        out += [line for line in self._disk_failures() if "fit badly" in line]     # unsolved: maybe a rattler
         if self.missed:
             out.append(f"{len(self.missed)} bright regions of the particle image hold no detected disk (see "
                        "detection.png): check the radius range")
