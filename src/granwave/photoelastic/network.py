@@ -198,9 +198,11 @@ def find_contacts(disks: Disks, fringe: np.ndarray, gap_px: float | None = None,
                     np.array([(i, j) for i, j, _, _ in rejected], int).reshape(-1, 2), info, hidden)
 
 
-JOINT_BALANCE = 10.0
+JOINT_BALANCE = 1.0
 UNCERTAIN = 0.25           # a force whose standard uncertainty exceeds this share of it is flagged "uncertain"
 MOST_AT_BOUND = 0.5        # above this share of contacts on a bound, the fit warns
+MISFIT = 5.0               # a disk whose rms exceeds this many times the median disk's is flagged "misfit"
+NOISE_SHARE = 0.03         # network.png draws no chain for a force below this share of the largest
 
 
 @dataclass
@@ -244,13 +246,17 @@ class Network:
         """Per contact what granwave can tell of it: "ok"; "no load" (F_n on its lower bound); "sliding" (F_t on
         the Coulomb bound: the friction is the bound, not a measurement); "uncertain" (uncertainty above
         UNCERTAIN of the force); "hidden" (its point lies behind a frame's edge: the force is read from the rest
-        of the disk); "unsolved" (neither disk fitted)."""
+        of the disk); "misfit" (a disk of it is one the model cannot draw, ``disk_flags``: its force is no
+        measurement); "unsolved" (neither disk fitted)."""
         out = []
         hidden = self.contacts.hidden
+        misfit = {d for d, f in enumerate(self.disk_flags()) if f == "misfit"}
         for k in range(self.contacts.n):
             b = self.bound[k] if k < len(self.bound) else ""
             if not np.isfinite(self.normal[k]):
                 out.append("unsolved")
+            elif {int(self.contacts.a[k]), int(self.contacts.b[k])} & misfit:
+                out.append("misfit")
             elif hidden is not None and hidden[k]:
                 out.append("hidden")
             elif b == "normal":
@@ -261,6 +267,47 @@ class Network:
                 out.append("sliding")
             else:
                 out.append("ok")
+        return out
+
+    def disk_flags(self) -> list[str]:
+        """Per disk: "not solved" (too few contacts to fit), "misfit" (its rms above MISFIT times the median
+        solved disk's: a load the model does not know of, a bad outline, a wrong contact) or ""."""
+        solved = self.fitted & np.isfinite(self.rms)
+        med = float(np.median(self.rms[solved])) if solved.any() else np.nan
+        return ["not solved" if not solved[d] else ("misfit" if self.rms[d] > MISFIT * med else "")
+                for d in range(self.disks.n)]
+
+    def failures(self) -> list[str]:
+        """What did not work, one line each, for the terminal: disks the model cannot draw (also ``warnings``),
+        disks not solved, contacts on a bound, uncertain contacts."""
+        out = self._disk_failures()
+        status = self.status()
+        for which, word in (("normal", "no load"), ("coulomb", "sliding")):
+            ks = [k for k in range(self.contacts.n) if k < len(self.bound) and self.bound[k] == which
+                  and np.isfinite(self.normal[k])]
+            if ks:
+                out.append(f"{len(ks)} contacts on the {'F_n >= -cohesion' if which == 'normal' else 'Coulomb'} "
+                           f"bound ({word}): contacts " + ", ".join(map(str, ks)))
+        n_unsure = status.count("uncertain")
+        if n_unsure:
+            out.append(f"{n_unsure} of {self.contacts.n} contacts uncertain (uncertainty above "
+                       f"{UNCERTAIN:.0%} of the force)")
+        return out
+
+    def _disk_failures(self) -> list[str]:
+        flags = self.disk_flags()
+        out = []
+        bad = [d for d, f in enumerate(flags) if f == "misfit"]
+        if bad:
+            med = float(np.median(self.rms[[f != "not solved" for f in flags]]))
+            out.append(f"{len(bad)} disks fit badly (rms above {MISFIT:g}x the median {med:.3g}): "
+                       + ", ".join(f"disk {d} rms {self.rms[d]:.3g}" for d in bad)
+                       + "; their contacts are marked misfit, not measured (a load, contact or outline the model "
+                       "does not know of)")
+        lost = [d for d, f in enumerate(flags) if f == "not solved"]
+        if lost:
+            out.append(f"{len(lost)} disks not solved (too few loaded contacts found): disks "
+                       + ", ".join(map(str, lost)))
         return out
 
     def force_on_disk_a(self, k: int) -> np.ndarray:
@@ -366,7 +413,9 @@ class Network:
         out = {"contacts": int(c.n), "solved": int(solved.sum()),
                "at_bound": {"normal": n_normal, "coulomb": n_coulomb, "share": share},
                "status": {s: self.status().count(s) for s in ("ok", "no load", "sliding", "uncertain", "hidden",
-                                                              "unsolved")},
+                                                              "misfit", "unsolved")},
+               "disks": {f: [d for d, g in enumerate(self.disk_flags()) if g == f] for f in ("misfit", "not solved")}
+               | {"rms_median": _nanstat(np.nanmedian, self.rms[self.fitted])},
                "third_law": {"contacts_seen_from_both_disks": int(both.sum()),
                              "mismatch_before_median_N": _nanstat(np.nanmedian, self.mismatch_before),
                              "mismatch_before_max_N": _nanstat(np.nanmax, self.mismatch_before),
@@ -394,6 +443,7 @@ class Network:
             out.append(f"{share:.0%} of the contacts ended on a bound (no load or sliding): the fringe value, the "
                        "thickness or the field (dark/light) given are likely wrong for this photograph, or mu too "
                        "small")
+        out += [line for line in self._disk_failures() if "fit badly" in line]     # unsolved: maybe a rattler
         if self.missed:
             out.append(f"{len(self.missed)} bright regions of the particle image hold no detected disk (see "
                        "detection.png): check the radius range")
@@ -416,11 +466,12 @@ class Network:
         atomic_write(folder / "network.csv", write_csv)
         ppm = self.optics.px_per_m
         disks = []
+        flags = self.disk_flags()
         for d in range(self.disks.n):
             row = {"disk": d, "x_px": float(self.disks.centres[d, 0]), "y_px": float(self.disks.centres[d, 1]),
                    "r_px": float(self.disks.radii[d]), "r_m": float(self.disks.radii[d] / ppm),
                    "detection_score": float(self.disks.score[d]), "fitted": bool(self.fitted[d]),
-                   "rms": float(self.rms[d])}
+                   "rms": float(self.rms[d]), "flag": flags[d]}
             if self.balance_after is not None:
                 row |= {("dalembert" if self.dynamic else "balance_residual") + "_N": self.balance_after[d, :2].tolist(),
                         ("dalembert" if self.dynamic else "balance_residual") + "_moment_over_R_N":
@@ -519,8 +570,8 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     tang = bool(todo) and models[todo[0]].tangential and limits.mu > 0
     t_all, off_all = limits.cone(nc, tang)
     nf = t_all.shape[1]
-    n = nf + 1 + len(todo)
-    bg_col = {d: nf + 1 + i for i, d in enumerate(todo)}
+    n = nf + len(todo)
+    bg_col = {d: nf + i for i, d in enumerate(todo)}
     cols = {d: np.array([index[c] for c, _ in per_disk[d]], int) for d in todo}
     both = {d: np.concatenate([cols[d], nc + cols[d]]) for d in todo}               # its forces' rows of t_all
     mine = {d: np.concatenate([cols[d], nc + cols[d]]) if tang else cols[d] for d in todo}    # its coordinates
@@ -528,7 +579,9 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     def sides(c):
         return [d for d in (int(contacts.a[c]), int(contacts.b[c])) if d >= 0 and (c, d) in slot]
 
-    # the start: the light of the disks that show at least half a fringe, and each disk's loads rescaled to it
+    # the one light: that of the disks that show at least half a fringe, held through the joint solve (freed, it
+    # drifts where light and load trade off: up, and every load down, on a light field below a fringe); each
+    # disk's loads rescaled to it
     lights = np.array([fits[d].light for d in todo])
     sure = np.array([fits[d].max_order >= 0.5 for d in todo])
     light0 = float(np.median(lights[sure] if sure.any() else lights)) if todo else 1.0
@@ -542,27 +595,28 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         return np.array([f.normal[k], f.tangential[k]])
     fn0 = np.array([np.mean([single(c, d)[0] * rescale[d] for d in sides(c)]) for c in seen])
     ft0 = np.array([np.mean([single(c, d)[1] * rescale[d] for d in sides(c)]) for c in seen])
-    x0 = np.concatenate([limits.coordinates(fn0, ft0, tang), [light0], [fits[d].background for d in todo]])
+    x0 = np.concatenate([limits.coordinates(fn0, ft0, tang), [fits[d].background for d in todo]])
     scale = max(float(np.median(fn0[fn0 > 0])) if np.any(fn0 > 0) else 1.0, 1e-6)
 
     def forces(x, d):
         p = t_all[both[d]] @ x[:nf] + off_all[both[d]]
         return p[:cols[d].size], p[cols[d].size:]
 
-    # balance as rows of weight JOINT_BALANCE per load scale: 10 % of the load unbalanced costs about what a 10 %
-    # error in a contact's load costs the disk's image, so balance settles what the image leaves open, and a disk
-    # whose contacts were not all found shows a residual instead of pulling the network to zero
-    weight = {d: JOINT_BALANCE / scale if models[d].balanced and joint else 0.0 for d in todo}
-    a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
-    b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
-
-    # each disk's pixels weighted by its own fit's rms (against the median disk's): a disk the model cannot draw
+    # balance rows weighted so that a share of a disk's load unbalanced costs what the same share of error in its
+    # load's size costs its image (JOINT_BALANCE: 1 is parity): balance settles what the image leaves open, and a
+    # disk whose image says little of its load's size -- below a fringe, or with a contact not found -- bends
+    # towards balance instead of pulling the network's size down with it
+    # each disk's pixels weighted by its own fit's rms against the median disk's: a disk the model cannot draw
     # -- a load it does not know of, a bad outline -- does not drag the forces it shares with good ones
     med = float(np.median([fits[d].residual_rms for d in todo])) if todo else 1.0
     trust = {d: min(1.0, med / max(fits[d].residual_rms, 1e-12)) for d in todo}
+    weight = {d: JOINT_BALANCE * trust[d] * _scale_sensitivity(models[d], fits[d]) if models[d].balanced and joint
+              else 0.0 for d in todo}
+    a_bal = {d: models[d].eqn @ t_all[both[d]] for d in todo}
+    b_bal = {d: models[d].rhs - models[d].eqn @ off_all[both[d]] for d in todo}
 
     def disk_residual(x, d):
-        r = trust[d] * (x[bg_col[d]] + x[nf] * models[d].shade(*forces(x, d)) - models[d].data)
+        r = trust[d] * (x[bg_col[d]] + light0 * models[d].shade(*forces(x, d)) - models[d].data)
         return np.concatenate([r, weight[d] * (a_bal[d] @ x[:nf] - b_bal[d])]) if weight[d] else r
 
     def fun(x):
@@ -575,15 +629,14 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         r0 += models[d].data.size + (3 if weight[d] else 0)
 
     def block(x, f, d):
-        """This disk's part of J^T J and J^T f, on its own unknowns (its contacts' coordinates, the light, its
+        """This disk's part of J^T J and J^T f, on its own unknowns (its contacts' coordinates, its
         background)."""
         m = models[d]
         fn, ft = forces(x, d)
         k = fn.size
-        jf = force_jacobian(m, fn, ft, x[nf], 2 * k if tang else k)
-        j = trust[d] * np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], m.shade(fn, ft),
-                                        np.ones(m.data.size)])
-        idx = np.concatenate([mine[d], [nf, bg_col[d]]])
+        jf = force_jacobian(m, fn, ft, light0, 2 * k if tang else k)
+        j = trust[d] * np.column_stack([jf @ t_all[both[d]][:jf.shape[1]][:, mine[d]], np.ones(m.data.size)])
+        idx = np.concatenate([mine[d], [bg_col[d]]])
         return idx, j.T @ j, j.T @ f[rows[d]]
 
     def normal(x, f):
@@ -598,9 +651,9 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
                 g[:nf] += a.T @ (a @ x[:nf] - weight[d] * b_bal[d])
         return h, g
     cap = 2 * max(limits.mu, 1.0) * max_force
-    lo = np.concatenate([np.zeros(nf), [inversion.LIGHT_BOUNDS[0]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[0])])
-    hi = np.concatenate([np.full(nf, cap), [inversion.LIGHT_BOUNDS[1]], np.full(len(todo), inversion.BACKGROUND_BOUNDS[1])])
-    xscale = np.concatenate([np.full(nf, scale), [0.1], np.full(len(todo), 0.05)])
+    lo = np.concatenate([np.zeros(nf), np.full(len(todo), inversion.BACKGROUND_BOUNDS[0])])
+    hi = np.concatenate([np.full(nf, cap), np.full(len(todo), inversion.BACKGROUND_BOUNDS[1])])
+    xscale = np.concatenate([np.full(nf, scale), np.full(len(todo), 0.05)])
     if joint and todo:
         x, f, h, _ = bounded_lsq(fun, normal, x0, xscale, lo, hi)
     else:
@@ -640,7 +693,7 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
         m, fd = models[d], fits[d]
         if joint:
             fs, ts = forces(x, d)
-            li, bg = x[nf], x[bg_col[d]]
+            li, bg = light0, x[bg_col[d]]
         else:                              # without a joint solve, each disk's own fit
             fs, ts, li, bg = fd.normal, fd.tangential, fd.light, fd.background
         model = bg + li * m.shade(fs, ts)
@@ -654,6 +707,18 @@ def _solve(img, disks, contacts, optics, limits, dynamic, joint, per_disk, todo,
     fitted[todo] = True
     return Network(disks, contacts, optics, normal_f, tang_f, sn, st, before, after, fitted, rms, fitted_image,
                    dynamic, limits, bound, bal0, bal1, light, background)
+
+
+def _scale_sensitivity(m, fit) -> float:
+    """|d image / d log(load)| over |load| (1/N): what a share of error in the size of a disk's fitted loads costs
+    its image, per newton."""
+    p = np.concatenate([fit.normal, fit.tangential])
+    size = float(np.linalg.norm(p))
+    if not size > 0:
+        return 0.0
+    k = fit.normal.size
+    step = m.shade(1.01 * p[:k], 1.01 * p[k:]) - m.shade(p[:k], p[k:])
+    return float(fit.light * np.linalg.norm(step) / 0.01 / size)
 
 
 def flatten(fringe: np.ndarray, particles: np.ndarray, disks: Disks) -> np.ndarray:
@@ -746,8 +811,10 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
     - ``detection``: every disk found over the photograph, coloured by its
       detection score, the walls found, and -- boxed in red -- the bright regions no
       disk covers (``Network.missed``), so that what was missed shows at once;
-    - ``network``: contact forces as lines whose width grows with force, dashed
-      where granwave cannot tell the force (``Network.status``);
+    - ``network``: contact forces as lines whose width grows with force, dotted
+      where granwave cannot tell the force (``Network.status``), crossed where on a
+      bound, none for noise-level forces (below NOISE_SHARE of the largest or their
+      uncertainty); disks that fit badly or were not solved circled (``disk_flags``);
     - ``fringes``: observed and fitted fringes side by side;
     - ``cuts``: the load across horizontal and vertical cuts, with the wall totals.
     """
@@ -787,18 +854,27 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
     top = np.nanmax(np.abs(network.normal)) if c.n and np.isfinite(network.normal).any() else 1.0
     status = network.status()
     for k in range(c.n):
-        if not np.isfinite(network.normal[k]) or network.normal[k] <= 0:
+        f = network.normal[k]
+        # noise: below a few per cent of the largest force, or below its own uncertainty, no chain is drawn
+        if not np.isfinite(f) or f <= NOISE_SHARE * top or f <= network.sigma_normal[k]:
             continue
         a = int(c.a[k])
         start = d.centres[a]
-        if c.b[k] >= 0:
-            end = d.centres[int(c.b[k])]
-        else:
-            end = start + d.radii[a] * np.array([np.cos(c.angle_a[k]), -np.sin(c.angle_a[k])])
-        ax.plot([start[0], end[0]], [start[1], end[1]], color="red", lw=0.5 + 6 * network.normal[k] / top,
-                solid_capstyle="round", ls="-" if status[k] in ("ok", "sliding") else ":")
+        point = start + d.radii[a] * np.array([np.cos(c.angle_a[k]), -np.sin(c.angle_a[k])])
+        end = d.centres[int(c.b[k])] if c.b[k] >= 0 else point
+        ax.plot([start[0], end[0]], [start[1], end[1]], color="red", lw=0.5 + 6 * f / top,
+                solid_capstyle="round", ls="-" if status[k] in ("ok", "sliding") else ":", gid=f"contact {k}")
+        if network.bound[k] if k < len(network.bound) else "":
+            ax.plot(*point, marker="x", color="yellow", ms=6, gid=f"bound {k}")
+    for k, flag in enumerate(network.disk_flags()):
+        if flag:
+            ax.add_patch(Circle(d.centres[k], d.radii[k], fill=False, color="magenta", lw=2, ls="--",
+                                gid=f"{flag} {k}"))
+            ax.text(*d.centres[k], flag, color="magenta", ha="center", va="center", fontsize=7)
     ax.set_axis_off()
-    ax.set_title(f"contact forces (widest line {top:.3g} N; dotted: uncertain)")
+    ax.set_title(f"contact forces (widest line {top:.3g} N; dotted: not sure; x: on a bound; none below "
+                 f"{NOISE_SHARE:.0%} of it or its uncertainty; dashed magenta: disks misfit or not solved)",
+                 fontsize=8)
     out["network"] = fig
 
     fig = Figure(figsize=(12, 6 * aspect))
