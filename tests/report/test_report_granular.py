@@ -156,11 +156,15 @@ def test_branch_trend_measures_fail_on_counter_grids():
     assert not all(G.rises_with_theta1({k: {"P2/P1": -v["P2/P1"]} for k, v in good.items()}, angles))
 
 
-def test_branch_junction_supports_stop_the_sideways_push():
-    """Without supports a 90-degree branch picks up load from the junction's sideways motion."""
+def test_no_frame_can_hold_the_junction_beside_a_right_angle_branch():
+    """At theta1 = 90 the only wall that could hold the junction sideways would run through its contact with
+    branch 1, so the supports touch only disks that move along their chains: the run is that without supports,
+    and the 90-degree branch carries load (the junction's momentum balance, not a zero)."""
     loose = G.branch_measures(replace(G.REPORT, supports=False), 90, 30)["P3/P1"]
-    held = G.branch_measures(G.REPORT, 90, 30)["P3/P1"]
-    assert held < loose and loose >= 0.05                   # the zero-at-90 measure fails on the loose junction
+    framed = G.branch_measures(G.REPORT, 90, 30)["P3/P1"]
+    held = G.branch_measures(replace(G.REPORT, junction_support=True), 90, 30)["P3/P1"]
+    assert framed == pytest.approx(loose, rel=1e-3) and framed >= 0.05
+    assert held == pytest.approx(framed, rel=1e-2)          # beside the 30-degree branch it pushes away from the wall
 
 
 def test_inclusion_blocks_and_a_homalite_inclusion_does_not():

@@ -56,6 +56,7 @@ class DemParameters:
     peak: float = 1000.0
     dt: float = 2e-6
     supports: bool = True                 # the loading frame's side supports (chain, 1b, branches)
+    junction_support: bool = False        # the Y-chains' stem supports hold the junction disk too (a variant)
     large_blocks: bool = False            # blocks of more disks than granwave's default reading
 
     @property
@@ -78,12 +79,13 @@ ALPHA = 0.27               # Paper C p. 609: "K_n = K_t = 6.4e6 N/m (alpha = 0.2
 SENSITIVITY = {
     "tangential on": replace(REPORT, tangential_loading=True),
     "supports off": replace(REPORT, supports=False),
+    "junction held": replace(REPORT, junction_support=True),
     "large blocks": replace(REPORT, large_blocks=True),
     "Hertz contacts": replace(REPORT, kind="hertz"),
 }
 # which families each choice can change (the others keep the report set's value)
 AFFECTS = {"tangential on": None, "supports off": {f.name for f in FAMILIES if f.supports},
-           "large blocks": {f.name for f in FAMILIES if f.large_blocks}, "Hertz contacts": None}
+           "junction held": {"branch"}, "large blocks": {f.name for f in FAMILIES if f.large_blocks}, "Hertz contacts": None}
 
 
 def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, static=(), settle: bool = False,
@@ -372,19 +374,22 @@ def hhcp_measures(p: DemParameters) -> dict:
 # ----------------------------------------------------------------- branch chains (Paper F)
 
 
-def branch_supports(a: Assembly) -> list[Wall]:
-    """Side supports along the stem (the junction disk included) and along each branch from its first disk.
+def branch_supports(a: Assembly, junction: bool = False) -> list[Wall]:
+    """Side supports along the stem and along each branch from its first disk past the junction (Paper F).
 
-    The branches' supports start past the junction: supports running on to the
-    junction disk would meet in the crotch between the branches and wedge it.
+    The junction disk is held sideways only with ``junction`` (a variant): between
+    the branches a frame can touch it only where no contact is near, and at a
+    90-degree branch nowhere on that side.  Supports that ran on to the junction
+    from the branches would meet in the crotch between them and wedge it.
     """
-    return side_supports(a, a.tags["stem_disks"]) + [w for name in ("branch1_disks", "branch2_disks")
-                                                     for w in side_supports(a, a.tags[name][1:])]
+    stem = a.tags["stem_disks"] if junction else a.tags["stem_disks"][:-1]
+    return side_supports(a, stem) + [w for name in ("branch1_disks", "branch2_disks")
+                                     for w in side_supports(a, a.tags[name][1:])]
 
 
 def branch_measures(p: DemParameters, theta1: float, theta2: float) -> dict:
     a = asm.branch_chain(theta1, theta2)
-    res = run(a, p, duration=600e-6, walls=branch_supports(a) if p.supports else [])
+    res = run(a, p, duration=600e-6, walls=branch_supports(a, p.junction_support) if p.supports else [])
     p1 = res.peak(*a.tags["stem"])[0]
     h2 = res.history(*a.tags["branch2"])
     return {"P2/P1": res.peak(*a.tags["branch2"])[0] / p1, "P3/P1": res.peak(*a.tags["branch1"])[0] / p1,
