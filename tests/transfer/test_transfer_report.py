@@ -82,19 +82,20 @@ def test_reproduce_gives_the_transfer_ids():
     assert out["transfer.lagrange_example"]["computed"] == pytest.approx(0.2855, abs=1e-9)
     assert "0.273" in out["transfer.lagrange_example"]["reason"]        # the text's two readings are flagged
     for name in ("chain", "hcp", "hhcp", "random"):
-        row = out[f"transfer.{name}_mean_error"]
-        assert 0 <= row["computed"] < 1 and "not against the experiment" in row["reason"]
+        row = out[f"transfer.{name}_mean_error"]           # Paper D compares with the experiment: not in the text
+        assert row["computed"] is None and row["status"] == "not_reproduced" and "experiment" in row["reason"]
+        assert 0 <= row["variants"]["hybrid vs DEM, report set"] < 1
     # the chain has no superposition: every disk has one input, and the split says so
     split = out["transfer.chain_mean_error"]["measure_value"]
-    assert split["contacts, several inputs"] == 0 and split["one input"] == out["transfer.chain_mean_error"]["computed"]
+    chain = out["transfer.chain_mean_error"]["variants"]
+    assert split["contacts, several inputs"] == 0 and split["one input"] == chain["hybrid vs DEM, report set"]
     hcp = out["transfer.hcp_mean_error"]
     assert hcp["measure_value"]["contacts, several inputs"] > 0
     # on a chain there is nothing to superpose and no tangential load: every variant is the same hybrid
-    chain = out["transfer.chain_mean_error"]["variants"]
     for k in ("time superposition, DEM durations", "time superposition, Paper F durations", "frictional set"):
-        assert chain[k] == pytest.approx(chain["report"], rel=1e-9)
+        assert chain[k] == pytest.approx(chain["hybrid vs DEM, report set"], rel=1e-9)
     # on HCP, inputs reach a disk at different times, so superposition in time lowers the peaks it sums
-    assert hcp["variants"]["time superposition, DEM durations"] != hcp["variants"]["report"]
+    assert hcp["variants"]["time superposition, DEM durations"] != hcp["variants"]["hybrid vs DEM, report set"]
     assert set(out["transfer.lagrange_example"]["measure_value"]["C1(60, 0, 60)"]) == \
         {"stated", "DEM, report set", "DEM, frictional set"}
 

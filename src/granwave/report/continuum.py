@@ -151,7 +151,9 @@ def reproduce(ids=None) -> Part:
     out["dbt.periodic.speed_settles"] = dict(
         computed=bool(early > 0.01 and late < 0.2 * early),
         measure="relative range of the average speed over the first 2 periods vs over periods 20-40 "
-        "(settles: early > 1 % and late < early / 5)", measure_value=[float(early), float(late)])
+        "(settles: early > 1 % and late < early / 5)", measure_value=[float(early), float(late)],
+        kind="holds by construction", why="the running mean of a periodic function always settles, for any "
+        "parameters")
 
     _, a = amplitude_profile("periodic", a0, v_a=0.7, l=l1)
     ratio = a[-1] / np.asarray(a0)

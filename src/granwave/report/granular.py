@@ -11,9 +11,11 @@ stand side by side:
   (:func:`calibrated`), everything else as printed.
 
 and the modelling choices the text leaves open are variants of ``REPORT``
-(:data:`SENSITIVITY`).  Speeds are read the way the report read them, off the
-fringe fronts of the high-speed camera's frames (:func:`fringe_speed`), with the
-force-history measures beside them.
+(:data:`SENSITIVITY`).  Speeds are read the way the report's figure was made:
+a figure of its DEM (the chain it calibrated K_n on) by peak arrival, the
+measure that calibration implies; a figure read off photographs by the fringe
+front of the high-speed camera's frames (:func:`fringe_speeds`), at the charge's
+load the text states (:data:`REPORT_LOAD`).  The other measures stand beside.
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ from granwave.results import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
 from granwave.report.families import FAMILIES, groups
-from granwave.report.photoelastic import frame_interval, fringe_speed
+from granwave.report.photoelastic import frame_interval, fringe_speed, fringe_speeds
 from granwave.report.reproduce import Part, asked, measured_values
+from granwave.transfer import calibration as transfer_calibration
 
 D = asm.lattices.DIAMETER
 R = D / 2
@@ -65,6 +68,11 @@ class DemParameters:
         it (Paper C: "retaining the same value of alpha")."""
         e = HOMALITE_100.youngs_modulus
         return self.normal_stiffness / dynamic_stiffness(e, e, asm.lattices.THICKNESS, alpha=1.0)
+
+    def virtual_test(self) -> transfer_calibration.VirtualTest:
+        """Paper D's isolated models loaded and run with this set."""
+        return transfer_calibration.VirtualTest(self.contact_law(), self.peak, self.pulse_duration,
+                                                self.pulse_shape, self.dt)
 
     def contact_law(self) -> ContactLaw:
         ratio = self.tangential_stiffness / self.normal_stiffness if self.tangential_loading else 0.0
@@ -109,15 +117,29 @@ def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, sta
 # ----------------------------------------------------------------- speeds as the report read them
 
 
-def speed_measures(res: SimulationResult, fringe: float, chain=None, direction=(0.0, -1.0)) -> dict[str, float]:
-    """The speed three ways: fringe front, half-peak force front, peak arrival (along ``chain`` if given)."""
+# Paper E: the peak at contact point 1 of geometry 1b, the charge on the top disk; the only charge load the text
+# states, so the photographs' fringe fronts are read as if every charge gave it
+REPORT_LOAD = 1300.0
+LOADS = (1000.0, REPORT_LOAD, 5000.0)       # the fringe front at the report's load and two around it
+FRINGE = f"fringe front, {REPORT_LOAD / 1e3:.3g} kN"
+
+
+def fringe_at_loads(res: SimulationResult, **kw) -> dict[str, float]:
+    """The fringe-front speed as if the charge's peak were each of :data:`LOADS` (see :func:`fringe_speeds`)."""
+    return {f"fringe front, {q / 1e3:.3g} kN": v for q, v in fringe_speeds(res, LOADS, **kw).items()}
+
+
+def speed_measures(res: SimulationResult, fringe: dict, chain=None, direction=(0.0, -1.0), skip: int = 1,
+                   stop: int = 2) -> dict[str, float]:
+    """The speed every way: the fringe fronts of ``fringe``, the half-peak force front and the peak arrival (along
+    ``chain``'s contacts from ``skip`` to ``stop`` short of its end if given, else the front along ``direction``)."""
     if chain is not None:
-        half = waves.path_speed(res, chain, fraction=0.5, skip=1, stop=2)
-        peak = waves.path_speed(res, chain, skip=1, stop=2)
+        half = waves.path_speed(res, chain, fraction=0.5, skip=skip, stop=stop)
+        peak = waves.path_speed(res, chain, skip=skip, stop=stop)
     else:
         half = waves.front_speed(res, direction)
         peak = waves.front_speed(res, direction, fraction=None)
-    return {"fringe front": fringe, "half-peak front": half, "peak arrival": peak}
+    return {**fringe, "half-peak front": half, "peak arrival": peak}
 
 
 def support_ratio(res: SimulationResult, input_peak: float) -> float:
@@ -140,39 +162,47 @@ def chain_drops(res: SimulationResult, chain: list[int]) -> dict[str, float]:
     return {"entry of disc 2": float(1 - pk[5] / pk[0]), "exit of disc 2": float(1 - pk[6] / pk[1])}
 
 
+FOUR = round(4 * INCH / D)        # Paper E's "initial four inches": the first four contacts
+
+
 def steady_speed(res: SimulationResult, chain: list[int]) -> float:
-    """The chain's fringe-front speed beyond the first four inches (Paper E), two disks short of its end."""
-    return fringe_speed(res, window=(4 * INCH, len(chain) * D - 2 * D))
+    """The chain's DEM speed beyond the first four inches (Paper E) by peak arrival, two disks short of its free
+    end: the measure the report's calibration of K_n on this chain implies."""
+    return waves.path_speed(res, chain, skip=FOUR, stop=2)
 
 
 def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters) -> dict:
-    """Speeds (first four inches and after), pulse duration, wavelength, 5D drop, transfer coefficient, supports."""
+    """Speeds (first four inches and after), pulse duration, wavelength, 5D drop, transfer coefficient, supports.
+
+    The pulse duration is read at the second contact: Paper E's "typical duration of the pulse at the contact"
+    is read off its Fig. 9, the first contacts from the second disc; the middle contact's is beside it.
+    """
     pairs = waves.chain_contacts(chain)
     peaks = waves.peaks_of(res, pairs)
-    mid = pairs[len(pairs) // 2]
-    duration = waves.pulse_duration(res.contact_time, res.history(*mid))
+    duration = waves.pulse_duration(res.contact_time, res.history(*pairs[1]))
+    middle = waves.pulse_duration(res.contact_time, res.history(*pairs[len(pairs) // 2]))
     drops = chain_drops(res, chain)
-    speed = steady_speed(res, chain)
-    return {"peak arrival": waves.path_speed(res, chain, skip=1, stop=2), "pulse_duration": duration,
+    speeds = speed_measures(res, fringe_at_loads(res, window=(4 * INCH, len(chain) * D - 2 * D)), chain,
+                            skip=FOUR, stop=2)
+    initial = speed_measures(res, fringe_at_loads(res, window=(0.0, 4 * INCH)), chain, skip=0,
+                             stop=len(chain) - 1 - FOUR)
+    speed = speeds["peak arrival"]
+    return {"peak arrival": speed, "pulse_duration": duration, "pulse_duration_middle": middle,
             "drop_5D": drops["exit of disc 2"], "drops": drops, "support_ratio": support_ratio(res, p.peak),
-            "transfer_coefficient": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean())),
-            "speed": speed, "initial_speed": fringe_speed(res, window=(0.0, 4 * INCH)),
-            "speeds": speed_measures(res, speed, chain), "wavelength": speed * duration}
+            "transfer_in_chain": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean())),
+            "transfer_coefficient": transfer_calibration.measure(p.virtual_test(), 90, 0, 90)[2],
+            "speed": speed, "speeds": speeds, "initial_speed": initial[FRINGE], "initial_speeds": initial,
+            "wavelength": speed * duration}
 
 
 def calibrated(target_speed: float, target_drop: float, n: int = 16):
-    """granwave's own fit of (K_n, C_n) on the chain: the fringe-front speed beyond four inches, as every speed is
-    read, and the 5D drop from the second disc.  Returns (parameters, calibration).
-
-    The front moves in whole pixels, so the Jacobian is taken over 2 % steps, wide
-    enough to average over them.
-    """
+    """granwave's own fit of (K_n, C_n) on the chain: the peak-arrival speed beyond four inches
+    (:func:`steady_speed`) and the 5D drop from the second disc.  Returns (parameters, calibration)."""
     def measure(kn, cn):
         res, chain = chain_run(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn, normal_damping=cn), n)
         return steady_speed(res, chain), chain_drops(res, chain)["exit of disc 2"]
 
-    cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0),
-                                diff_step=0.02)
+    cal = calibration.calibrate(measure, target_speed, target_drop, start=(REPORT.normal_stiffness, 5.0))
     return replace(REPORT, normal_stiffness=cal.normal_stiffness, tangential_stiffness=cal.normal_stiffness,
                    normal_damping=cal.normal_damping), cal
 
@@ -186,8 +216,8 @@ def geometry_1b_measures(p: DemParameters, point1_peak: float) -> dict:
     res = run(a, p, peak=point1_peak, walls=frame_walls(a, bottom=False) if p.supports else [], duration=700e-6)
     p6 = res.peak(*a.tags["point6"])[0]
     depth = -a.positions[:, 1].min()
-    fr = fringe_speed(res, window=(D, depth - D))
-    return {"speed_vertical": fr, "speeds": speed_measures(res, fr), "peak_6": p6,
+    speeds = speed_measures(res, fringe_at_loads(res, window=(D, depth - D)))
+    return {"speed_vertical": speeds[FRINGE], "speeds": speeds, "peak_6": p6,
             "drop_1_to_6": 1 - p6 / point1_peak, "support_ratio": support_ratio(res, point1_peak),
             "peak_2_3": float(np.mean(waves.peaks_of(res, [a.tags["point2"], a.tags["point3"]]))),
             "peak_4_5": float(np.mean(waves.peaks_of(res, [a.tags["point4"], a.tags["point5"]])))}
@@ -317,18 +347,16 @@ def hcp_measures(res: SimulationResult) -> dict:
     a = res.assembly
     chains = [primary_chain(a, s) for s in (-1.0, 1.0)]
     depth = -a.positions[:, 1].min()
-    fr = fringe_speed(res, window=(D, depth - D))
+    speeds = speed_measures(res, fringe_at_loads(res, window=(D, depth - D)))
     u = (0.5, -np.sqrt(3) / 2)
     charge = a.positions[a.index_of(a.tags["charge"])[0]]
     # the front stalls at the chain's last contact (the frame's walls are not drawn): stop a disk short of it
-    lead = fringe_speed(res, direction=u, origin=charge, window=(D, (len(chains[1]) - 2) * D), band=R)
-    out = {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_leading_front": lead,
-           "lead_speeds": {"fringe front": lead,
-                           "half-peak front": float(np.mean([waves.path_speed(res, c, fraction=0.5, skip=0, stop=1)
-                                                             for c in chains])),
-                           "peak arrival": float(np.mean([waves.path_speed(res, c, skip=0, stop=1)
-                                                          for c in chains]))},
-           "primary_drop_5D": float(np.mean([waves.drop_over(res, c, 0, 5) for c in chains]))}
+    lead = fringe_at_loads(res, direction=u, origin=charge, window=(D, (len(chains[1]) - 2) * D), band=R)
+    lead |= {"half-peak front": float(np.mean([waves.path_speed(res, c, fraction=0.5, skip=0, stop=1)
+                                               for c in chains])),
+             "peak arrival": float(np.mean([waves.path_speed(res, c, skip=0, stop=1) for c in chains]))}
+    out = {"speed_vertical": speeds[FRINGE], "speeds": speeds, "speed_leading_front": lead[FRINGE],
+           "lead_speeds": lead, "primary_drop_5D": float(np.mean([waves.drop_over(res, c, 0, 5) for c in chains]))}
     # transfer coefficients of disks on the right primary chain (Paper D: C2 straight on, C1 at 60 degrees)
     c = chains[1]
     c1, c2 = [], []
@@ -338,7 +366,7 @@ def hcp_measures(res: SimulationResult) -> dict:
         c2.append(res.peak(disk, nxt)[0] / pin)
         side = [o for o, ang in fabric.contact_angles(a, disk, prev).items() if abs(ang - 60) < 1]
         c1.append(np.mean([res.peak(disk, o)[0] for o in side]) / pin)
-    out["C1"], out["C2"] = float(np.mean(c1)), float(np.mean(c2))
+    out["C1 in block"], out["C2 in block"] = float(np.mean(c1)), float(np.mean(c2))
     out["primary_tangential_ratio"] = tangential_ratio(res, chains)
     out["acute_ratio"] = acute_ratio(res, c)
     out["inside_outside_ratio"] = inside_outside_ratio(res, chains)
@@ -361,14 +389,13 @@ def hhcp_measures(p: DemParameters) -> dict:
         if load > best_load:
             best, best_load = right, load
     depth = -y.min()
-    fr = fringe_speed(res, window=(D, depth - D))
+    speeds = speed_measures(res, fringe_at_loads(res, window=(D, depth - D)))
     k0 = a.index_of([best[0]])[0]
     half_width = a.positions[:, 0].max() - a.positions[k0, 0]
-    fh = fringe_speed(res, direction=(1.0, 0.0), origin=a.positions[k0], window=(D, half_width - D), band=R)
-    return {"speed_vertical": fr, "speeds": speed_measures(res, fr), "speed_horizontal": fh,
-            "horizontal_speeds": {"fringe front": fh,
-                                  "half-peak front": waves.path_speed(res, best, fraction=0.5, skip=0, stop=0),
-                                  "peak arrival": waves.path_speed(res, best, skip=0, stop=0)}}
+    fh = fringe_at_loads(res, direction=(1.0, 0.0), origin=a.positions[k0], window=(D, half_width - D), band=R)
+    horizontal = speed_measures(res, fh, best, skip=0, stop=0)
+    return {"speed_vertical": speeds[FRINGE], "speeds": speeds, "speed_horizontal": horizontal[FRINGE],
+            "horizontal_speeds": horizontal}
 
 
 # ----------------------------------------------------------------- branch chains (Paper F)
@@ -480,10 +507,13 @@ GROUPS = groups()
 BRANCH_ANGLES = (30, 45, 60, 75, 90)
 MISSING = ("the measured per-contact loads are drawn in the report's figures, which the text does not hold; "
            "granwave's per-contact DEM peaks are in the figures of this report")
-SPEED_MEASURE = (f"speed of the first visible fringe (half-order isochromatic, Homalite f = "
-                 f"{HOMALITE_100.fringe_value / 1e3:.3g} kN/m, h = {asm.lattices.THICKNESS * 1e3:.3g} mm) in synthetic "
+SPEED_MEASURE = (f"a speed read off photographs: the first visible fringe (half-order isochromatic, Homalite f = "
+                 f"{HOMALITE_100.fringe_value / 1e3:.3g} kN/m, h = {asm.lattices.THICKNESS * 1e3:.3g} mm) with the "
+                 f"charge at the report's {REPORT_LOAD / 1e3:.3g} kN (Paper E, geometry 1b's point 1), in synthetic "
                  f"camera frames every {frame_interval() * 1e6:.2g} us (the report's interframe time), least squares "
                  "of front vs time")
+PEAK_MEASURE = ("a speed of the report's DEM: peak arrival (least squares of contact distance vs the parabola-refined "
+                "time of each contact's peak), the measure its calibration of K_n on the chain implies")
 
 
 def _steps(families) -> int:
@@ -501,8 +531,7 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
     out: dict[str, dict] = {}
     results: dict = {}
     want = (lambda f: families is None or f in families)
-    tangential = "" if p.tangential_loading else (" With tangential loading off, as in the report's set, this holds "
-                                                    "for any parameters.")
+    tangential = "with tangential loading off, as in the report's set, no contact carries tangential load"
 
     if want("chain"):
         res, chain = chain_run(p)
@@ -511,19 +540,30 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
         fit = ("the report chose its Kn and Cn to match its chain calibration experiments (Papers B, C), so this "
                "figure tests that fit, not a prediction")
         out["chain.wave_speed_steady"] = dict(computed=m["speed"], status="calibration_target", reason=fit,
-                                              measure=SPEED_MEASURE + ", front beyond four inches",
+                                              measure=PEAK_MEASURE + f"; contacts {FOUR + 1} to "
+                                              f"{len(chain) - 3} (beyond four inches, two disks short of the free end)",
                                               speeds=m["speeds"])
+        steady_fringe = m["speeds"][FRINGE]
         out["chain.wave_speed_initial"] = dict(
             computed=m["initial_speed"], measure=SPEED_MEASURE + ", front within the first four inches",
+            speeds=m["initial_speeds"],
             reason=f"Paper E puts the fast start down to the first disks' stronger compression, but this linear "
-                   f"law's fringe front slows too, from {m['initial_speed']:.0f} to {m['speed']:.0f} m/s: the "
+                   f"law's fringe front slows too, from {m['initial_speed']:.0f} to {steady_fringe:.0f} m/s: the "
                    "low-amplitude front of a dispersive chain runs ahead of the pulse and falls back, with no "
-                   "stiffening at all; the Hertz variant stiffens with load as well")
-        out["chain.pulse_duration"] = dict(computed=m["pulse_duration"], measure="time above 5 % of the peak at the "
-                                           "middle contact",
-                                           reason=f"the DEM input is the report's {p.pulse_duration * 1e6:.3g} us "
-                                                  "triangle; dispersion spreads it down the chain")
-        out["chain.wavelength"] = dict(computed=m["wavelength"], measure="fringe-front speed x pulse duration")
+                   "stiffening at all; the Hertz variant stiffens with load as well",
+            if_disagrees=("physics missing", "the stiffening of the first, most compressed contacts (Paper E's own "
+                          "cause): a linear contact law has none"))
+        out["chain.pulse_duration"] = dict(
+            computed=m["pulse_duration"], measure_value={"middle contact": m["pulse_duration_middle"]},
+            measure="time above 5 % of the peak at the second contact (Paper E's 'typical duration of the pulse at "
+                    "the contact', read off its Fig. 9 of the first contacts); the middle contact's beside it",
+            reason=f"the DEM input is the report's {p.pulse_duration * 1e6:.3g} us triangle; dispersion spreads it "
+                   "down the chain",
+            if_disagrees=("set-up", "the charge's pulse: the text gives the DEM's 60 us triangle, not the "
+                          "explosive's own load history"))
+        out["chain.wavelength"] = dict(computed=m["wavelength"], measure="steady speed (peak arrival) x pulse "
+                                       "duration at the second contact",
+                                       if_disagrees=("set-up", "the charge's pulse, as for chain.pulse_duration"))
         d = m["drops"]
         bare = chain_drops(*chain_run(replace(p, normal_damping=0.0)))
         drop_reason = (f"{fit}. This set drops {d['entry of disc 2']:.2f} (from the entry of disc 2) or "
@@ -543,8 +583,10 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                                          measure_value={**d, "undamped, entry": bare["entry of disc 2"],
                                                         "undamped, exit": bare["exit of disc 2"]},
                                          reason=drop_reason)
-        out["chain.transfer_coefficient"] = dict(computed=m["transfer_coefficient"],
-                                                 measure="geometric mean of P(n+1)/P(n) down the chain")
+        out["chain.transfer_coefficient"] = dict(
+            computed=m["transfer_coefficient"], measure_value={"inside the chain (variant)": m["transfer_in_chain"]},
+            measure="C2(90, 0, 90) of Paper D's isolated two-contact model (Fig. 4, where the text takes it from); "
+                    "the geometric mean of P(n+1)/P(n) down the 16-disk chain beside it")
         out["chain.dem_calibration_speed"] = dict(
             computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
             measure="the DEM chain speed (the same figure as chain.wave_speed_steady); the report's 'calibrated "
@@ -553,8 +595,9 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             speeds=m["speeds"])
         out["chain.no_load_at_supports"] = dict(
             computed=bool(m["support_ratio"] < 0.05), measure_value=m["support_ratio"],
-            measure="largest side-support peak / input peak (< 0.05). A chain loaded along its axis presses no "
-                    "central contact sideways, so this holds for any parameters; an off-axis charge breaks it")
+            measure="largest side-support peak / input peak (< 0.05)", kind="holds by construction",
+            why="a chain loaded along its axis presses no central contact sideways, so this holds for any "
+                "parameters; an off-axis charge breaks it (tested)")
         tick()
 
     if want("geom1b"):
@@ -581,8 +624,9 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             s = square_column(p)
             out["bcc.single_column_only"] = dict(
                 computed=bool(s["off_column_ratio"] < 0.05), measure_value=s["off_column_ratio"],
-                measure="largest off-column peak / largest column peak (< 0.05). A column loaded along its axis in "
-                        "a square lattice presses no contact sideways, so this holds for any parameters (by symmetry)")
+                measure="largest off-column peak / largest column peak (< 0.05)", kind="holds by construction",
+                why="a column loaded along its axis in a square lattice presses no contact sideways, so this holds "
+                    "for any parameters (by symmetry); an off-axis charge breaks it (tested)")
         if asked(ids, "bcc.prestress_speedup", "bcc.centre_charge_two_normal_chains"):
             c = square_centre(p)
             out["bcc.prestress_speedup"] = dict(
@@ -594,10 +638,11 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             out["bcc.centre_charge_two_normal_chains"] = dict(
                 computed=bool(c["off_chain_ratio"] < 0.05), measure_value=c["off_chain_ratio"],
                 measure="prestressed, centre charge: largest peak off the row and column through the charge / "
-                        "largest on them (< 0.05)." + (" With tangential loading off, as in the report's set, this "
-                                                       "holds for any parameters by symmetry of the square lattice"
-                                                       if not p.tangential_loading else ""),
-                note_if_false="friction couples the prestressed rows and columns")
+                        "largest on them (< 0.05)", note_if_false="friction couples the prestressed rows and columns",
+                **({} if p.tangential_loading else dict(
+                    kind="holds by construction", why="with tangential loading off, as in the report's set, no "
+                    "contact of the square lattice off the two normal chains is pressed: it holds for any "
+                    "parameters by symmetry")))
         tick()
 
     if want("hcp"):
@@ -610,15 +655,22 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                                                    speeds=h["lead_speeds"])
         out["hcp.primary_chain_drop_5D"] = dict(computed=h["primary_drop_5D"],
                                                 measure="1 - P6/P1 along the primary chains from the charge")
-        out["hcp.transfer_C1"] = dict(computed=h["C1"], measure="DEM peak at the 60-degree contacts / entry peak, "
-                                      "the first three disks below the charge on a primary chain (inside the block: "
-                                      "superposition mixes them)")
-        out["hcp.transfer_C2"] = dict(computed=h["C2"], measure="DEM peak straight on / entry peak, same disks")
+        iso = transfer_calibration.measure(p.virtual_test(), 60, 0, 60)
+        out["hcp.transfer_C1"] = dict(
+            computed=iso[1], measure_value={"inside the block (variant)": h["C1 in block"]},
+            measure="C1(60, 0, 60) of Paper D's isolated four-contact model (the text takes it 'from Figs. 5 and "
+                    "6'); beside it the block's DEM peak at the 60-degree contacts / entry peak, the first three "
+                    "disks below the charge on a primary chain (superposition mixes them)")
+        out["hcp.transfer_C2"] = dict(
+            computed=iso[2], measure_value={"inside the block (variant)": h["C2 in block"]},
+            measure="C2(60, 0, 60) of Paper D's isolated four-contact model; beside it the block's straight-on "
+                    "ratio on the same disks")
         out["hcp.primary_tangential_small"] = dict(
             computed=bool(h["primary_tangential_ratio"] < 0.1), measure_value=h["primary_tangential_ratio"],
-            measure="max |Ft| / max Fn on the primary chains (< 0.1)." + tangential,
-            note_if_false="with tangential loading on and free rotation the primary-chain contacts carry "
-                          "tangential load in the DEM")
+            measure="max |Ft| / max Fn on the primary chains (< 0.1)",
+            if_disagrees=("set-up", "with tangential loading on and free rotation the primary-chain contacts carry "
+                          "tangential load in the DEM"),
+            **({} if p.tangential_loading else dict(kind="holds by construction", why=tangential)))
         out["hcp.no_transfer_acute"] = dict(
             computed=bool(h["acute_ratio"] < 0.1), measure_value=h["acute_ratio"],
             measure="largest peak across disk A's contacts that point backwards (branch angle > 90) / its entry "
@@ -714,8 +766,8 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             computed=bool(rnd["tangential_ratio"] > 0.1), measure_value=rnd["tangential_ratio"],
             measure="largest |Ft| / Fn peak over the loaded contacts (> 5 % of the largest peak) of a 20 % "
                     "polydisperse deposit (> 0.1)",
-            note_if_false="the report's own DEM of this packing was frictionless, as is its printed set; the "
-                          "'tangential on' variant has tangential loading")
+            if_disagrees=("set-up", "the deposit and its friction: the text describes neither how the random "
+                          "packing was made nor a friction coefficient (granwave's is 0.5)"))
         out["random.tangential_loads_noticeable"]["measure_value"] = {
             "tangential ratio": rnd["tangential_ratio"], "fringe-front speed down the deposit": rnd["speed_vertical"]}
         results["random"] = rnd["result"]
@@ -814,9 +866,18 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
         base["chain.wave_speed_initial"]["reason"] += (
             f". With Hertz contacts the front goes from {hz['chain.wave_speed_initial']['computed']:.0f} to "
             f"{hz['chain.wave_speed_steady']['computed']:.0f} m/s")
+    printed = {}
+    rnd = "random.tangential_loads_noticeable"
+    if rnd in base and rnd in sets["tangential on"]:
+        # identically false under the printed frictionless set: the claim can be tested only with tangential loads
+        printed[rnd] = base[rnd]["computed"]
+        on = sets["tangential on"][rnd]
+        base[rnd].update(computed=on["computed"], measure="scored on the 'tangential on' variant (the printed set "
+                         "is frictionless, where the ratio is identically 0): " + base[rnd]["measure"],
+                         measure_value={"tangential on": on["measure_value"], "report set": base[rnd]["measure_value"]})
     for key, row in base.items():
         row.setdefault("status", "computed" if row.get("computed") is not None else "not_reproduced")
-        row["variants"] = {"report": row.get("computed")}
+        row["variants"] = {"report": printed.get(key, row.get("computed"))}
         if calibrate:
             row["variants"]["calibrated"] = sets["calibrated"].get(key, {}).get("computed")
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None

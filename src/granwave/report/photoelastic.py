@@ -57,8 +57,23 @@ def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, wind
     ``origin`` defaults to the top of the charge disk; ``window`` = (near, far)
     keeps the fronts that far (m) along ``direction``; ``band`` follows one path.
     """
+    return fringe_speeds(res, [None], direction, origin, window, band, increment)[None]
+
+
+def fringe_speeds(res: SimulationResult, loads, direction=(0.0, -1.0), origin=None, window=None, band=None,
+                  increment: bool = False) -> dict:
+    """:func:`fringe_speed` as if the charge's peak were each of ``loads`` (N; None: the run's own), from one set
+    of frames.
+
+    A linear contact law's loads scale with the input, so a charge of P' draws the
+    half-order fringe where this run draws order 0.5 P / P': the absolute fringe's
+    front depends on an amplitude a linear model leaves arbitrary.
+    """
     a = res.assembly
     if origin is None:
         k = a.index_of(a.tags["charge"])[0]
         origin = a.positions[k] + np.array([0.0, a.radii[k]])
-    return fringes.fringe_front_speed(frames(res, increment), direction, origin, window=window, band=band).speed
+    shots = frames(res, increment)
+    own = max(p.max_force for p in res.loading.pulses)
+    return {load: fringes.fringe_front_speed(shots, direction, origin, order=0.5 * (1 if load is None else own / load),
+                                             window=window, band=band).speed for load in loads}

@@ -9,6 +9,13 @@ Each row has one status:
 
 ``computed`` holds the report's printed set; ``variants`` maps each parameter set
 to its value and ``sensitivity`` each modelling choice flipped from the report's.
+
+Each row's ``verdict`` is one of :data:`VERDICTS`, with its ``cause``: a
+disagreement names its class (the report contradicting itself, with the
+computed conflict of :func:`granwave.report.consistency.data_check` as its
+``evidence``; a set-up or measure the text leaves open; physics the model
+lacks), a calibration target says whether the printed set meets it, and a
+claim no model could fail or a sum of the report's own numbers says so.
 """
 
 from __future__ import annotations
@@ -26,7 +33,9 @@ import numpy as np
 from granwave.report.families import GRANULAR_PREFIXES
 
 STATUSES = ("computed", "calibration_target", "input", "not_reproduced")
-VERDICTS = ("agrees", "disagrees", "calibration target", "input", "not reproduced")
+DISAGREES = ("report inconsistent", "set-up", "measure", "physics missing", "unexplained")
+VERDICTS = ("agrees", *(f"disagrees: {c}" for c in DISAGREES), "calibration target: met",
+            "calibration target: missed", "holds by construction", "arithmetic", "input", "not reproduced")
 AGREE_WITHIN = 0.10     # a computed number agrees within 10 % of the report's: the report's own test of its DEM
 
 
@@ -44,6 +53,8 @@ class Row:
     measure_value: object = None
     agrees: bool | None = None
     verdict: str = ""
+    cause: str = ""
+    evidence: object = None
     extra: dict = field(default_factory=dict)
     variants: dict = field(default_factory=dict)
     sensitivity: dict = field(default_factory=dict)
@@ -137,10 +148,33 @@ def _agrees(measured, computed, status) -> bool | None:
     return None if d is None else bool(abs(d) <= AGREE_WITHIN)
 
 
-def verdict(status: str, agrees: bool | None) -> str:
-    if status == "computed":
-        return "agrees" if agrees else "disagrees" if agrees is False else "not reproduced"
-    return status.replace("_", " ")
+def verdict(status: str, agrees: bool | None, kind: str | None = None, cls: str | None = None) -> str:
+    """The verdict of a row (one of :data:`VERDICTS`): ``kind`` "holds by construction" or "arithmetic" for a
+    figure no model could miss; ``cls`` the class of a disagreement (one of :data:`DISAGREES`)."""
+    if status == "calibration_target":
+        return "calibration target: " + ("met" if agrees else "missed")
+    if status != "computed" or agrees is None:
+        return status.replace("_", " ")
+    if kind:
+        return kind
+    return "agrees" if agrees else f"disagrees: {cls or 'unexplained'}"
+
+
+def _decide(row_id: str, c: dict, status: str, agrees: bool | None, checks) -> tuple[str, str, object]:
+    """(verdict, cause, evidence) of one computed row; ``checks()`` gives the report's conflicts with itself."""
+    kind = c.get("kind")
+    if kind:
+        return verdict(status, agrees, kind), c.get("why", ""), None
+    if status == "calibration_target" and agrees is not None:
+        return verdict(status, agrees), f"the printed set {'meets' if agrees else 'misses'} it", None
+    if status != "computed" or agrees is not False:
+        return verdict(status, agrees), "", None
+    from granwave.report.consistency import finding
+    conflict = finding(row_id, checks())
+    if conflict is not None:
+        return verdict(status, False, cls="report inconsistent"), conflict["what"], conflict
+    cls, cause = c.get("if_disagrees", ("unexplained", c.get("note_if_false", "")))
+    return verdict(status, False, cls=cls), cause, None
 
 
 def _select(values, only):
@@ -167,6 +201,13 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
             parts[name] = fn(progress=progress, reference=measured, ids=ids)
             timings[name] = (time.perf_counter() - wall, time.process_time() - cpu)
     computed = {k: row for p in parts.values() for k, row in p.rows.items()}
+    found = []
+
+    def checks():
+        if not found:
+            from granwave.report.consistency import data_check
+            found.append(data_check())
+        return found[0]
     rows = []
     for v in values:
         c = computed.get(v["id"])
@@ -177,19 +218,31 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
             continue
         val = c.get("computed")
         status = c.get("status", "computed" if val is not None else "not_reproduced")
-        agrees = _agrees(v["measured"], val, status)
+        agrees = _agrees(v["measured"], val, "computed" if status == "calibration_target" else status)
         reason = c.get("note_if_false", "") or c.get("reason", "") if agrees is False else c.get("reason", "")
         if status == "not_reproduced" and not reason:
             reason = "no value was computed for this figure"
         extra = {k: c[k] for k in ("speeds", "same_figure_as") if k in c}
         if v["added_by_granwave"]:
             extra["source"] = v["note"]
+        decided, cause, evidence = _decide(v["id"], c, status, agrees, checks)
         rows.append(Row(v["id"], v["what"], v["measured"], val, v["unit"], _difference(v["measured"], val),
                         status, reason, c.get("measure", ""), c.get("measure_value"), agrees,
-                        verdict(status, agrees), extra, c.get("variants", {}), c.get("sensitivity", {})))
+                        decided, cause, evidence, extra, c.get("variants", {}), c.get("sensitivity", {})))
     return Reproduction(rows, parts, timings)
 
 
+VERDICT_TEXT = {
+    "disagrees: report inconsistent": "the report's own statements or numbers conflict; the conflict is computed "
+                                      "(granwave.report.consistency) and quoted with its places in the text",
+    "disagrees: set-up": "the text leaves open how the experiment was set up (named in the row)",
+    "disagrees: measure": "the text leaves open how the figure was read (named in the row)",
+    "disagrees: physics missing": "the model lacks what the figure depends on (named in the row)",
+    "disagrees: unexplained": "no cause found: a candidate granwave defect",
+    "calibration target: met / missed": "a parameter set was fitted to this figure; whether the printed set meets it",
+    "holds by construction": "no parameter set could fail it (symmetry, or how the measure is built)",
+    "arithmetic": "a sum of the report's own numbers, with no model in it",
+}
 UNITLESS = ("1", "bool")
 STATUS_TEXT = {
     "computed": "predicted by granwave under the report's printed parameter set",
@@ -261,11 +314,12 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
              "`computed` is granwave under the report's own printed parameter set. " +
              ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in counts.items()) + " (a figure that repeats "
              "another, marked 'the same figure as', is not independent).", "",
-             "Verdicts: " + ", ".join(f"{v} {k}" for k, v in verdict_counts(rows).items()) +
+             "Verdicts: " + ", ".join(f"{v} {k}" for k, v in verdict_counts(rows).items() if v) +
              f". A computed number agrees when it lies within {AGREE_WITHIN:.0%} of the report's (the report's own "
              "test of its DEM against its experiments), a claim when it holds as the report states it. "
              "`relative difference` is (computed - measured) / measured.", ""]
     lines += [f"- `{k}`: {t}." for k, t in STATUS_TEXT.items()] + [""]
+    lines += [f"- **{k}**: {t}." for k, t in VERDICT_TEXT.items()] + [""]
     if notes:
         lines += ["`--only` limited this run:", ""] + [f"- {n}" for n in notes] + [""]
     if parameter_sets:
@@ -277,7 +331,7 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
     lines += ["| id | what | measured | computed | relative difference | verdict | status |",
               "|---|---|---|---|---|---|---|"]
     for r in rows:
-        mark = f"**{r.verdict}**" if r.verdict == "disagrees" else r.verdict
+        mark = f"**{r.verdict}**" if r.verdict.startswith("disagrees") else r.verdict
         lines.append(f"| `{r.id}` | {r.what} | {with_unit(r.measured, r.unit)} | {with_unit(r.computed, r.unit)} | "
                      f"{relative(r.difference)} | {mark} | {r.status} |")
     groups: dict[tuple, list[Row]] = {}
@@ -315,7 +369,10 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
         if r.status in ("computed", "calibration_target"):
             tag = " (calibration target)" if r.status == "calibration_target" else ""
             value = f"; value {r.measure_value}" if r.measure_value is not None else ""
-            lines.append(f"- `{r.id}`{tag}: {r.measure}{value}." + same + _sentence(r.reason) + source)
+            why = f" **{r.verdict}**: {r.cause}." if r.cause else ""
+            where = f" Where: {r.evidence['where']}." if isinstance(r.evidence, dict) else ""
+            lines.append(f"- `{r.id}`{tag}: {r.measure}{value}." + same + why + where + _sentence(r.reason)
+                         + source)
         elif r.status == "input":
             lines.append(f"- `{r.id}`: an input — {r.reason}.")
         else:

@@ -82,6 +82,8 @@ def _contact(out: dict) -> None:
                    f"the Rayleigh equation gives {c_r:.0f} m/s ({c_r_h:.0f} m/s with c1 = 2120 m/s), a digit lost")
     out["contact.contact_time"] = dict(
         computed=rows["halfplane"]["contact_time"], variants={"one pulse duration Lambda / c1": H_PULSE / H_C1},
+        kind="holds by construction", why="2 Lambda / c1 was chosen as the reading because it gives the printed "
+        "12 us; the model itself gives no contact time",
         measure="2 Lambda / c1 with Lambda = 12.5 mm, c1 = 2120 m/s: the pulse and its reflection passing the contact",
         measure_value={"Lambda / c1, s": H_PULSE / H_C1},
         reason="a reading: with a plane half-sine pulse the edge displacement of eqs. 1-2 only grows, so the contact "
@@ -130,7 +132,7 @@ def _brazil(out: dict, figs: dict) -> None:
     av = brazil.averages(a)
     notes = brazil.data_checks()
     out["rock.brazilian_average_marble_C"] = dict(
-        computed=av["C"]["mean"],
+        computed=av["C"]["mean"], kind="arithmetic", why="the mean of the report's own four printed tests",
         measure="mean of Table A's four splitting tests of marble C (sigma = 2 P / (pi D T), Paper I eq. 5), "
                 "as printed",
         measure_value={g: {k: v[k] for k in ("mean", "std", "cv", "printed_average")} for g, v in av.items()},

@@ -2,8 +2,9 @@
 set beside the full DEM on the report's packings.
 
 Paper D compared its hybrid prediction with measured peak loads that the text
-does not hold, so the mean errors here compare the hybrid with granwave's full
-DEM on the same packing and the same parameter set instead, and say so.
+does not hold, so its mean errors are not reproduced; the hybrid against
+granwave's full DEM on the same packing and parameter set stands beside them as
+a variant, and says so.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ SETS = {"report": G.REPORT, "frictional": FRICTIONAL}
 
 
 def virtual_test(p: G.DemParameters) -> calibration.VirtualTest:
-    return calibration.VirtualTest(p.contact_law(), p.peak, p.pulse_duration, p.pulse_shape, p.dt)
+    """Paper D's isolated models run with the set ``p`` (:meth:`granular.DemParameters.virtual_test`)."""
+    return p.virtual_test()
 
 
 PACKINGS = ("chain", "hcp", "hhcp", "random")
@@ -191,7 +193,7 @@ def reproduce(progress=None, ids=None) -> Part:
     frictional set's hybrid against the frictional DEM.
     """
     out: dict[str, dict] = {}
-    tests = {name: virtual_test(q) for name, q in SETS.items()}
+    tests = {name: q.virtual_test() for name, q in SETS.items()}
     if asked(ids, "transfer.lagrange_example"):
         points = [c for c in tables.STATED if "interpolation point" in c.source]
         v = tables.lagrange(EXAMPLE_AT, [c.theta1 for c in points], [c.value for c in points])
@@ -200,7 +202,8 @@ def reproduce(progress=None, ids=None) -> Part:
             f"DEM, {name} set": calibration.measure(test, c.theta1, c.theta2, c.theta3)[c.j]
             for name, test in tests.items()} for c in tables.STATED}
         out["transfer.lagrange_example"] = dict(
-            computed=float(v), measure="3-point Lagrange interpolation of the three stated C1 values at "
+            computed=float(v), kind="arithmetic", why="Lagrange interpolation of three of the report's own numbers",
+            measure="3-point Lagrange interpolation of the three stated C1 values at "
             f"{EXAMPLE_AT:g} degrees; the value holds each stated coefficient beside the DEM's on the isolated "
             "Paper D model, report and frictional sets", measure_value=beside, reason="; ".join(notes))
     sets = packings([name for name in PACKINGS if asked(ids, f"transfer.{name}_mean_error")])
@@ -222,7 +225,7 @@ def reproduce(progress=None, ids=None) -> Part:
         err = mean_error(hybrid, dem, src, p.peak)
         drawn[name] = (dem, SimpleNamespace(assembly=a, peak_pairs=hybrid.pairs,
                                             peak_normal=input_scale(hybrid, dem, src) * hybrid.peaks))
-        variants = {"report": err}
+        variants = {"hybrid vs DEM, report set": err}
         try:
             stated = predict.predict(a, src, p.peak, tables.stated_table().coefficient)
             variants["stated coefficients"] = mean_error(stated, dem, src, p.peak)
@@ -239,15 +242,17 @@ def reproduce(progress=None, ids=None) -> Part:
         split = error_by_cause(hybrid, dem, src, p.peak)
         f_split = error_by_cause(f_hybrid, f_dem, src, p.peak)
         out[f"transfer.{name}_mean_error"] = dict(
-            computed=err, variants=variants,
+            computed=None, status="not_reproduced", variants=variants,
             measure_value=split | {"bias (hybrid - DEM) / DEM": bias(hybrid, dem, src, p.peak),
                                    "frictional set": f_split},
             measure="mean |hybrid - DEM| / DEM over the contacts the DEM loads above "
                     f"{LOADED:.0%} of the input, the hybrid started from the DEM's loads on the charge "
                     "disk's contacts (Paper D's P_1); its coefficients come from the DEM itself, each "
                     "angle triple run as an isolated Paper D model",
-            reason="against granwave's full DEM on the same packing and parameter set, not against the "
-                   "experiment, whose per-contact loads the text does not hold. By cause: " + _causes(split) +
+            reason="Paper D compares the hybrid with the experiment ('the comparison of numerical and "
+                   "experimental peak contact loads', line ~816), whose per-contact loads the text does not hold. "
+                   f"Against granwave's full DEM instead (a variant) the hybrid errs {err:.1%}; by cause: "
+                   + _causes(split) +
                    f"; superposition in time gives {variants['time superposition, DEM durations']:.0%}, "
                    f"tangential loading on (frictional set) {variants['frictional set']:.0%}")
         if progress:
