@@ -391,12 +391,12 @@ def test_reproduce_rows_are_honest_and_the_report_says_so(tmp_path):
         elif r.status == "computed" and not isinstance(r.measured, bool):
             assert r.difference == pytest.approx((r.computed - r.measured) / r.measured, rel=1e-12)
             assert r.agrees == (abs(r.difference) <= rp.AGREE_WITHIN)
-            assert r.verdict == ("agrees" if r.agrees else "disagrees")
+            assert r.verdict == "agrees" if r.agrees else r.verdict.startswith("disagrees: ")
     k = next(r for r in rows if r.id == "homalite.dynamic_stiffness")
     assert k.verdict == "agrees" and k.difference == pytest.approx(6.4636e6 / 6.4e6 - 1, abs=2e-4)
     # a calibration target, an input and a failed claim are named as such
     extra = [rp.Row("x.cal", "a fitted figure", 1000.0, 1000.0, "m/s", 0.0, "calibration_target", "fitted",
-                    verdict=rp.verdict("calibration_target", None)),
+                    agrees=True, verdict=rp.verdict("calibration_target", True)),
              rp.Row("x.claim", "a claim", True, False, "bool", None, "computed", "it fails", agrees=False,
                     verdict=rp.verdict("computed", False)),
              rp.Row("x.ratio", "a ratio", 0.2, 0.3, "1", 0.5, "computed", "", agrees=False,
@@ -404,15 +404,15 @@ def test_reproduce_rows_are_honest_and_the_report_says_so(tmp_path):
     paths = rp.write(rows + extra, tmp_path)
     md = paths["report"].read_text()
     assert "| id | what | measured | computed | relative difference | verdict | status |" in md
-    assert "| `x.cal` | a fitted figure | 1000 m/s | 1000 m/s | +0.0% | calibration target |" in md
-    assert "| `x.claim` | a claim | true | false | — | **disagrees** |" in md
-    assert "| `x.ratio` | a ratio | 0.2 | 0.3 | +50.0% | **disagrees** |" in md
+    assert "| `x.cal` | a fitted figure | 1000 m/s | 1000 m/s | +0.0% | calibration target: met |" in md
+    assert "| `x.claim` | a claim | true | false | — | **disagrees: unexplained** |" in md
+    assert "| `x.ratio` | a ratio | 0.2 | 0.3 | +50.0% | **disagrees: unexplained** |" in md
     counts = rp.verdict_counts(rows + extra)
-    assert counts["calibration target"] == 1 and counts["disagrees"] == 2
-    assert f"Verdicts: {counts['agrees']} agrees, 2 disagrees, 1 calibration target" in md
+    assert counts["calibration target: met"] == 1 and counts["disagrees: unexplained"] == 2
+    assert f"Verdicts: {counts['agrees']} agrees, 2 disagrees: unexplained, 1 calibration target: met" in md
     assert "value None" not in md and " bool |" not in md and " 1 |" not in md
     js = json.loads(paths["json"].read_text())
-    assert [x["verdict"] for x in js[-3:]] == ["calibration target", "disagrees", "disagrees"]
+    assert [x["verdict"] for x in js[-3:]] == ["calibration target: met"] + 2 * ["disagrees: unexplained"]
 
 
 def test_reproduce_only_a_constant_runs_no_dem(monkeypatch, tmp_path):

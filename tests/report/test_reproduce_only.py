@@ -38,10 +38,11 @@ def test_a_dbt_id_runs_no_dem_and_draws_only_its_kind(no_dem, monkeypatch, tmp_p
 
 
 HCP = {"speed_vertical": 1000.0, "speeds": {}, "speed_leading_front": 900.0, "lead_speeds": {},
-       "primary_drop_5D": 0.3, "C1": 0.2, "C2": 0.7, "primary_tangential_ratio": 0.0, "acute_ratio": 0.0,
-       "inside_outside_ratio": 2.0}
-CHAIN = {"speed": 1000.0, "initial_speed": 1100.0, "pulse_duration": 6e-5, "wavelength": 0.06, "drop_5D": 0.2,
-         "drops": {"entry of disc 2": 0.2, "exit of disc 2": 0.2}, "transfer_coefficient": 0.95, "speeds": {},
+       "primary_drop_5D": 0.3, "C1 in block": 0.2, "C2 in block": 0.7, "primary_tangential_ratio": 0.0,
+       "acute_ratio": 0.0, "inside_outside_ratio": 2.0}
+CHAIN = {"speed": 1000.0, "initial_speed": 1100.0, "pulse_duration": 6e-5, "pulse_duration_middle": 7e-5,
+         "wavelength": 0.06, "drop_5D": 0.2, "drops": {"entry of disc 2": 0.2, "exit of disc 2": 0.2},
+         "transfer_coefficient": 0.95, "speeds": {granular.FRINGE: 1100.0}, "initial_speeds": {},
          "support_ratio": 0.0}
 
 

@@ -324,10 +324,11 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
         table.add_column(col, no_wrap=col == "verdict")
     for r in rows:
         table.add_row(r.id, rp.with_unit(r.measured, r.unit), rp.with_unit(r.computed, r.unit),
-                      rp.relative(r.difference), r.verdict, style="bold red" if r.verdict == "disagrees" else None)
+                      rp.relative(r.difference), r.verdict,
+                      style="bold red" if r.verdict.startswith("disagrees") else None)
     console.print(table, markup=False)
     counts = rp.verdict_counts(rows)
-    console.print(", ".join(f"{v} {k}" for k, v in counts.items()) + f" of {len(rows)} figures (a number agrees "
+    console.print(", ".join(f"{v} {k}" for k, v in counts.items() if v) + f" of {len(rows)} figures (a number agrees "
                   f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
                   markup=False)
     if timings:

@@ -189,8 +189,7 @@ def chain_measures(res: SimulationResult, chain: list[int], p: DemParameters) ->
     speed = speeds["peak arrival"]
     return {"peak arrival": speed, "pulse_duration": duration, "pulse_duration_middle": middle,
             "drop_5D": drops["exit of disc 2"], "drops": drops, "support_ratio": support_ratio(res, p.peak),
-            "transfer_in_chain": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean())),
-            "transfer_coefficient": transfer_calibration.measure(p.virtual_test(), 90, 0, 90)[2],
+            "transfer_coefficient": float(np.exp(np.log(peaks[2:-2] / peaks[1:-3]).mean())),
             "speed": speed, "speeds": speeds, "initial_speed": initial[FRINGE], "initial_speeds": initial,
             "wavelength": speed * duration}
 
@@ -516,6 +515,42 @@ PEAK_MEASURE = ("a speed of the report's DEM: peak arrival (least squares of con
                 "time of each contact's peak), the measure its calibration of K_n on the chain implies")
 
 
+# why a granular figure can disagree where its row does not say: (class, what the text leaves open or the model lacks)
+GEOM_1B = "geometry 1b's cells: the text does not draw them; granwave reads a column of rhombic four-disk cells"
+CAUSES = {
+    "geom1b.wave_speed_vertical": ("set-up", GEOM_1B),
+    "geom1b.peak_contact_6": ("set-up", GEOM_1B),
+    "geom1b.drop_1_to_6": ("set-up", GEOM_1B),
+    "bcc.prestress_speedup": ("physics missing", "stiffening under prestress: a linear contact law's stiffness does "
+                              "not grow with the load (the Hertz variant's does)"),
+    "hcp.wave_speed_vertical": ("measure", "which front the photographs' 'average velocity in the vertical "
+                                "direction' follows, and at what load: see the speeds beside it"),
+    "hcp.wave_speed_leading_front": ("measure", "which front the photographs follow, and at what load: see the "
+                                     "speeds beside it"),
+    "hcp.primary_chain_drop_5D": ("measure", "where the 5 D along a primary chain starts: the text does not say"),
+    "hcp.transfer_C1": ("set-up", "the isolated models' chains and input: the text gives neither their lengths nor "
+                        "the load history of the charge"),
+    "hcp.transfer_C2": ("set-up", "the isolated models' chains and input, as for C1"),
+    "chain.transfer_coefficient": ("set-up", "the isolated model's chains and input, as for hcp.transfer_C1"),
+    "hcp.no_transfer_acute": ("measure", "how the photographs told transfer through disk A from loads that its "
+                              "other neighbours put on the same contacts: the DEM's peaks hold both"),
+    "hcp.intense_region_between_primary_chains": ("measure", "which contacts count as inside the triangle, and how "
+                                                  "much higher is 'considerably': the text gives neither"),
+    "hhcp.wave_speed_vertical": ("set-up", "geometry 1e: the text does not draw it; granwave stacks rows "
+                                 "alternately hexagonally and square"),
+    "hhcp.wave_speed_horizontal": ("set-up", "geometry 1e, as for its vertical speed"),
+    "branch.transfer_falls_with_angle": ("set-up", "how the Y-chains were held: the text says only that the side "
+                                         "supports carried nothing"),
+    "branch.higher_theta1_less_attenuation": ("set-up", "how the Y-chains were held, as for the fall with angle"),
+    "branch.duration_ratio_15_to_75": ("set-up", "how the Y-chains were held, as for the fall with angle"),
+    "inclusion.attenuates_more_than_void": ("measure", "path A-B is drawn in Paper C's Fig. 7, which the text does "
+                                            "not hold; granwave reads it into the centreline disk below"),
+    "inclusion.blocks_column": ("measure", "how much reflection counts as blocking: the text gives no figure"),
+    "voids.series_attenuates_centreline": ("measure", "path A-B, as for inclusion.attenuates_more_than_void"),
+    "voids.elevated_near_void": ("measure", "which contacts are 'near' the void: the text does not say"),
+}
+
+
 def _steps(families) -> int:
     return sum(1 for g in GROUPS if families is None or set(g) & set(families))
 
@@ -583,10 +618,12 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                                          measure_value={**d, "undamped, entry": bare["entry of disc 2"],
                                                         "undamped, exit": bare["exit of disc 2"]},
                                          reason=drop_reason)
-        out["chain.transfer_coefficient"] = dict(
-            computed=m["transfer_coefficient"], measure_value={"inside the chain (variant)": m["transfer_in_chain"]},
-            measure="C2(90, 0, 90) of Paper D's isolated two-contact model (Fig. 4, where the text takes it from); "
-                    "the geometric mean of P(n+1)/P(n) down the 16-disk chain beside it")
+        if asked(ids, "chain.transfer_coefficient"):
+            out["chain.transfer_coefficient"] = dict(
+                computed=transfer_calibration.measure(p.virtual_test(), 90, 0, 90)[2],
+                measure_value={"inside the chain (variant)": m["transfer_coefficient"]},
+                measure="C2(90, 0, 90) of Paper D's isolated two-contact model (Fig. 4, where the text takes it "
+                        "from); the geometric mean of P(n+1)/P(n) down the 16-disk chain beside it")
         out["chain.dem_calibration_speed"] = dict(
             computed=m["speed"], status="calibration_target", same_figure_as="chain.wave_speed_steady",
             measure="the DEM chain speed (the same figure as chain.wave_speed_steady); the report's 'calibrated "
@@ -655,7 +692,8 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                                                    speeds=h["lead_speeds"])
         out["hcp.primary_chain_drop_5D"] = dict(computed=h["primary_drop_5D"],
                                                 measure="1 - P6/P1 along the primary chains from the charge")
-        iso = transfer_calibration.measure(p.virtual_test(), 60, 0, 60)
+        iso = transfer_calibration.measure(p.virtual_test(), 60, 0, 60) \
+            if asked(ids, "hcp.transfer_C1", "hcp.transfer_C2") else {1: None, 2: None}
         out["hcp.transfer_C1"] = dict(
             computed=iso[1], measure_value={"inside the block (variant)": h["C1 in block"]},
             measure="C1(60, 0, 60) of Paper D's isolated four-contact model (the text takes it 'from Figs. 5 and "
@@ -772,6 +810,9 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
             "tangential ratio": rnd["tangential_ratio"], "fringe-front speed down the deposit": rnd["speed_vertical"]}
         results["random"] = rnd["result"]
         tick()
+    for key, cause in CAUSES.items():
+        if key in out:
+            out[key].setdefault("if_disagrees", cause)
     return out, results
 
 

@@ -245,7 +245,21 @@ def reproduce(progress=None, ids=None) -> Part:
                           "never feels the composite density the report invokes; the plexiglass sandwich is left out")
     if asked(ids, *ATTENUATION):
         out.update(_attenuation_rows(runs, ids))
+    for key, row in out.items():
+        row.setdefault("if_disagrees", next(c for k, c in CAUSES.items() if key.startswith(k)))
     return Part(out, runs, figures)
+
+
+# why a Paper G figure can disagree: (class, what the plate model lacks or the text leaves open)
+LINEAR = "a linear-elastic plate: no viscoelastic loss in Homalite, no damage at the ligaments"
+CAUSES = {
+    "porous.geomA_speed": ("physics missing", LINEAR + "; its leading front runs down the solid ligaments"),
+    "porous.attenuation_": ("physics missing", "hole-array attenuation beyond scattering: " + LINEAR),
+    "porous.saturated_": ("physics missing", "the wet plates: the water-filled holes and their plexiglass sandwich, "
+                          "modelled only as an acoustic fill"),
+    "porous.": ("measure", "where the plate's speed is read (the text gives the front, not its threshold)"),
+    "homalite.plate_": ("measure", "where the plate's speed is read (the text gives the front, not its threshold)"),
+}
 
 
 def _attenuation_rows(runs, ids) -> dict[str, dict]:
