@@ -79,6 +79,15 @@ def alpha_e_readings(exponents=(6, 5, 7)) -> list[dict]:
     return out
 
 
+def chain_hybrid_errors(coefficient: float = 0.97, drop: float = 0.20, over: int = 5, contacts: int = 6) -> np.ndarray:
+    """Paper D's hybrid on the single chain (C2 = ``coefficient`` per disk, line ~812) against an experiment that
+    loses ``drop`` over ``over`` disk diameters (Paper E, line ~1041), at each of the first ``contacts`` contacts:
+    |C^k / q^k - 1| with q = (1 - drop)^(1 / over).  Their mean is what Paper D calls its 5 % (line ~816): the two
+    figures agree with each other."""
+    k = np.arange(1, contacts + 1)
+    return np.abs((coefficient / (1 - drop) ** (1 / over)) ** k - 1)
+
+
 def contact_lengths() -> dict:
     """Paper H: the contact lengths its photographs show against the upper bound its own analysis prints."""
     r = to_si(76.2, "mm")
@@ -116,8 +125,9 @@ def data_check() -> list[dict]:
                   "compression of contact 2 within the 110 us pulse, so the frame must carry about that load",
              numbers=g),
         dict(ids=["dbt.periodic_exponential.speed_lower_when_porous"],
-             where="Paper A, the periodic-exponential set (alpha_e = 7.3e6 lb as printed) and eq. 13 vs Fig. 7 "
-                   "('slower propagation for the more porous surface')",
+             where="Paper A, line ~243 (the periodic-exponential set, alpha_e = 73 x 10^5 lb, and Fig. 7: 'a slower "
+                   "propagational speed for more porous media') vs eq. 13 (line ~199: Lambda_e + alpha_e/2 "
+                   "(dv/dX)^2 >= 0)",
              what="neither sign of the printed alpha_e keeps eq. 13 for both surfaces and makes the more porous "
                   "one slower; only a tenfold smaller negative alpha_e (a second scan error) would: " + "; ".join(
                       f"{r['alpha_e, lb']:+.1e} lb: eq. 13 {'holds' if r['eq. 13 holds'] else 'fails'}"

@@ -34,6 +34,7 @@ from granwave.dem.deposition import random_packing
 from granwave.results import SimulationResult
 from granwave.dem.supports import frame_walls, side_supports
 from granwave.materials import HOMALITE_100
+from granwave.report.consistency import chain_hybrid_errors
 from granwave.report.families import FAMILIES, groups
 from granwave.report.photoelastic import frame_interval, fringe_speed, fringe_speeds
 from granwave.report.reproduce import Part, asked, measured_values
@@ -606,13 +607,13 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                        f"already drops {bare['entry of disc 2']:.2f} or {bare['exit of disc 2']:.2f}, by dispersion "
                        "of the pulse alone")
         if "chain.peak_drop_5D" in ref and "chain.transfer_coefficient" in ref:
-            c = ref["chain.transfer_coefficient"]
-            drop_reason += (f"; the {ref['chain.peak_drop_5D']:.2f} is Paper E's photographs, the {c:.2f} per disc "
-                            f"is Paper D's isolated two-contact disks and gives {1 - c ** 5:.2f} over 5 contacts; "
-                            "the report never prints its DEM's drop, so its figures come from different experiments "
-                            "and disagree among themselves, under either reading. The printed C_n, as a dashpot on "
-                            "the relative normal velocity, cannot give the photographs' drop: the report's damping "
-                            "was probably defined otherwise")
+            c, q = ref["chain.transfer_coefficient"], ref["chain.peak_drop_5D"]
+            e = chain_hybrid_errors(c, q)
+            drop_reason += (f"; the {q:.2f} (Paper E's photographs) and the {c:.2f} per disc (Paper D's isolated "
+                            f"disks) agree with each other: a hybrid at {c:.2f} per disc against a chain losing "
+                            f"{q:.0%} over 5 D errs {e.min():.1%} to {e.max():.1%} over the first six contacts, a "
+                            f"mean of {e.mean():.1%}, Paper D's own 5 %. What misses the photographs is the printed "
+                            f"C_n read as a dashpot on the relative normal velocity (a drop of {d['exit of disc 2']:.2f})")
         out["chain.peak_drop_5D"] = dict(computed=m["drop_5D"], status="calibration_target",
                                          measure="1 - P(6,7)/P(1,2): 5 D of travel from the exit of disc 2",
                                          measure_value={**d, "undamped, entry": bare["entry of disc 2"],
