@@ -334,12 +334,13 @@ def test_run_answers_wave_speed_peaks_and_ends_at_the_duration(tmp_path):
     assert summ["waves"] == waves
     path = waves["loads"][0]["paths"][0]
     assert path["disks"] == list(range(12))
-    # the chain's long-wave speed D sqrt(K/m), which the peak of the pulse travels at
+    # the chain's long-wave speed D sqrt(K/m) bounds the group velocity c cos(kD/2) the peak travels at; the
+    # pulse still forming in a 12-disk chain travels a little slower
     from granwave import assembly as asm
     a = asm.chain(12)
     c = 2 * a.radii[0] * np.sqrt(6.4e6 / a.masses()[0])
     fit = path["peak_arrival"]
-    assert fit["speed_m_per_s"] == pytest.approx(c, rel=0.05) and 0 < fit["speed_std_m_per_s"] < 0.05 * c
+    assert 0.9 * c < fit["speed_m_per_s"] < c and 0 < fit["speed_std_m_per_s"] < 0.05 * c
     assert path["half_peak_front"]["speed_m_per_s"] > fit["speed_m_per_s"]      # the front runs ahead
     assert f"{fit['speed_m_per_s']:.0f} +- {fit['speed_std_m_per_s']:.0f} m/s" in r.stdout
     # the table of the largest peaks, in the order of summary.json's values

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from granwave.analysis.fabric import coordination
 from granwave.results import parabolic_peak_time
 
 if TYPE_CHECKING:
@@ -249,30 +250,72 @@ def _fit_dict(fit: SpeedFit) -> dict:
     return {"speed_m_per_s": fit.speed, "speed_std_m_per_s": std, "points": fit.n, "residual_rms_m": fit.residual_rms}
 
 
+FREE_END = 2     # the automatic path fit leaves out the contacts within this many disks of a free end
+
+
+def free_end_trim(res: SimulationResult, chain: list[int]) -> tuple[int, int]:
+    """How many contacts the automatic path fit leaves out at the start and at the end of ``chain``:
+    :data:`FREE_END` where that end's disk touches nothing but the path (no other disk, no wall), else none.
+
+    A pulse reflecting off a free end speeds up the last arrivals (the intervals between
+    them shrink), and one still forming at a loaded free end is slow, so a fit through
+    them is biased.
+    """
+    a = res.assembly
+    count = coordination(a)
+    walls = [] if res.loading is None else res.loading.walls
+    k = a.index_of([chain[0], chain[-1]])
+
+    def free(i):
+        on_wall = any(_to_segment(a.positions[i], w.a, w.b) <= a.radii[i] * (1 + 1e-6) for w in walls)
+        return count[i] <= 1 and not on_wall
+    return (FREE_END if free(k[0]) else 0), (FREE_END if free(k[1]) else 0)
+
+
+def _to_segment(p, a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    u = b - a
+    t = np.clip((p - a) @ u / (u @ u), 0.0, 1.0)
+    return float(np.hypot(*(p - a - t * u)))
+
+
 def run_waves(res: SimulationResult) -> dict:
-    """Wave speeds of a run along its loaded paths, for `granwave run` (waves.json).
+    """Wave speeds of a run along its loaded paths, for `granwave run` (waves.json), and its one headline speed.
 
     For each pulse: the primary load paths from its first disk (:func:`load_paths`,
     contacts loaded to 10 % of the pulse's peak, turning by less than 15 degrees), each
-    with the speed by peak arrival and by the half-peak front over all its contacts
-    (least squares, with the standard error of the slope); and the half-peak front
-    along the pulse's direction over the whole assembly (:func:`front_fit`).  A path
-    with fewer than three recorded contacts gets no speed.
+    with the speed by peak arrival and by the half-peak front (least squares, with the
+    standard error of the slope) over its contacts, those within two disks of a free
+    end left out (:func:`free_end_trim`); and the half-peak front along the pulse's
+    direction over the whole assembly (:func:`front_fit`).  A path with fewer than
+    three contacts to fit gets no speed.  ``headline``: the peak arrival along the
+    path of the first pulse with the most contacts fitted, with its method and range.
     """
     out = []
+    best = None
     for k, pulse in enumerate([] if res.loading is None else res.loading.pulses):
         charge = int(pulse.disks[0])
         entry = {"load": k, "disk": charge, "direction": [float(v) for v in pulse.direction], "paths": []}
         for chain in load_paths(res, charge, pulse.max_force)["primary"]:
             path = {"disks": chain}
-            if len(chain) >= 4 and all(_recorded(res, p) for p in chain_contacts(chain)):
+            skip, stop = free_end_trim(res, chain)
+            fitted = len(chain) - 1 - skip - stop
+            if fitted >= 3 and all(_recorded(res, p) for p in chain_contacts(chain)):
+                path["contacts_fitted"] = [skip, len(chain) - 2 - stop]
+                if skip or stop:
+                    path["left_out"] = (f"{skip + stop} contacts within {FREE_END} disks of a free end "
+                                        f"({skip} at the start, {stop} at the end): the pulse is still forming at "
+                                        "the loaded end, and reflects off a free end, so neither spacing is the "
+                                        "steady one")
                 for name, fraction in (("peak_arrival", None), ("half_peak_front", 0.5)):
                     try:
-                        path[name] = _fit_dict(path_fit(res, chain, fraction, skip=0, stop=0))
+                        path[name] = _fit_dict(path_fit(res, chain, fraction, skip=skip, stop=stop))
                     except ValueError as exc:
                         path[name] = {"error": str(exc)}
+                if k == 0 and "speed_m_per_s" in path["peak_arrival"] and (best is None or fitted > best[0]):
+                    best = (fitted, path)
             else:
-                path["note"] = "fewer than three recorded contacts: no speed"
+                path["note"] = "fewer than three contacts to fit (free-end contacts left out): no speed"
             entry["paths"].append(path)
         if res.contact_pairs.shape[0] and res.contact_time.size:
             try:
@@ -280,8 +323,17 @@ def run_waves(res: SimulationResult) -> dict:
             except ValueError as exc:
                 entry["front"] = {"error": str(exc)}
         out.append(entry)
+    headline = None
+    if best is not None:
+        path = best[1]
+        first, last = path["contacts_fitted"]
+        headline = {**path["peak_arrival"], "method": "peak arrival", "disks": path["disks"],
+                    "contacts_fitted": path["contacts_fitted"],
+                    "fit": f"least squares of contact distance vs peak time, contacts {first} to {last} of "
+                           f"{len(path['disks']) - 1} along disks {path['disks'][0]}-{path['disks'][-1]} (0: the "
+                           "loaded disk's)" + (f"; {path['left_out']}" if "left_out" in path else "")}
     return {"method": "least-squares line of contact distance vs arrival; peak arrival refined by a parabola, "
-                      "front at half the contact's own peak", "loads": out}
+                      "front at half the contact's own peak", "headline": headline, "loads": out}
 
 
 def _recorded(res: SimulationResult, pair) -> bool:

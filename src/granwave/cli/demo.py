@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,7 @@ import numpy as np
 from granwave import assembly as asm
 from granwave.analysis import waves
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation
+from granwave.files import atomic_write
 from granwave.io.results import write_outputs
 from granwave.dem.supports import frame_walls
 
@@ -45,20 +47,18 @@ def run_demo(out: Path, rows: int = 10, cols: int = 11, duration: float = 400e-6
     report = {"input_peak_N": PEAK, "chains": {}}
     m = a.masses()[0]
     report["chain_theory_speed_m_per_s"] = float(2 * a.radii[0] * np.sqrt(KN / m))
-    speeds = []
     for name, ids in chains.items():
         pairs = waves.chain_contacts(ids)
-        dist, arr, peaks = [], [], []
         p0 = a.positions[a.index_of([ids[0]])[0]]
-        for da, db in pairs:
-            pa, pb = a.positions[a.index_of([da, db])]
-            dist.append(float(np.hypot(*((pa + pb) / 2 - p0))))
-            arr.append(waves.arrival_time(res.contact_time, res.history(da, db)))
-            peaks.append(res.peak(da, db)[0])
-        fit = waves.wave_speed(dist, arr)
-        speeds.append(fit.speed)
-        report["chains"][name] = {"disks": ids, "contact_distance_m": dist, "arrival_s": arr,
-                                  "normalized_peak": [p / PEAK for p in peaks], "wave_speed_m_per_s": fit.speed}
-    report["wave_speed_m_per_s"] = float(np.mean(speeds))
-    write_outputs(res, out, extra={"demo": report}, plot_pairs=waves.chain_contacts(chains["right"]))
+        report["chains"][name] = {
+            "disks": ids, "contact_distance_m": [float(np.hypot(*(waves.contact_point(a, *q) - p0))) for q in pairs],
+            "arrival_s": [waves.arrival_time(res.contact_time, res.history(*q)) for q in pairs],
+            "normalized_peak": [res.peak(*q)[0] / PEAK for q in pairs]}
+    speeds = waves.run_waves(res)
+    head = speeds["headline"]
+    report["wave_speed_m_per_s"] = head["speed_m_per_s"]
+    report["wave_speed_method"] = f"{head['method']}: {head['fit']}"
+    write_outputs(res, out, extra={"demo": report, "waves": speeds},
+                  plot_pairs=waves.chain_contacts(chains["right"]))
+    atomic_write(Path(out) / "waves.json", lambda p: p.write_text(json.dumps(speeds, indent=1)))
     return report

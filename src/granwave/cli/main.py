@@ -154,20 +154,13 @@ def _print_peaks(res, n: int = 10) -> None:
 
 
 def _print_waves(waves: dict) -> None:
-    def fmt(f):
-        if "speed_m_per_s" not in f:
-            return f.get("error", "—")
-        std = f["speed_std_m_per_s"]
-        return f"{f['speed_m_per_s']:.0f}" + ("" if std is None else f" +- {std:.0f}") + " m/s"
-    for load in waves["loads"]:
-        for path in load["paths"]:
-            if "peak_arrival" in path:
-                console.print(f"wave speed from disk {load['disk']} along {'-'.join(map(str, path['disks']))}: "
-                              f"peak arrival {fmt(path['peak_arrival'])}, half-peak front "
-                              f"{fmt(path['half_peak_front'])}")
-        if "front" in load:
-            direction = ", ".join(f"{v:.3g}" for v in load["direction"])
-            console.print(f"front speed along the load's direction ({direction}): {fmt(load['front'])}")
+    h = waves.get("headline")
+    if h is None:
+        console.print("wave speed: no loaded path with three contacts to fit (see waves.json)")
+        return
+    std = "" if h["speed_std_m_per_s"] is None else f" +- {h['speed_std_m_per_s']:.0f}"
+    console.print(f"wave speed {h['speed_m_per_s']:.0f}{std} m/s by {h['method']} ({h['fit']}); the other "
+                  "measures are in waves.json, by method", markup=False)
 
 
 @app.command()
