@@ -3,8 +3,12 @@
 import subprocess
 import sys
 
+import numpy as np
+
 DRAW = """
 import sys
+
+import numpy as np
 import matplotlib
 matplotlib.use("svg")                       # a notebook's or a user's choice, not Agg
 import numpy as np
@@ -40,3 +44,50 @@ def test_the_report_saves_what_the_functions_return(tmp_path):
     import matplotlib.image as mpimg
     h, w = mpimg.imread(path).shape[:2]
     assert (w, h) == (9 * 110, round(3.6 * 110))          # the figure's own size and dpi
+
+
+def _hcp_peaks():
+    """An HCP block in its frame with peaks falling off from the charge, so the largest crowd around it."""
+    from types import SimpleNamespace
+
+    from granwave import assembly as asm
+    from granwave.analysis import fabric
+    from granwave.dem import Loading
+    from granwave.dem.supports import frame_walls
+
+    a = asm.hcp(10, 11)                     # the report's block, at the size reproduce draws it
+    pairs = fabric.touching_pairs(a)
+    charge = a.positions[a.index_of(a.tags["charge"])[0]]
+    mid = a.positions[pairs].mean(axis=1)
+    return SimpleNamespace(assembly=a, peak_pairs=a.ids[pairs], loading=Loading(walls=frame_walls(a)),
+                           peak_normal=1000.0 * np.exp(-np.hypot(*(mid - charge).T) / 0.03))
+
+
+def test_peak_map_labels_do_not_overlap_and_the_frame_and_a_scale_are_drawn():
+    """Label boxes from the rendered Agg figure do not intersect, though the largest peaks crowd the charge."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection
+    from granwave.analysis import figures
+
+    res = _hcp_peaks()
+    fig = figures.peaks_on_assembly(res, 1000.0, label_above=0.0, max_labels=20)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    ax = fig.axes[0]
+    boxes = [t.get_window_extent(renderer) for t in ax.texts]
+    assert len(boxes) >= 8
+    for i in range(len(boxes)):
+        for j in range(i):
+            assert not boxes[i].overlaps(boxes[j]), (ax.texts[i].get_text(), ax.texts[j].get_text())
+    # every label is its bar's value, and the largest is there
+    values = sorted(float(t.get_text()) for t in ax.texts)
+    assert values[-1] == float(f"{res.peak_normal.max() / 1000.0:.2f}")
+    # the frame: one segment per wall, at the wall's own end points
+    frame = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_label() == "frame"]
+    assert len(frame) == 1
+    np.testing.assert_allclose(frame[0].get_segments(), [[w.a, w.b] for w in res.loading.walls])
+    # a scale bar one disk diameter long
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+    bars = [c for c in ax.artists if isinstance(c, AnchoredSizeBar)]
+    assert len(bars) == 1 and bars[0].txt_label.get_text() == "25.4 mm"
