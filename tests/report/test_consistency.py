@@ -63,14 +63,14 @@ def test_every_finding_names_rows_that_exist_and_its_place():
 
 
 def test_verdicts_carry_their_class_and_evidence():
-    rows = {r.id: r for r in rp.run(["contact.", "transfer.lagrange_example", "dbt.periodic.speed_settles"]).rows}
+    rows = {r.id: r for r in rp.run(["contact.", "rock.brazilian_average_marble_C", "dbt.periodic.speed_settles"]).rows}
     for key in ("contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R"):
         r = rows[key]
         assert r.agrees is False and r.verdict == "disagrees: report inconsistent"
         assert r.evidence["ids"] and "times the bound" in str(r.evidence["numbers"]) and r.cause
     assert rows["contact.contact_time"].verdict == "holds by construction"
     assert rows["dbt.periodic.speed_settles"].verdict == "holds by construction"
-    assert rows["transfer.lagrange_example"].verdict == "arithmetic"
+    assert rows["rock.brazilian_average_marble_C"].verdict == "arithmetic"
     counts = rp.verdict_counts(list(rows.values()))
     assert sum(counts.values()) == len(rows) and set(counts) == set(rp.VERDICTS)
 

@@ -322,7 +322,8 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     console.print(table, markup=False)
     counts = rp.verdict_counts(rows)
     console.print(", ".join(f"{v} {k}" for k, v in counts.items() if v) + f" of {len(rows)} figures (a number agrees "
-                  f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
+                  f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']}, {paths['report']} and "
+                  f"{paths['html']}",
                   markup=False)
     if timings:
         wall = sum(w for w, _ in rep.timings.values())

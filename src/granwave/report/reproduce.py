@@ -213,8 +213,8 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
         c = computed.get(v["id"])
         if c is None:
             rows.append(Row(v["id"], v["what"], v["measured"], None, v["unit"], None, "not_reproduced",
-                            "no computation for this figure yet",
-                            verdict="not reproduced"))
+                            "no computation for this figure yet", verdict="not reproduced",
+                            extra={"place": f"Paper {v['paper']}"}))
             continue
         val = c.get("computed")
         status = c.get("status", "computed" if val is not None else "not_reproduced")
@@ -223,6 +223,7 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
         if status == "not_reproduced" and not reason:
             reason = "no value was computed for this figure"
         extra = {k: c[k] for k in ("speeds", "same_figure_as") if k in c}
+        extra["place"] = f"Paper {v['paper']}" + (f"; {v['note']}" if v.get("note") else "")
         if v["added_by_granwave"]:
             extra["source"] = v["note"]
         decided, cause, evidence = _decide(v["id"], c, status, agrees, checks)
@@ -300,7 +301,8 @@ def _sentence(text: str) -> str:
 
 def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
           parameter_sets: dict[str, dict] | None = None, notes: list[str] | None = None) -> dict[str, Path]:
-    """reproduce.json (one object per row) and reproduce.md (tables, then how each figure was decided).
+    """reproduce.json (one object per row), reproduce.md (tables, then how each figure was decided) and
+    reproduce.html (:func:`granwave.report.html.write_html`, the same as one page to read in a browser).
 
     ``notes``: what a run limited by ``--only`` left out or added (:attr:`Reproduction.notes`), under the header."""
     from granwave.files import atomic_write
@@ -380,4 +382,5 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
     if figures:
         lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.relative_to(out)})" for p in figures]
     atomic_write(md, lambda p: p.write_text("\n".join(lines) + "\n"))
-    return {"json": js, "report": md}
+    from granwave.report.html import write_html
+    return {"json": js, "report": md, "html": write_html(rows, out, figures, parameter_sets, notes)}
