@@ -341,16 +341,17 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
         if r.variants:
             groups.setdefault((tuple(r.variants), tuple(r.sensitivity)), []).append(r)
     for (sets, choices), varied in groups.items():
-        speeds = any("speeds" in r.extra for r in varied)
-        head = ["half-peak front", "peak arrival"] if speeds else []
+        head = list(dict.fromkeys(k for r in varied for k in r.extra.get("speeds", {})))
+        speeds = bool(head)
         if choices:
             lines += ["", "## Sensitivity: each modelling choice the text leaves open", "",
                       "Every value beside the report's, with its difference (✗: the claim fails). " +
                       " and ".join(f"`{s}`" for s in sets) +
                       (" are the two parameter sets" if len(sets) > 1 else " is the parameter set") +
                       "; the other columns flip one choice of the report "
-                      "set (— : that choice does not touch this experiment). For speeds, the force-history "
-                      "measures stand beside the fringe front.", ""]
+                      "set (— : that choice does not touch this experiment). For speeds, every measure stands "
+                      "beside the row's: the fringe front at three charge loads (a linear model's absolute "
+                      "fringe moves with the load), the half-peak force front and the peak arrival.", ""]
         else:
             lines += ["", f"## Variants of {', '.join(sorted({r.id.split('.')[0] for r in varied}))}", "",
                       "Each figure beside its variants, with its difference from the report's value; how each "
@@ -362,7 +363,7 @@ def write(rows: list[Row], out: Path, figures: list[Path] | None = None,
             cells += [_verdict(r, r.sensitivity.get(c)) for c in choices]
             if speeds:
                 sp = r.extra.get("speeds", {})
-                cells += [_verdict(r, sp.get("half-peak front")), _verdict(r, sp.get("peak arrival"))]
+                cells += [_verdict(r, sp.get(k)) for k in head]
             lines.append(f"| `{r.id}` | {_fmt(r.measured)} | " + " | ".join(cells) + " |")
     lines += ["", "## How each figure was decided", ""]
     for r in rows:
