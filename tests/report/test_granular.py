@@ -151,8 +151,11 @@ def test_reproduce_has_every_granular_id(tmp_path):
     steady = rows["chain.wave_speed_steady"]
     assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=5e-3)     # fitted to it
     assert steady["computed"] != steady["variants"]["calibrated"]
-    assert set(rows["hcp.wave_speed_vertical"]["extra"]["speeds"]) == {"fringe front", "half-peak front",
-                                                                        "peak arrival"}
+    hcp = rows["hcp.wave_speed_vertical"]
+    assert set(hcp["extra"]["speeds"]) == {"fringe front, 1 kN", "fringe front, 1.3 kN", "fringe front, 5 kN",
+                                           "half-peak front", "peak arrival"}
+    assert hcp["computed"] == hcp["extra"]["speeds"]["fringe front, 1.3 kN"]            # read off photographs
+    assert steady["computed"] == steady["extra"]["speeds"]["peak arrival"]              # the report's own DEM
     assert rows["homalite.dynamic_stiffness"]["computed"] == pytest.approx(6.4e6, rel=0.015)
     # no reason text carries a number the run did not compute: the report's own figures come from the table
     for x in rows.values():

@@ -759,7 +759,11 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
         out["branch.no_load_at_supports"] = dict(
             computed=bool(worst < 0.05), measure_value=worst,
             measure="largest side-support peak / stem peak P1 over the whole angle grid (< 0.05)",
-            note_if_false="the inclined branch's reaction pushes the junction disk into its supports")
+            **(dict(if_disagrees=("set-up", "the junction held sideways: the inclined branch's reaction pushes "
+                                  "it into its supports")) if p.junction_support else dict(
+                kind="holds by construction", why="the supports touch only disks that move along their own "
+                "chains, since no frame can hold the junction where its branches leave (see "
+                "branch.zero_at_90 for what that leaves unbalanced)")))
         results["branch_grid"] = grid
         tick()
 
