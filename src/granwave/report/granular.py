@@ -94,7 +94,8 @@ SENSITIVITY = {
 }
 # which families each choice can change (the others keep the report set's value)
 AFFECTS = {"tangential on": None, "supports off": {f.name for f in FAMILIES if f.supports},
-           "junction held": {"branch"}, "large blocks": {f.name for f in FAMILIES if f.large_blocks}, "Hertz contacts": None}
+           "junction held": {"branch"}, "large blocks": {f.name for f in FAMILIES if f.large_blocks},
+           "Hertz contacts": None}
 
 
 def run(a: Assembly, p: DemParameters, duration: float = 500e-6, walls=None, static=(), settle: bool = False,
@@ -613,7 +614,8 @@ def figures_of(p: DemParameters, families=None, tick=None, reference=None, ids=N
                             f"disks) agree with each other: a hybrid at {c:.2f} per disc against a chain losing "
                             f"{q:.0%} over 5 D errs {e.min():.1%} to {e.max():.1%} over the first six contacts, a "
                             f"mean of {e.mean():.1%}, Paper D's own 5 %. What misses the photographs is the printed "
-                            f"C_n read as a dashpot on the relative normal velocity (a drop of {d['exit of disc 2']:.2f})")
+                            "C_n read as a dashpot on the relative normal velocity (a drop of "
+                            f"{d['exit of disc 2']:.2f})")
         out["chain.peak_drop_5D"] = dict(computed=m["drop_5D"], status="calibration_target",
                                          measure="1 - P(6,7)/P(1,2): 5 D of travel from the exit of disc 2",
                                          measure_value={**d, "undamped, entry": bare["entry of disc 2"],
