@@ -247,7 +247,8 @@ VERDICT_TEXT = {
 UNITLESS = ("1", "bool")
 STATUS_TEXT = {
     "computed": "predicted by granwave under the report's printed parameter set",
-    "calibration_target": "a parameter set was fitted to this very number, so agreement is by construction",
+    "calibration_target": "a parameter set was fitted to this very number; the verdict says whether the report's "
+                          "printed set meets it",
     "input": "the figure sets the scale of the experiment and cannot be predicted",
     "not_reproduced": "not computed, with the reason below",
 }
