@@ -120,9 +120,13 @@ def test_calibration_round_trip():
     assert p.normal_damping == pytest.approx(12.0, rel=0.15)
     assert cal.speed == pytest.approx(m["speed"], rel=5e-3) and cal.drop == pytest.approx(m["drop_5D"], rel=5e-3)
     # the user's-data entry point: speed and drop from the force histories themselves
-    pairs = waves.chain_contacts(chain)[1:-2]
-    f = np.stack([res.history(*q) for q in pairs], axis=1)
-    speed, drop = calibration.chain_targets(res.contact_time, f, np.arange(len(pairs)) * D, start=0)
+    pairs = waves.chain_contacts(chain)
+
+    def targets(sub):
+        f = np.stack([res.history(*q) for q in sub], axis=1)
+        return calibration.chain_targets(res.contact_time, f, np.arange(len(sub)) * D, start=0)
+    speed = targets(pairs[G.FOUR:-2])[0]           # beyond four inches, two disks short of the free end
+    drop = targets(pairs[1:-2])[1]                  # from the exit of disc 2
     assert speed == pytest.approx(m["peak arrival"], rel=1e-9) and drop == pytest.approx(m["drop_5D"], rel=1e-9)
 
 
