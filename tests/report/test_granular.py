@@ -145,12 +145,17 @@ def test_reproduce_has_every_granular_id(tmp_path):
         if x["status"] in ("not_reproduced", "input"):
             assert x["reason"] and x["computed"] is None
         else:
-            assert set(x["variants"]) == {"report", "calibrated"} and x["variants"]["report"] == x["computed"]
+            assert set(x["variants"]) == {"report", "calibrated"}
+            # a row is the report set's, unless it can be tested only on a variant, and says so
+            scored = "tangential on" if "'tangential on' variant" in x["measure"] else "report"
+            assert x["computed"] == (x["sensitivity"] if scored != "report" else x["variants"])[scored], x["id"]
             assert set(x["sensitivity"]) == set(G.SENSITIVITY)
         if isinstance(x["measured"], bool) and x["computed"] is not None:
             assert isinstance(x["computed"], bool) and x["measure"]
     assert rows["geom1b.peak_contact_1"]["status"] == "input"
     assert rows["chain.peak_drop_5D"]["status"] == "calibration_target"
+    tangential = rows["random.tangential_loads_noticeable"]
+    assert tangential["variants"]["report"] is False and "'tangential on' variant" in tangential["measure"]
     assert rows["geom1b.drop_1_to_6"]["extra"]["same_figure_as"] == "geom1b.peak_contact_6"
     steady = rows["chain.wave_speed_steady"]
     assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=5e-3)     # fitted to it
