@@ -120,9 +120,13 @@ def test_calibration_round_trip():
     assert p.normal_damping == pytest.approx(12.0, rel=0.15)
     assert cal.speed == pytest.approx(m["speed"], rel=5e-3) and cal.drop == pytest.approx(m["drop_5D"], rel=5e-3)
     # the user's-data entry point: speed and drop from the force histories themselves
-    pairs = waves.chain_contacts(chain)[1:-2]
-    f = np.stack([res.history(*q) for q in pairs], axis=1)
-    speed, drop = calibration.chain_targets(res.contact_time, f, np.arange(len(pairs)) * D, start=0)
+    pairs = waves.chain_contacts(chain)
+
+    def targets(sub):
+        f = np.stack([res.history(*q) for q in sub], axis=1)
+        return calibration.chain_targets(res.contact_time, f, np.arange(len(sub)) * D, start=0)
+    speed = targets(pairs[G.FOUR:-2])[0]           # beyond four inches, two disks short of the free end
+    drop = targets(pairs[1:-2])[1]                  # from the exit of disc 2
     assert speed == pytest.approx(m["peak arrival"], rel=1e-9) and drop == pytest.approx(m["drop_5D"], rel=1e-9)
 
 
@@ -141,18 +145,26 @@ def test_reproduce_has_every_granular_id(tmp_path):
         if x["status"] in ("not_reproduced", "input"):
             assert x["reason"] and x["computed"] is None
         else:
-            assert set(x["variants"]) == {"report", "calibrated"} and x["variants"]["report"] == x["computed"]
+            assert set(x["variants"]) == {"report", "calibrated"}
+            # a row is the report set's, unless it can be tested only on a variant, and says so
+            scored = "tangential on" if "'tangential on' variant" in x["measure"] else "report"
+            assert x["computed"] == (x["sensitivity"] if scored != "report" else x["variants"])[scored], x["id"]
             assert set(x["sensitivity"]) == set(G.SENSITIVITY)
         if isinstance(x["measured"], bool) and x["computed"] is not None:
             assert isinstance(x["computed"], bool) and x["measure"]
     assert rows["geom1b.peak_contact_1"]["status"] == "input"
     assert rows["chain.peak_drop_5D"]["status"] == "calibration_target"
+    tangential = rows["random.tangential_loads_noticeable"]
+    assert tangential["variants"]["report"] is False and "'tangential on' variant" in tangential["measure"]
     assert rows["geom1b.drop_1_to_6"]["extra"]["same_figure_as"] == "geom1b.peak_contact_6"
     steady = rows["chain.wave_speed_steady"]
     assert steady["variants"]["calibrated"] == pytest.approx(steady["measured"], rel=5e-3)     # fitted to it
     assert steady["computed"] != steady["variants"]["calibrated"]
-    assert set(rows["hcp.wave_speed_vertical"]["extra"]["speeds"]) == {"fringe front", "half-peak front",
-                                                                        "peak arrival"}
+    hcp = rows["hcp.wave_speed_vertical"]
+    assert set(hcp["extra"]["speeds"]) == {"fringe front, 1 kN", "fringe front, 1.3 kN", "fringe front, 5 kN",
+                                           "half-peak front", "peak arrival"}
+    assert hcp["computed"] == hcp["extra"]["speeds"]["fringe front, 1.3 kN"]            # read off photographs
+    assert steady["computed"] == steady["extra"]["speeds"]["peak arrival"]              # the report's own DEM
     assert rows["homalite.dynamic_stiffness"]["computed"] == pytest.approx(6.4e6, rel=0.015)
     # no reason text carries a number the run did not compute: the report's own figures come from the table
     for x in rows.values():

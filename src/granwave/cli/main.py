@@ -154,20 +154,13 @@ def _print_peaks(res, n: int = 10) -> None:
 
 
 def _print_waves(waves: dict) -> None:
-    def fmt(f):
-        if "speed_m_per_s" not in f:
-            return f.get("error", "—")
-        std = f["speed_std_m_per_s"]
-        return f"{f['speed_m_per_s']:.0f}" + ("" if std is None else f" +- {std:.0f}") + " m/s"
-    for load in waves["loads"]:
-        for path in load["paths"]:
-            if "peak_arrival" in path:
-                console.print(f"wave speed from disk {load['disk']} along {'-'.join(map(str, path['disks']))}: "
-                              f"peak arrival {fmt(path['peak_arrival'])}, half-peak front "
-                              f"{fmt(path['half_peak_front'])}")
-        if "front" in load:
-            direction = ", ".join(f"{v:.3g}" for v in load["direction"])
-            console.print(f"front speed along the load's direction ({direction}): {fmt(load['front'])}")
+    h = waves.get("headline")
+    if h is None:
+        console.print("wave speed: no loaded path with three contacts to fit (see waves.json)")
+        return
+    std = "" if h["speed_std_m_per_s"] is None else f" +- {h['speed_std_m_per_s']:.0f}"
+    console.print(f"wave speed {h['speed_m_per_s']:.0f}{std} m/s by {h['method']} ({h['fit']}); the other "
+                  "measures are in waves.json, by method", markup=False)
 
 
 @app.command()
@@ -326,11 +319,13 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
         table.add_column(col, no_wrap=col == "verdict")
     for r in rows:
         table.add_row(r.id, rp.with_unit(r.measured, r.unit), rp.with_unit(r.computed, r.unit),
-                      rp.relative(r.difference), r.verdict, style="bold red" if r.verdict == "disagrees" else None)
+                      rp.relative(r.difference), r.verdict,
+                      style="bold red" if r.verdict.startswith("disagrees") else None)
     console.print(table, markup=False)
     counts = rp.verdict_counts(rows)
-    console.print(", ".join(f"{v} {k}" for k, v in counts.items()) + f" of {len(rows)} figures (a number agrees "
-                  f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']} and {paths['report']}",
+    console.print(", ".join(f"{v} {k}" for k, v in counts.items() if v) + f" of {len(rows)} figures (a number agrees "
+                  f"within {rp.AGREE_WITHIN:.0%} of the report's); wrote {paths['json']}, {paths['report']} and "
+                  f"{paths['html']}",
                   markup=False)
     if timings:
         console.print("time by pillar: " + ", ".join(f"{k} {w:.1f} s wall ({c:.1f} s CPU)"
