@@ -115,3 +115,19 @@ def test_frames_after_the_front_has_left_are_never_drawn():
     assert fit.n + 1 <= len(drawn) < len(times) - 3
     # the same reading on frames drawn all at once
     assert fringes.fringe_front_speed(camera.frames(res, times, px_per_m=4000.0)).speed == fit.speed
+
+
+def test_several_readings_of_one_set_draw_each_frame_once(monkeypatch):
+    c = 800.0
+    res = front_result(c)
+    times = np.linspace(0.3 * D / c, (N_DISKS + 6) * D / c, 15)
+    every = camera.frames(res, times, px_per_m=4000.0)
+    draws = []
+    render = camera.render_forces
+    monkeypatch.setattr(camera, "render_forces", lambda *a, **k: draws.append(1) or render(*a, **k))
+    shots = camera.Frames(res, times, px_per_m=4000.0)
+    for order in (0.5, 0.2, 0.5):
+        assert fringes.fringe_front_speed(shots, order=order).speed == fringes.fringe_front_speed(every,
+                                                                                                order=order).speed
+    assert 0 < len(draws) < len(times)
+    assert len(draws) == len(shots._drawn)

@@ -185,7 +185,7 @@ def demo(out: Path = typer.Option(Path("granwave-demo"), "--out", help="folder f
             row.append(f"{c['normalized_peak'][k]:.3f}" if k < len(c["normalized_peak"]) else "")
         table.add_row(*row)
     console.print(table)
-    console.print(f"wave speed along the primary chains (least-squares fit of arrival vs distance): "
+    console.print(f"wave speed along the primary chains ({rep['wave_speed_method']}): "
                   f"{rep['wave_speed_m_per_s']:.0f} m/s; single-chain long-wave theory D*sqrt(K/m) = "
                   f"{rep['chain_theory_speed_m_per_s']:.0f} m/s; the report measured about 995 m/s (Paper C)")
     console.print(f"outputs in {out}/: results.nc, summary.json, vtk/, contact_forces.png")

@@ -130,6 +130,27 @@ def iter_frames(res: SimulationResult, times, px_per_m: float = 4000.0):
         yield fr
 
 
+class Frames:
+    """The frames of :func:`iter_frames`, each drawn once, when a reader first asks for it, and kept: several
+    readings of one set (e.g. fronts at several fringe orders) draw no frame twice, and none past the farthest
+    any of them read."""
+
+    def __init__(self, res: SimulationResult, times, px_per_m: float = 4000.0):
+        self._source = iter_frames(res, times, px_per_m)
+        self._drawn: list[Frame] = []
+
+    def __iter__(self):
+        k = 0
+        while True:
+            if k == len(self._drawn):
+                fr = next(self._source, None)
+                if fr is None:
+                    return
+                self._drawn.append(fr)
+            yield self._drawn[k]
+            k += 1
+
+
 def cranz_schardin_times(res: SimulationResult, n: int = 20, start: float | None = None, stop: float | None = None):
     """``n`` equally spaced frame times over the run (the report's camera took 20)."""
     if int(n) < 1:

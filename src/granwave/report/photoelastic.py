@@ -40,7 +40,7 @@ def frames(res: SimulationResult, increment: bool = False):
     ``increment``: draw the change of the contact forces since t = 0, so that a
     prestressed block, lit everywhere by its static fringes, shows the wave's own
     fringes; wall contacts too.  Contacts that unload below their static force are then not drawn.
-    The frames are drawn as they are read (:func:`camera.iter_frames`).
+    The frames are drawn as they are first read, once (:class:`camera.Frames`).
     """
     if increment:
         res = res.replace(contact_normal=res.contact_normal - res.contact_normal[0],
@@ -48,7 +48,7 @@ def frames(res: SimulationResult, increment: bool = False):
                           wall_contact_normal=res.wall_contact_normal - res.wall_contact_normal[:1],
                           wall_contact_tangential=res.wall_contact_tangential - res.wall_contact_tangential[:1])
     times = np.arange(frame_interval(), res.contact_time[-1], frame_interval())
-    return camera.iter_frames(res, times, px_per_m=PX_PER_M)
+    return camera.Frames(res, times, px_per_m=PX_PER_M)
 
 
 def fringe_speed(res: SimulationResult, direction=(0.0, -1.0), origin=None, window=None, band=None,
