@@ -80,7 +80,7 @@ def read_image(path: str | Path, which: str = "grey", field: str = "channel") ->
 
     try:
         img = io.imread(path)
-    except (OSError, ValueError) as exc:
+    except Exception as exc:        # the decoders raise what they like on a broken file (struct.error, EOFError...)
         raise ValueError(f"image {str(path)!r} cannot be read as PNG, JPEG or TIFF: {exc}") from None
     return channel(img, which, field)
 
