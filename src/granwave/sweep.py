@@ -5,7 +5,8 @@ scenario fields (dotted names, e.g. ``assembly.theta1``, ``load.0.peak``), an
 optional random sample over others (``[sample]``: replicates drawn from uniform
 ranges or lists, the same draws at every grid point), and the measurements to
 gather.  Each point runs in its own folder ``points/<hash>/`` named by the
-hash of its scenario (every field in SI and the files it reads), writing what
+hash of what makes it: its scenario (every field in SI and the files it reads) and
+the ``[measure]`` table, so a changed or fixed measure runs the points again; it writes what
 ``granwave run`` writes plus ``measurements.json`` last; a point whose
 ``measurements.json`` exists is complete and is skipped when the sweep runs
 again.  ``table.nc`` has the grid fields (and ``sample``) as dimensions, the
@@ -16,6 +17,7 @@ variables.
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
 import json
 from dataclasses import dataclass, field
@@ -25,6 +27,7 @@ import numpy as np
 import xarray as xr
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from granwave.files import read_toml
 from granwave.io import scenario as scn
 
 
@@ -157,7 +160,7 @@ def get_si(sc: scn.Scenario, dotted: str) -> float:
 def load(path: str | Path) -> Sweep:
     """Read a sweep file, check every point's scenario (fields and units) and list the points."""
     path = Path(path)
-    raw = scn.read_toml(path, "sweep file", SweepError)
+    raw = read_toml(path, "sweep file", SweepError)
     sample = raw.get("sample")
     if isinstance(sample, dict):       # [sample] n, seed and the sampled fields side by side
         raw["sample"] = {k: v for k, v in sample.items() if k in ("n", "seed")} | {
@@ -168,7 +171,7 @@ def load(path: str | Path) -> Sweep:
         raise SweepError(_format(exc, "sweep")) from None
     base_dir = path.parent
     if spec.scenario:
-        base_data = scn.read_toml(base_dir / spec.scenario, "sweep field scenario:", SweepError)
+        base_data = read_toml(base_dir / spec.scenario, "the sweep's scenario", SweepError)
         base_dir = (base_dir / spec.scenario).parent
     else:
         base_data = spec.base
@@ -213,8 +216,11 @@ def point_scenario(sw: Sweep, point: dict) -> scn.Scenario:
 
 
 def point_key(sw: Sweep, point: dict) -> str:
-    """The point's folder name: the hash of its scenario (fields in SI and the contents of its files)."""
-    return scn.fingerprint(point_scenario(sw, point), sw.base_dir)["scenario_sha256"][:16]
+    """The point's folder name: the hash of its scenario (fields in SI and the contents of its files) and of the
+    sweep's measures, so that a folder measured otherwise is never taken as this point's."""
+    scenario = scn.fingerprint(point_scenario(sw, point), sw.base_dir)["scenario_sha256"]
+    measures = sw.spec.measure.model_dump_json()
+    return hashlib.sha256(f"{scenario} {measures}".encode()).hexdigest()[:16]
 
 
 # ----------------------------------------------------------------- one point (runs on a worker)

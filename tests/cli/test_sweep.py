@@ -58,6 +58,10 @@ def swept(tmp_path_factory):
         S.set_field(data, f, v)
     S.run_point(data, str(d), sw.spec.measure.model_dump_json(), str(early))
     stamp = (early / "measurements.json").stat().st_mtime_ns
+    # another point's folder left by a worker that crashed: results begun, no measurements.json
+    crashed = d / "out" / "points" / S.point_key(sw, next(p for p in sw.points if p["index"] == (1, 0, 0)))
+    crashed.mkdir(parents=True)
+    (crashed / "results.nc").write_bytes(b"half")
     links = []
     table, ran = S.run(sw, d / "out", workers=2, on_start=links.append)     # its own 2-worker LocalCluster
     return d, sw, table, ran, links, (early, stamp)
@@ -102,6 +106,22 @@ def test_completed_points_are_kept_and_skipped(swept):
     table2, ran2 = S.run(sw, d / "out", on_start=again.append)
     assert ran2 == 0 and again == []                             # nothing to do: no cluster started
     xr.testing.assert_identical(table2, table)
+
+
+def test_a_point_folder_without_measurements_is_run_again(swept):
+    d, sw, table, ran, links, early = swept
+    k = next(k for k, p in enumerate(sw.points) if p["index"] == (1, 0, 0))
+    crashed = d / "out" / "points" / S.point_key(sw, sw.points[k])
+    assert (crashed / "measurements.json").is_file()                      # it ran (one of the 3 run now)
+    assert table["completed"].values[1, 0, 0]
+    assert load_results(crashed).peak(3, 4)[0] == pytest.approx(table["peak_stem"].values[1, 0, 0])
+
+
+def test_points_are_keyed_on_their_measures(swept):
+    d, sw, table, ran, links, early = swept
+    (d / "s3.toml").write_text(SWEEP.replace('ratios = { t1 = ["b1", "stem"] }', 'ratios = { t1 = ["stem", "b1"] }'))
+    sw3 = S.load(d / "s3.toml")
+    assert {S.point_key(sw3, p) for p in sw3.points}.isdisjoint({S.point_key(sw, p) for p in sw.points})
 
 
 def test_changed_base_is_not_taken_for_a_completed_point(swept):

@@ -11,6 +11,9 @@ import numpy as np
 from granwave import materials as mat
 from granwave.materials import Material
 
+# no packing reaches this far from its origin (m); beyond it a coordinate is a typo, and the cell grid overflows
+MAX_COORDINATE = 1e6
+
 
 @dataclass
 class Assembly:
@@ -82,31 +85,37 @@ class Assembly:
     @classmethod
     def from_csv(cls, path: str | Path, thickness: float = 6.35e-3, materials: dict[str, Material] | None = None,
                  default_material: str = "homalite100") -> "Assembly":
-        """Read columns ``id,x_m,y_m,radius_m`` and optionally ``material`` (a name)."""
-        path = Path(path)
-        try:
-            rows = list(csv.DictReader(path.open(newline="")))
-        except OSError as exc:
-            raise ValueError(f"assembly CSV {str(path)!r} cannot be read: {exc.strerror}") from None
-        need = ("id", "x_m", "y_m", "radius_m")
-        if not rows or any(c not in rows[0] for c in need):
-            raise ValueError(f"assembly CSV {str(path)!r} needs the columns {','.join(need)} (optionally material)")
+        """Read columns ``id,x_m,y_m,radius_m`` and optionally ``material`` (a name), one disk a row; a file that is
+        not such a CSV, a row with more (or fewer) values than the header, or a position or radius that no
+        packing has is refused naming the line."""
+        from granwave.files import read_csv
+
+        where = f"assembly CSV {str(path)!r}"
+        header, rows = read_csv(path, "assembly CSV", need=("id", "x_m", "y_m", "radius_m"), error=ValueError)
+        if not rows:
+            raise ValueError(f"{where} has no disks: give one row id,x_m,y_m,radius_m per disk")
         known = dict(mat.LIBRARY)
         known.update(materials or {})
         names: list[str] = []
         index = []
         pos, rad, ids = [], [], []
-        for line, row in enumerate(rows, start=2):
+        for line, cells in rows:
+            row = dict(zip(header, cells))
             try:
                 ids.append(int(row["id"]))
-                pos.append((float(row["x_m"]), float(row["y_m"])))
-                rad.append(float(row["radius_m"]))
-            except (TypeError, ValueError):
-                raise ValueError(f"assembly CSV {str(path)!r}, line {line}: id must be an integer and "
-                                 "x_m, y_m, radius_m numbers in metres") from None
+                x, y, r = float(row["x_m"]), float(row["y_m"]), float(row["radius_m"])
+            except ValueError:
+                raise ValueError(f"{where}, line {line}: id must be an integer and x_m, y_m, radius_m numbers in "
+                                 "metres") from None
+            if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE and 0 < r <= MAX_COORDINATE):
+                raise ValueError(f"{where}, line {line}: x_m = {row['x_m']}, y_m = {row['y_m']}, radius_m = "
+                                 f"{row['radius_m']}: give finite positions within {MAX_COORDINATE:.0e} m and a "
+                                 "radius > 0 (metres)")
+            pos.append((x, y))
+            rad.append(r)
             name = (row.get("material") or default_material).strip().lower()
             if name not in known:
-                raise ValueError(f"assembly CSV line {line}: unknown material {name!r}; "
+                raise ValueError(f"{where}, line {line}: unknown material {name!r}; "
                                  f"known: {', '.join(sorted(known))}")
             if name not in names:
                 names.append(name)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import sys
+import warnings
 from pathlib import Path
 from typing import Optional
 
@@ -14,7 +16,22 @@ from rich.table import Table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="granwave: stress waves in granular, rock and porous media.")
-console = Console(soft_wrap=True)   # long lines are not broken mid-phrase
+# long lines are not broken mid-phrase; redirected to a file or a pipe, rich would take 80 columns and cut a
+# table's cells to "me..."; REDIRECTED_WIDTH lets them wrap whole instead
+REDIRECTED_WIDTH = 200
+console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else REDIRECTED_WIDTH)
+# the frames a fringe image may have (the camera's own limit): beyond it the sizes say what went wrong
+MAX_PIXELS = 50_000_000
+
+
+@app.callback()
+def _quiet_libraries():
+    """A library's warning is one line on stderr, not its source line; image readers' guesses about a broken
+    file are not shown (the file is then refused in one line)."""
+    warnings.filterwarnings("ignore", module=r"imageio(\..*)?$")
+    warnings.filterwarnings("ignore", module=r"PIL(\..*)?$")
+    warnings.showwarning = lambda message, category, *_a, **_k: typer.echo(
+        f"warning: {' '.join(str(message).split())}", err=True)
 
 
 def _fail(msg: str, code: int = 2):
@@ -50,6 +67,22 @@ def _at_least_one(**options) -> None:
             _fail(f"--{name} {value}: give a whole number >= 1")
 
 
+def _finite(name: str, value: float, lo: float = 0.0, hi: float = float("inf"), unit: str = "") -> float:
+    """Refuse an option that is not a finite number in (lo, hi] before any work."""
+    if not (np.isfinite(value) and lo < value <= hi):
+        _fail(f"--{name} {value:.4g}: give a finite number above {lo:g}" + (f" and at most {hi:.3g}"
+              if np.isfinite(hi) else "") + (f" ({unit})" if unit else ""))
+    return value
+
+
+def _all_finite(what: str, values, inputs: str) -> None:
+    """A result that holds inf or NaN is never written as an answer: one line naming the inputs instead."""
+    v = np.asarray(values, float)
+    if not np.all(np.isfinite(v)):
+        _fail(f"{what}: {int(np.sum(~np.isfinite(v)))} of {v.size} values are not finite (overflow); "
+              f"check {inputs}")
+
+
 def _progress(label: str):
     prog = Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
                     TimeRemainingColumn(), console=console, transient=False)
@@ -74,6 +107,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
     from granwave import pipeline
     from granwave.dem.simulation import read_checkpoint
     from granwave.errors import GranwaveError
+    from granwave.files import check_npz
     from granwave.io import scenario as scn
 
     _out_folder(out)
@@ -83,6 +117,9 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
         meta = scn.fingerprint(sc, base)
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
+    if not (sc.load or sc.static_load or any(sc.supports.gravity)):
+        typer.echo(f"warning: {scenario} has no [[load]], [[static_load]] or gravity: nothing drives the "
+                   "assembly, and its contact forces are round-off", err=True)
     meta["dt_s"] = sim.dt
     ckpt = out / "checkpoint.npz"
     total = scn.n_steps(sim, sc)
@@ -90,6 +127,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
         if not ckpt.exists():
             _fail(f"--resume: no checkpoint at {ckpt}; run without --resume first")
         try:
+            check_npz(ckpt, "checkpoint")
             diff = scn.differences(read_checkpoint(ckpt)["metadata"], meta)
             if diff:
                 raise ValueError(f"--resume: {scenario} is not the scenario that wrote {ckpt}; it differs in "
@@ -99,6 +137,11 @@ def run(scenario: Path = typer.Argument(..., help="scenario TOML file (see docs/
         except ValueError as exc:
             _fail(str(exc))
     every = sc.run.checkpoint_every or max(total // 10, 1)
+    size = scn.record_bytes(sim, total)
+    if size["results.nc"] + size["checkpoint.npz"] > 100e6:
+        console.print(f"expected size: results.nc {size['results.nc'] / 1e6:.0f} MB, checkpoint.npz "
+                      f"{size['checkpoint.npz'] / 1e6:.0f} MB ({size['what']}); [record] strides and contacts "
+                      "make it smaller (docs/scenario.md)", markup=False)
     stop = []
 
     def on_signal(signum, frame):
@@ -375,6 +418,7 @@ def dbt(kind: str = typer.Option("periodic", help="periodic | exponential | peri
         amp = D.amplitude(c, d, A0, x)
     except ValueError as exc:
         _fail(str(exc))
+    _all_finite("dbt profile", np.concatenate([local, avg, amp]), "--a0, --b, --l and --depth")
     try:
         for unit, dim, opt in ((length_unit, "m", "--length-unit"), (speed_unit, "m/s", "--speed-unit"),
                                (accel_unit, "m/s**2", "--accel-unit")):
@@ -421,11 +465,21 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
     from granwave.photoelastic import camera
 
     _at_least_one(frames=frames)
+    if frames > 1000:
+        _fail(f"--frames {frames}: give at most 1000 (the report's camera took 20)")
+    _finite("px-per-m", px_per_m, unit="pixels per metre, e.g. 4000")
     _out_folder(out)
     try:
         res = load(result)
         if field not in ("dark", "light"):
             raise ValueError(f"--field {field!r}: use dark or light")
+        a = res.assembly
+        span = np.ptp(np.concatenate([a.positions - a.radii[:, None], a.positions + a.radii[:, None]]), axis=0)
+        pixels = float(np.prod(span * px_per_m + 1))
+        if pixels > MAX_PIXELS:
+            raise ValueError(f"--px-per-m {px_per_m:.4g}: a frame of this {span[0]:.3g} x {span[1]:.3g} m "
+                             f"assembly would hold {pixels:.3g} pixels, more than {MAX_PIXELS:.0e}; give at most "
+                             f"{np.sqrt(MAX_PIXELS / np.prod(span)):.4g} pixels per metre")
         fr = camera.frames(res, camera.cranz_schardin_times(res, frames), px_per_m)
     except ValueError as exc:
         _fail(str(exc))
@@ -514,6 +568,7 @@ def transfer_predict(scenario: Path = typer.Argument(..., help="scenario TOML (i
                                source_direction=ld.direction, superpose=superpose, duration=curve)
     except ValueError as exc:
         _fail(str(exc))
+    _all_finite("predicted peaks", pred.peaks, f"the coefficients in {table} and the load's peak")
     from granwave.files import atomic_write
     atomic_write(out / "peaks.csv", lambda p: np.savetxt(p, np.column_stack([pred.pairs, pred.peaks]), delimiter=",",
                  header="disk_a,disk_b,peak_normal_force_N", comments="", fmt=["%d", "%d", "%.6g"]))
@@ -528,6 +583,7 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
                     material: str = typer.Option("homalite100"),
                     geometry: bool = typer.Option(False, help="also fit the contact's position and orientation")):
     """Shukla-Nigam over-determined fit of fringe data to the contact's normal and tangential loads."""
+    from granwave.files import read_csv
     from granwave.materials import get
     from granwave.photoelastic import contact, fit
     from granwave.units import to_si
@@ -536,18 +592,26 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
         m = get(material)
         if m.fringe_value is None:
             raise ValueError(f"--material {material!r} has no fringe value")
-        try:
-            d = np.genfromtxt(data, delimiter=",", names=True, invalid_raise=True, ndmin=1)
-            x, z, n = d["x_m"], d["z_m"], d["N"]
-        except (OSError, ValueError, KeyError) as exc:
-            raise ValueError(f"{data}: cannot read a CSV with columns x_m,z_m,N ({exc})") from None
-        bad = np.nonzero(~(np.isfinite(x) & np.isfinite(z) & np.isfinite(n)))[0]
-        if bad.size:
-            raise ValueError(f"{data}: line {bad[0] + 2} is not three numbers x_m,z_m,N ({bad.size} such rows); "
-                             "fix or delete it")
+        header, rows = read_csv(data, "fringe CSV", need=("x_m", "z_m", "N"))
+        if not rows:
+            raise ValueError(f"fringe CSV {str(data)!r} has no data rows: give one row x_m,z_m,N per fringe point")
+        cols = [header.index(c) for c in ("x_m", "z_m", "N")]
+        x, z, n = np.empty((3, len(rows)))
+        for k, (line, cells) in enumerate(rows):
+            try:
+                x[k], z[k], n[k] = (float(cells[c]) for c in cols)
+            except ValueError:
+                x[k] = np.nan
+            if not (np.all(np.isfinite([x[k], z[k], n[k]])) and max(abs(x[k]), abs(z[k])) < 1.0
+                    and 0 <= n[k] < 1e3):
+                raise ValueError(f"fringe CSV {str(data)!r}, line {line}: x_m, z_m must be numbers within 1 m "
+                                 "of the contact and N a fringe order in [0, 1000); fix or delete the row")
         r, h = to_si(radius, "m", "--radius"), to_si(thickness, "m", "--thickness")
         dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
         f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
+        if not np.all(np.isfinite([f.normal_load, f.tangential_load, f.b])):
+            raise ValueError(f"fringe CSV {str(data)!r}: the fit did not converge to finite loads; check the points "
+                             "and --radius")
     except ValueError as exc:
         _fail(str(exc))
     console.print(f"b = {f.b * 1e3:.4g} mm, beta = {f.beta:.4g}; normal load {f.normal_load:.4g} +- "

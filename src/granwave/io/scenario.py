@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
@@ -23,6 +22,7 @@ from granwave.dem.contact_models import model_class
 from granwave.dem.deposition import random_packing
 from granwave.dem.supports import frame_walls
 from granwave.errors import GranwaveError
+from granwave.files import read_toml
 from granwave.units import to_si
 
 
@@ -143,6 +143,8 @@ class RunSpec(Strict):
 
 class RecordSpec(Strict):
     contacts: Literal["all"] | list[tuple[int, int]] = "all"
+    walls: bool | None = Field(None, description="record disk-wall contact histories (default: with contacts "
+                                                  "= 'all' only)")
     contact_stride: int = Field(1, ge=1)
     disks: Literal["all", "none"] | list[int] = "all"
     disk_stride: int = Field(10, ge=1)
@@ -172,19 +174,8 @@ def _format(err: ValidationError) -> str:
     return f"scenario field {where}: {msg}{extra}"
 
 
-def read_toml(path: str | Path, what: str = "scenario", error: type[Exception] | None = None) -> dict:
-    """A TOML file as a dict, or ``error`` (ScenarioError) saying why it cannot be read."""
-    error = error or ScenarioError
-    try:
-        return tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
-
-
 def load(path: str | Path) -> tuple[Scenario, Path]:
-    return parse(read_toml(path)), Path(path).parent
+    return parse(read_toml(path, "scenario", ScenarioError)), Path(path).parent
 
 
 def parse(data: dict) -> Scenario:
@@ -334,12 +325,36 @@ def toml_message(exc: GranwaveError) -> str:
 def attach_recorders(sim: Simulation, sc: Scenario) -> None:
     r = sc.record
     try:
-        sim.record_contacts(None if r.contacts == "all" else r.contacts, stride=r.contact_stride)
+        walls = r.contacts == "all" if r.walls is None else r.walls
+        sim.record_contacts(None if r.contacts == "all" else r.contacts, stride=r.contact_stride, walls=walls)
         if r.disks != "none":
             sim.record_disks(None if r.disks == "all" else r.disks, stride=r.disk_stride)
         sim.record_energy(stride=r.energy_stride)
     except ValueError as exc:
         raise ScenarioError(f"scenario field record: {exc}") from None
+
+
+def record_bytes(sim: Simulation, steps: int) -> dict:
+    """Expected bytes of results.nc and of the last checkpoint of a ``steps``-step run with ``sim``'s recorders:
+    float64 samples of each recorded contact (normal, tangential), wall contact (normal, tangential,
+    direction: the disks near a wall at the start) and disk (position, velocity, spin, rotation)."""
+    from granwave.dem.recorders import ContactRecorder, DiskRecorder, WallContactRecorder
+
+    parts, what = 0.0, []
+    for r in sim.recorders:
+        samples = steps // r.stride + 1
+        if isinstance(r, ContactRecorder):
+            n, per, name = r.pairs.shape[0], 2, "contacts"
+        elif isinstance(r, WallContactRecorder):
+            n, per, name = sim.wall_state[0].size, 4, "wall contacts"
+        elif isinstance(r, DiskRecorder):
+            n, per, name = r.idx.size, 6, "disks"
+        else:
+            continue
+        parts += 8.0 * samples * n * per
+        what.append(f"{n} {name} x {samples} samples")
+    state = 8.0 * sim.state.size + 16.0 * sim.ci.size
+    return {"results.nc": parts, "checkpoint.npz": parts + state, "what": ", ".join(what) or "nothing recorded"}
 
 
 def n_steps(sim: Simulation, sc: Scenario) -> int:

@@ -25,7 +25,6 @@ Quantities are strings with units, read by pint; every table is optional::
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal
@@ -33,6 +32,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from granwave.errors import GranwaveError
+from granwave.files import read_toml
 from granwave.porous.geometry import HoleArray, Plate
 from granwave.porous.solver import Charge
 from granwave.units import to_si
@@ -107,11 +107,5 @@ def parse(raw: dict, where: str = "plate file") -> PlateSetup:
 
 
 def load(path: str | Path) -> PlateSetup:
-    """Read a plate file (see the module docstring)."""
-    try:
-        raw = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise GranwaveError(f"plate file {str(path)!r} cannot be read: {exc.strerror}", "path") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise GranwaveError(f"plate file {str(path)!r} is not valid TOML: {exc}", "path") from None
-    return parse(raw)
+    """Read a plate file (docs/porous.md)."""
+    return parse(read_toml(path, "plate file"))

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwave.files import read_text
 from granwave.rock.calcite import CALCITE
 
 DIAMETER = 31.75e-3    # Paper I: 1.25 in disks
@@ -72,10 +73,7 @@ class Table:
 def read_table(path: Path | str, text_columns=("grade",)) -> Table:
     """A CSV table with '#' comments; 'fractured' reads as nan; a bad cell raises TableError naming row and column."""
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as e:
-        raise TableError(f"{p}: cannot read the file ({e.strerror})") from None
+    text = read_text(p, "Brazilian-test CSV", error=TableError)
     lines = [(n, s) for n, s in enumerate(text.splitlines(), start=1) if s.strip() and not s.lstrip().startswith("#")]
     if not lines:
         raise TableError(f"{p}: no header row")

@@ -38,7 +38,7 @@ from scipy import signal, stats
 
 from granwave import units
 from granwave.analysis import waves
-from granwave.files import atomic_write
+from granwave.files import atomic_write, read_text
 
 STRAIN_UNITS = {"1": 1.0, "strain": 1.0, "microstrain": 1e-6, "ustrain": 1e-6, "ue": 1e-6}
 TIME_COLUMNS = {"time_s": "s", "time_ms": "ms", "time_us": "us"}
@@ -84,10 +84,7 @@ def read_csv(path: Path | str) -> GaugeRecord:
     """Read a gauge record (format in the module docstring); a malformed file raises RecordError naming the line
     and the column."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise RecordError(f"{path}: cannot read the file ({e.strerror}); give an existing CSV") from None
+    text = read_text(path, "gauge CSV", error=RecordError)
     numbered = list(enumerate(text.splitlines(), start=1))
     comments = [(n, s) for n, s in numbered if s.lstrip().startswith("#")]
     rows = [(n, s) for n, s in numbered if s.strip() and not s.lstrip().startswith("#")]

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import barycentric_interpolate
 
-from granwave.files import atomic_write
+from granwave.files import atomic_write, read_text
 
 COLUMNS = ("j", "theta1_deg", "theta2_deg", "theta3_deg", "C")
 _KEY_DIGITS = 9  # angles equal to 1e-9 degree are the same tabulated angle
@@ -277,10 +277,7 @@ def read_csv(path: str | Path) -> CoefficientTable:
     """
     path = Path(path)
     where = f"coefficient CSV {str(path)!r}"
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()  # utf-8-sig: spreadsheets add a BOM
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{where} cannot be read: {getattr(exc, 'strerror', None) or exc}") from None
+    lines = read_text(path, "coefficient CSV").splitlines()
     meta, header, rows = {}, None, []
     for n, line in enumerate(lines, start=1):
         if line.lstrip().startswith("#"):
