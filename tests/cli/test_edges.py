@@ -121,7 +121,7 @@ def test_overlapping_disks_are_refused_with_the_worst_pair(tmp_path):
      ["wall 0", "cuts through disk 4", "move the wall"]),
     ('duration = "300 us"', 'duration = "0 us"', ["run.duration", "greater than 0"]),
     # found by the fuzz run: 1e300 m disks have an infinite mass, and ran with an infinite critical step
-    ('n = 12', 'n = 12\ndiameter = 1e300', ["assembly: disk", "mass inf kg", "metres of a real disk"]),
+    ('n = 12', 'n = 12\ndiameter = 1e300', ["assembly.diameter", "beyond any physical value"]),
     ('n = 12', 'n = 12\ndiameter = inf', ["assembly.diameter", "finite"]),
     ('n = 12', 'n = 12\nthickness = "0 mm"', ["assembly.thickness", "greater than 0"]),
 ])
@@ -131,14 +131,16 @@ def test_physically_impossible_scenarios_are_refused(tmp_path, old, new, words):
     refused(runner.invoke(app, ["run", str(sc), "--out", str(tmp_path / "o")]), "scenario field", *words)
 
 
-def test_a_load_past_double_precision_stops_the_run_with_one_line(tmp_path):
+@pytest.mark.parametrize("peak, words", [
+    ("1e300", ["beyond any physical value"]),
+    # 1e30 N: finite, but the disk's flight overflowed the neighbour grid ("negative dimensions not allowed")
+    ("1e30", ["would fling a disk", "within run.duration"]),
+])
+def test_a_load_past_any_packing_is_refused_in_one_line_before_the_run(tmp_path, peak, words):
     """1e300 N on a disk overflowed its speed; the neighbour grid then raised a traceback (the fuzz run)."""
     out = tmp_path / "o"
-    r = runner.invoke(app, ["run", str(chain(tmp_path, **{'peak = "1 kN"': "peak = 1e300"})), "--out", str(out)])
-    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
-    err = r.stderr
-    assert err.startswith("error: at t = ") and err.count("\n") == 1, err
-    assert "overflowed" in err and "load.0.peak = 1e+300 N" in err, err
+    r = runner.invoke(app, ["run", str(chain(tmp_path, **{'peak = "1 kN"': f"peak = {peak}"})), "--out", str(out)])
+    refused(r, "load.0.peak", *words)
     assert not (out / "results.nc").exists()
 
 

@@ -1,7 +1,6 @@
 """`granwave porous PLATE.toml --out DIR`: one Paper G plate, simulated and measured as the report did.
 
-PLATE.toml is a plate file (``granwave.porous.plate_file`` documents its tables; quantities as strings with
-units).  The plate runs through ``granwave.porous.experiment.run_plate``, the pipeline the report's plates
+PLATE.toml is a plate file (docs/porous.md documents its tables; quantities as strings with units).  The plate runs through ``granwave.porous.experiment.run_plate``, the pipeline the report's plates
 use, with the report's camera (``granwave.report.photoelastic.paper_g_camera_times``).
 
 Writes OUT/fields.nc (fringe order of the 20 frames), OUT/frames/ (PNG per frame
@@ -22,7 +21,7 @@ def _fail(msg: str):
     fail(msg)
 
 
-def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave.porous.plate_file)"),
+def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [holes], [charge], [run] (see docs/porous.md, 'The plate file')"),
            out: Path = typer.Option(..., "--out", help="folder for the results"),
            gif: bool = typer.Option(True, help="also write frames/sequence.gif")):
     """Simulate a Paper G porous plate and measure it as the report did (front speeds, hole fringe orders, k)."""
@@ -48,7 +47,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file (see granwave
             run = run_plate(pl, setup.charge, paper_g_camera_times(), setup.angles, setup.mesh_size,
                             stage=lambda name: prog.update(task, description=name),
                             progress=lambda d, n: prog.update(task, completed=d, total=n))
-        except ValueError as exc:
+        except (ValueError, RuntimeError) as exc:       # RuntimeError: gmsh
             prog.stop()
             _fail(str(exc))
     r, frames = run.result, run.frames

@@ -286,6 +286,7 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
             raise ScenarioError(f"scenario field wall.material: unknown material {w.material!r}")
     loading = Loading(pulses=pulses, static=static, walls=walls, gravity=sc.supports.gravity,
                       fixed=disk_ids(sc.supports.fixed, assembly, "supports.fixed"))
+    _check_flight(sc, assembly, pulses, static)
     if sc.run.threads:
         from granwave.dem import set_threads
         try:
@@ -305,6 +306,24 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
     except ValueError as exc:
         raise ScenarioError(f"scenario field {exc}") from None
     return sim
+
+
+def _check_flight(sc: Scenario, assembly: asm.Assembly, pulses, static) -> None:
+    """Refuse a load that would fling a disk beyond any packing (asm.MAX_COORDINATE) within the run, free of
+    every contact: a pulse's impulse peak x duration over the disk's mass, times the run; a static force or
+    gravity, a t^2 / 2.  Such a load is a typo, and the engine's neighbour grid would overflow."""
+    m = assembly.masses()
+    T = sc.run.duration
+    reach = [(f"load.{k}.peak", p.max_force * p.duration / m[assembly.index_of(p.disks)].min() * T)
+             for k, p in enumerate(pulses)]
+    reach += [(f"static_load.{k}.force", np.hypot(*s.force) / m[assembly.index_of(s.disks)].min() * T * T / 2)
+              for k, s in enumerate(static)]
+    reach.append(("supports.gravity", np.hypot(*sc.supports.gravity) * T * T / 2))
+    for field, x in reach:
+        if not x <= asm.MAX_COORDINATE:
+            raise ScenarioError(f"scenario field {field}: it would fling a disk {x:.3g} m within run.duration "
+                                f"= {T:.4g} s, beyond any packing ({asm.MAX_COORDINATE:.0e} m); check its "
+                                "exponent and unit")
 
 
 def toml_name(field: str) -> str:

@@ -1,26 +1,6 @@
 """Plate files: one Paper G plate, its charge and the run's settings in TOML (read by `granwave porous`).
 
-Quantities are strings with units, read by pint; every table is optional::
-
-    [plate]                  # Paper G: 254 x 305 x 6.4 mm, porous zone below the charge
-    width = "254 mm"
-    height = "305 mm"
-    thickness = "6.4 mm"
-    zone_top = "25.4 mm"
-    zone_width = "152.4 mm"
-    zone_depth = "152.4 mm"
-    saturated = false
-    [holes]                  # leave out for the unflawed plate
-    geometry = "A"           # A: square array, B: hexagonal
-    pitch = "12.7 mm"
-    diameter = "6.3 mm"
-    [charge]                 # the 80 mg lead azide stand-in
-    peak_force = "20 kN"
-    duration = "10 us"
-    width = "6.4 mm"
-    [run]
-    mesh_size = "2 mm"
-    angles = [0, 15, 30]     # degrees from the downward vertical
+The format, its fields and their defaults: docs/porous.md, "The plate file".
 """
 
 from __future__ import annotations
@@ -36,6 +16,9 @@ from granwave.files import read_toml
 from granwave.porous.geometry import HoleArray, Plate
 from granwave.porous.solver import Charge
 from granwave.units import to_si
+
+
+MAX_NODES = 2e6      # nodes of a plate mesh, about width x height / mesh_size^2: beyond this a run takes days
 
 
 def _q(dim):
@@ -72,7 +55,7 @@ class ChargeSpec(_Strict):
 
 
 class RunSpec(_Strict):
-    mesh_size: Length = 2e-3
+    mesh_size: Annotated[float, _q("m"), Field(gt=0)] = 2e-3
     angles: list[Annotated[float, Field(ge=0, lt=90)]] = [0.0, 15.0, 30.0]
 
 
@@ -101,6 +84,11 @@ def parse(raw: dict, where: str = "plate file") -> PlateSetup:
         e = exc.errors()[0]
         field = ".".join(str(x) for x in e["loc"])
         raise GranwaveError(f"{where} field {field}: {e['msg'].removeprefix('Value error, ')}", field) from None
+    nodes = spec.plate.width * spec.plate.height / spec.run.mesh_size ** 2
+    if not nodes <= MAX_NODES:
+        raise GranwaveError(f"{where} field run.mesh_size: {spec.run.mesh_size:.3g} m on a {spec.plate.width:.3g} x "
+                            f"{spec.plate.height:.3g} m plate makes about {nodes:.3g} nodes, more than "
+                            f"{MAX_NODES:.0e}; give a coarser mesh_size (Paper G plates: '2 mm')", "run.mesh_size")
     holes = None if spec.holes is None else HoleArray(spec.holes.geometry, spec.holes.pitch, spec.holes.diameter)
     return PlateSetup(Plate(holes=holes, **spec.plate.model_dump()), Charge(**spec.charge.model_dump()),
                       spec.run.mesh_size, list(spec.run.angles))

@@ -29,6 +29,7 @@ from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, FacetBasis, 
 from skfem.helpers import dot
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
+from granwave.errors import GranwaveError
 from granwave.photoelastic import optics
 from granwave.porous.geometry import WATER_BULK_MODULUS, WATER_DENSITY, Plate
 from granwave.porous.mesh import PlateMesh
@@ -137,6 +138,13 @@ def max_frequency(model: Model) -> float:
 
 
 @dataclass(frozen=True)
+def _diverged(charge, t: float) -> GranwaveError:
+    return GranwaveError(f"the plate's motion left double precision by t = {t * 1e6:.4g} us under "
+                         f"charge.peak_force = {charge.peak_force:.4g} N, charge.width = {charge.width:.4g} m, "
+                         f"charge.duration = {charge.duration:.4g} s: give a smaller charge.peak_force",
+                         "charge.peak_force")
+
+
 class Charge:
     """The explosive on the top edge (Paper G: "80mg of lead azide directly on top of the model").
 
@@ -269,32 +277,36 @@ def run(model: Model, charge: Charge, t_end: float, dt: float | None = None, fra
     frames: list = [None] * frame_times.size
     e_t, e_v, e_w = [], [], []
     work = 0.0
-    for k in range(steps + 1):
-        t = k * dt
-        for j in np.flatnonzero(frame_steps == k):
-            frames[j] = model.stress(u)
-        if k % peak_every == 0:
-            peak[watch] = np.maximum(peak[watch], watched.fringe_order(watched.stress(u)))
-        probe_u[k] = u[probes]
-        if k == steps:
-            break
-        amp = charge.amplitude(t)
-        dv = K @ u                            # in place from here: dv = -dt M^-1 (f - K u)
-        dv[load] -= amp * f_load
-        dv *= dt_minv
-        if energy_every and k % energy_every == 0:
-            vm = v - 0.5 * dv                 # v at the integer step
-            e_t.append(t)
-            e_v.append(0.5 * vm @ (model.mass * vm) + 0.5 * u @ (K @ u))
-            e_w.append(work)
-        work += amp * f_load @ (dt * (v[load] - 0.5 * dv[load]))
-        v -= dv
-        u += dt * v
-        if progress and k % 200 == 0:
-            progress(k, steps)
+    with np.errstate(over="ignore", invalid="ignore"):      # an overflow is caught below, in one line
+        for k in range(steps + 1):
+            t = k * dt
+            for j in np.flatnonzero(frame_steps == k):
+                frames[j] = model.stress(u)
+            if k % peak_every == 0:
+                peak[watch] = np.maximum(peak[watch], watched.fringe_order(watched.stress(u)))
+            probe_u[k] = u[probes]
+            if k == steps:
+                break
+            amp = charge.amplitude(t)
+            dv = K @ u                            # in place from here: dv = -dt M^-1 (f - K u)
+            dv[load] -= amp * f_load
+            dv *= dt_minv
+            if energy_every and k % energy_every == 0:
+                vm = v - 0.5 * dv                 # v at the integer step
+                e_t.append(t)
+                e_v.append(0.5 * vm @ (model.mass * vm) + 0.5 * u @ (K @ u))
+                e_w.append(work)
+            work += amp * f_load @ (dt * (v[load] - 0.5 * dv[load]))
+            v -= dv
+            u += dt * v
+            if k % 200 == 0:
+                if not np.isfinite(u).all():
+                    raise _diverged(charge, t)
+                if progress:
+                    progress(k, steps)
+    if not np.all(np.isfinite(u)):
+        raise _diverged(charge, t_end)
     if progress:
         progress(steps, steps)
-    if not np.all(np.isfinite(u)):
-        raise RuntimeError("the run diverged (non-finite displacements); this should not happen with dt <= dt_crit")
     return Result(model, charge, dt, frame_steps * dt, frames, np.arange(steps + 1) * dt, probe_u, peak,
                   np.array(e_t), np.array(e_v), np.array(e_w))
