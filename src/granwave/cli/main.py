@@ -22,16 +22,22 @@ REDIRECTED_WIDTH = 200
 console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else REDIRECTED_WIDTH)
 # the frames a fringe image may have (the camera's own limit): beyond it the sizes say what went wrong
 MAX_PIXELS = 50_000_000
+# whose warnings guess at a file that is no image (then refused in one line): not shown
+IMAGE_READERS = ("imageio", "/pil/", "tifffile", "rawpy")
 
 
 @app.callback()
 def _quiet_libraries():
     """A library's warning is one line on stderr, not its source line; image readers' guesses about a broken
     file are not shown (the file is then refused in one line)."""
-    warnings.filterwarnings("ignore", module=r"imageio(\..*)?$")
-    warnings.filterwarnings("ignore", module=r"PIL(\..*)?$")
-    warnings.showwarning = lambda message, category, *_a, **_k: typer.echo(
-        f"warning: {' '.join(str(message).split())}", err=True)
+    warnings.showwarning = _one_line_warning
+
+
+def _one_line_warning(message, category, filename, *_args, **_kw):
+    text = " ".join(str(message).split())
+    if any(w in f"{filename} {text}".lower() for w in IMAGE_READERS):
+        return
+    typer.echo(f"warning: {text}", err=True)
 
 
 def _fail(msg: str, code: int = 2):
@@ -475,7 +481,7 @@ def render(result: Path = typer.Argument(..., help="a run's folder or its result
             raise ValueError(f"--field {field!r}: use dark or light")
         a = res.assembly
         span = np.ptp(np.concatenate([a.positions - a.radii[:, None], a.positions + a.radii[:, None]]), axis=0)
-        pixels = float(np.prod(span * px_per_m + 1))
+        pixels = float(span[0] * px_per_m + 1) * float(span[1] * px_per_m + 1)      # inf, not a warning
         if pixels > MAX_PIXELS:
             raise ValueError(f"--px-per-m {px_per_m:.4g}: a frame of this {span[0]:.3g} x {span[1]:.3g} m "
                              f"assembly would hold {pixels:.3g} pixels, more than {MAX_PIXELS:.0e}; give at most "

@@ -3,7 +3,7 @@
 PLATE.toml is a plate file (docs/porous.md documents its tables; quantities as strings with units).  The plate runs through ``granwave.porous.experiment.run_plate``, the pipeline the report's plates
 use, with the report's camera (``granwave.report.photoelastic.paper_g_camera_times``).
 
-Writes OUT/fields.nc (fringe order of the 20 frames), OUT/frames/ (PNG per frame
+Writes OUT/fields.nc (fringe order of the 20 frames), OUT/frames/ (anti-aliased PNG per frame
 and sequence.gif), OUT/measurements.json and OUT/attenuation.csv.
 """
 
@@ -16,9 +16,39 @@ import numpy as np
 import typer
 
 
+LABEL_PX = 18          # the label's text height in pixels: legible on a 508 x 610 px frame
+
+
 def _fail(msg: str):
     from granwave.cli.main import _fail as fail     # main registers this command: imported late
     fail(msg)
+
+
+def save_pictures(pictures, folder: Path, gif: bool = True) -> list[Path]:
+    """PNG per (time, picture in [0, 1]) and, with ``gif``, sequence.gif (4 frames a second); each labelled
+    with its number and time in white on a black box, large enough to read on the plate's fringes."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    from granwave.files import atomic_write
+
+    folder.mkdir(parents=True, exist_ok=True)
+    font = ImageFont.load_default(size=LABEL_PX)
+    paths, images = [], []
+    for k, (t, pic) in enumerate(pictures):
+        img = Image.fromarray(np.round(255 * pic).astype(np.uint8)).convert("RGB")
+        draw = ImageDraw.Draw(img)
+        text = f"frame {k + 1}, t = {t * 1e6:.1f} us"
+        box = draw.textbbox((6, 4), text, font=font)
+        draw.rectangle((box[0] - 4, box[1] - 3, box[2] + 4, box[3] + 3), fill=(0, 0, 0))
+        draw.text((6, 4), text, font=font, fill=(255, 255, 255))
+        paths.append(folder / f"frame_{k + 1:02d}.png")
+        atomic_write(paths[-1], lambda p, img=img: img.save(p, format="PNG"))
+        images.append(img)
+    if gif and images:
+        paths.append(folder / "sequence.gif")
+        atomic_write(paths[-1], lambda p: images[0].save(p, format="GIF", save_all=True, append_images=images[1:],
+                                                        duration=250, loop=0))
+    return paths
 
 
 def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [holes], [charge], [run] (see docs/porous.md, 'The plate file')"),
@@ -29,7 +59,7 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [ho
     from rich.progress import Progress
 
     from granwave.files import atomic_write
-    from granwave.photoelastic import camera
+    from granwave.porous import measure as Me
     from granwave.porous import plate_file
     from granwave.porous.experiment import run_plate
     from granwave.report.photoelastic import paper_g_camera_times
@@ -71,7 +101,5 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [ho
                                   y=y1 - (np.arange(ny) + 0.5) * (y1 - y0) / ny),
                       name="fringe_order", attrs=dict(units="1", note="isochromatic fringe order; nan off the solid"))
     atomic_write(out / "fields.nc", lambda p: da.to_dataset().to_netcdf(p, engine="h5netcdf"))
-    paths = camera.save_sequence(frames, out / "frames")
-    if not gif:
-        paths[-1].unlink()
+    save_pictures(Me.frame_pictures(r), out / "frames", gif)
     typer.echo(json.dumps(result | {"out": str(out)}, indent=1))

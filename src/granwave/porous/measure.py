@@ -24,6 +24,7 @@ from matplotlib.tri import Triangulation
 from skfem import Basis, ElementTriP0
 
 from granwave.analysis import fringes
+from granwave.photoelastic import optics
 from granwave.photoelastic.camera import Frame
 from granwave.porous.solver import Result, rim_elements
 
@@ -61,20 +62,39 @@ def raster(result: Result, px_per_m: float = PX_PER_M) -> Raster:
     return Raster(tri, which, X, Y, (-plate.width / 2, plate.width / 2, -plate.height, 0.0))
 
 
-def frame_images(result: Result, px_per_m: float = PX_PER_M) -> list[Frame]:
-    """Whole-plate isochromatic fringe-order images at the frame times (the half model mirrored about x = 0)."""
+def _frames(result: Result, px_per_m: float):
+    """The frames one at a time (a fine raster of 20 whole frames would not fit in memory at once)."""
     ras = raster(result, px_per_m)
     inside = ras.which >= 0
     m = result.model.pm.mesh
     weight = np.where(result.model.pm.fluid, 0.0, Basis(m, ElementTriP0()).dx.sum(axis=1))   # solid areas
-    out = []
     for t, s in zip(result.frame_times, result.frame_stress):
         coef = ras.tri.calculate_plane_coefficients(_nodal(m, weight, result.model.fringe_order(s)))
         half = np.full(ras.x.shape, np.nan)
         c = coef[ras.which[inside]]
         half[inside] = c[:, 0] * ras.x[inside] + c[:, 1] * ras.y[inside] + c[:, 2]
-        out.append(Frame(float(t), np.concatenate([half[:, ::-1], half], axis=1), ras.extent))
-    return out
+        yield Frame(float(t), np.concatenate([half[:, ::-1], half], axis=1), ras.extent)
+
+
+def frame_images(result: Result, px_per_m: float = PX_PER_M) -> list[Frame]:
+    """Whole-plate isochromatic fringe-order images at the frame times (the half model mirrored about x = 0)."""
+    return list(_frames(result, px_per_m))
+
+
+def frame_pictures(result: Result, px_per_m: float = PX_PER_M, supersample: int = 4, field: str = "dark"):
+    """Anti-aliased polariscope pictures (rows, cols) in [0, 1] of the frames, one at a time: each pixel the mean
+    intensity (Paper B eq. 9 through ``optics.intensity``) of ``supersample`` x ``supersample`` samples of the
+    solid in it, mid grey where none is solid.  Behind the front the fringes are closer than a 0.5 mm pixel;
+    sampled once a pixel they alias into false coarse fringes, averaged they read as the grey they are."""
+    s = int(supersample)
+    for f in _frames(result, px_per_m * s):
+        n = f.fringe_order
+        rows, cols = n.shape[0] // s, n.shape[1] // s
+        blocks = n[:rows * s, :cols * s].reshape(rows, s, cols, s)
+        solid = np.isfinite(blocks)
+        light = np.where(solid, optics.intensity(np.nan_to_num(blocks), field), 0.0).sum(axis=(1, 3))
+        count = solid.sum(axis=(1, 3))
+        yield f.time, np.divide(light, count, out=np.full(light.shape, 0.5), where=count > 0)
 
 
 def ray(theta_deg: float) -> np.ndarray:

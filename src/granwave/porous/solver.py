@@ -137,7 +137,6 @@ def max_frequency(model: Model) -> float:
     return float(1.01 * np.sqrt(lam))
 
 
-@dataclass(frozen=True)
 def _diverged(charge, t: float) -> GranwaveError:
     return GranwaveError(f"the plate's motion left double precision by t = {t * 1e6:.4g} us under "
                          f"charge.peak_force = {charge.peak_force:.4g} N, charge.width = {charge.width:.4g} m, "
@@ -145,6 +144,7 @@ def _diverged(charge, t: float) -> GranwaveError:
                          "charge.peak_force")
 
 
+@dataclass(frozen=True)
 class Charge:
     """The explosive on the top edge (Paper G: "80mg of lead azide directly on top of the model").
 
