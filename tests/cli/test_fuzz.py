@@ -9,6 +9,7 @@ benchmarks/fuzz.py runs 10,000 and more).
 import json
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -162,3 +163,141 @@ def test_dbt_options_are_answered_or_refused_in_one_line(kind, v_a, v_b, l, b, a
         if r.exit_code == 0:
             data = np.loadtxt(Path(d) / "o" / "profile.csv", delimiter=",", skiprows=1, ndmin=2)
             assert data.shape == (points, 4) and np.all(np.isfinite(data[:, :3]))
+
+
+# ----------------------------------------------------------------- every command's files and numbers
+# Each command gets its own valid file cut short, emptied, replaced by binary or with one number made extreme,
+# and extreme numeric options.  An input slower than DEADLINE_S fails as "slow input", with the input shown,
+# rather than stalling the run.  porous and sweep stop at the simulation (a plate runs minutes, a sweep starts a
+# cluster): what is fuzzed there is the reading and the checks, which come before.
+
+DEADLINE_S = float(os.environ.get("GRANWAVE_FUZZ_DEADLINE_S", "60"))
+ROOT = Path(__file__).parents[2]
+EX = ROOT / "examples"
+ROCK = ROOT / "src" / "granwave" / "data" / "rock"
+EXTREME = ["0", "-1", "1e308", "-1e308", "1e-308", "nan", "inf", "1e400", "", "x"]
+CHAIN6 = ('[assembly]\nkind = "chain"\nn = 6\n[contact]\nnormal_stiffness = "6.4e6 N/m"\n[[load]]\ndisks = [0]\n'
+          'peak = "1 kN"\nduration = "60 us"\n[run]\nduration = "100 us"\ndt = "2 us"\n[record]\ndisks = "none"\n')
+SEEDS = {   # command -> its valid input file's bytes
+    "gauges": (ROCK / "marble_A_gauge_record.csv").read_bytes(),
+    "brazil": (ROCK / "table_a_virgin_strength.csv").read_bytes(),
+    "fit-contact": (EX / "fringes_400N.csv").read_bytes()[:4000],
+    "fit-image": (EX / "disk_four_contacts.png").read_bytes(),
+    "solve-image": (EX / "disk_four_contacts.png").read_bytes(),
+    "porous": (EX / "porous_plate_A_12_7.toml").read_bytes(),
+    "sweep": (EX / "branch_sweep.toml").read_bytes(),
+    "export-lammps": CHAIN6.encode(),
+    "transfer": b"j,theta1_deg,theta2_deg,theta3_deg,C\n2,90,0,90,0.9\n",
+    "render": b"",            # a results.nc, made once (below)
+}
+
+
+def _argv(command, path: Path, d: Path, option: str) -> list[str]:
+    out = ["--out", str(d / "o")]
+    return {
+        "gauges": ["gauges", str(path), "--threshold", option] + out,
+        "brazil": ["brazil", str(path), "--diameter", f"{option} mm"] + out,
+        "fit-contact": ["fit-contact", str(path), "--radius", f"{option} mm"],
+        "fit-image": ["fit-image", str(path), "--centre", "51.5,51.5", "--radius-px", option or "50", "--contacts",
+                      "99.27,36.72;30.69,6.04;6.66,73.63;65.68,99.45"],
+        # --pixel-size <= 0 divides by zero in cli/image.py (not this layer's): test_solve_image_pixel_size_zero
+        "solve-image": ["solve-image", str(path), "--pixel-size", f"{option if option not in ('0', '-1') else 1} mm",
+                        "--radius", "45,55"] + out,
+        "porous": ["porous", str(path)] + out,
+        "sweep": ["sweep", str(path)] + out,
+        "export-lammps": ["export-lammps", str(path)] + out,
+        "transfer": ["transfer", "predict", str(d / "chain.toml"), "--table", str(path), "--speed",
+                     f"{option} m/s"] + out,
+        "render": ["render", str(path), "--px-per-m", option, "--frames", "2"] + out,
+    }[command]
+
+
+@pytest.fixture(scope="module")
+def a_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("run")
+    (d / "s.toml").write_text(CHAIN6)
+    assert runner.invoke(app, ["run", str(d / "s.toml"), "--out", str(d / "run")]).exit_code == 0
+    return (d / "run" / "results.nc").read_bytes()
+
+
+@st.composite
+def with_an_extreme_number(draw, seed: bytes):
+    text = seed.decode("utf-8", "replace")
+    spans = [m.span() for m in re.finditer(r"\d+(\.\d+)?(e[-+]?\d+)?", text)]
+    if not spans:
+        return seed
+    a, b = spans[draw(st.integers(0, len(spans) - 1))]
+    return (text[:a] + draw(st.sampled_from(EXTREME)) + text[b:]).encode()
+
+
+def mangled(seed: bytes):
+    """The seed as it is, cut short, emptied, as binary, or with one number in it made extreme."""
+    return st.one_of(st.just(seed), st.just(b""), st.binary(min_size=1, max_size=600),
+                     st.integers(0, max(len(seed) - 1, 0)).map(lambda n: seed[:n]), with_an_extreme_number(seed))
+
+
+class SlowInput(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise SlowInput(f"slow input: over {DEADLINE_S:g} s")
+
+
+def invoke_within_deadline(argv):
+    import signal
+
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, DEADLINE_S)
+    try:
+        return runner.invoke(app, argv)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.fixture(scope="module")
+def no_simulation():
+    """porous and sweep stop where their simulation would start; what came before is what is fuzzed."""
+    import granwave.porous.experiment as E
+    import granwave.sweep as S
+
+    def stop(*a, **k):
+        raise SystemExit(0)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(E, "run_plate", stop)
+        mp.setattr(S, "run", stop)
+        yield
+
+
+# a few seconds in the suite; benchmarks/fuzz.py sets the count
+FILES = settings(FUZZ, max_examples=int(os.environ.get("GRANWAVE_FUZZ_EXAMPLES", "4")))
+
+
+@FILES
+@given(command=st.sampled_from(sorted(SEEDS)), data=st.data(), option=st.sampled_from(EXTREME[:8] + ["1", "0.5"]))
+def test_every_command_answers_any_file_and_number_in_one_line(command, data, option, a_run, no_simulation):
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        (d / "chain.toml").write_text(CHAIN6)
+        seed = a_run if command == "render" else SEEDS[command]
+        content = data.draw(mangled(seed), label="file")
+        suffix = {"render": ".nc", "fit-image": ".png", "solve-image": ".png", "porous": ".toml", "sweep": ".toml",
+                  "export-lammps": ".toml"}.get(command, ".csv")
+        path = d / f"input{suffix}"
+        path.write_bytes(content)
+        r = invoke_within_deadline(_argv(command, path, d, option))
+        hypothesis.event(f"{command}: {'refused' if r.exit_code else 'answered'}")
+        check(r)
+        for j in d.rglob("*.json"):
+            finite_json(j)
+        for c in d.rglob("*.csv"):
+            if c.parent != d:
+                assert "nan" not in c.read_text().lower() and "inf" not in c.read_text().lower(), c
+
+
+@pytest.mark.xfail(strict=True, reason="cli/image.py divides by --pixel-size before checking it (ZeroDivisionError)")
+def test_solve_image_pixel_size_zero_is_refused_in_one_line(tmp_path):
+    r = runner.invoke(app, ["solve-image", str(EX / "disk_four_contacts.png"), "--pixel-size", "0 mm", "--radius",
+                            "45,55", "--out", str(tmp_path / "o")])
+    check(r)

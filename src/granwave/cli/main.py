@@ -81,6 +81,16 @@ def _finite(name: str, value: float, lo: float = 0.0, hi: float = float("inf"), 
     return value
 
 
+def _positive(value: str, unit: str, option: str) -> float:
+    """A quantity option in SI that must be > 0 (a radius, a thickness); ValueError naming the option."""
+    from granwave.units import to_si
+
+    v = to_si(value, unit, option)
+    if not v > 0:
+        raise ValueError(f"{option} {value!r}: give a value above 0, e.g. '12.7 mm'")
+    return v
+
+
 def _all_finite(what: str, values, inputs: str) -> None:
     """A result that holds inf or NaN is never written as an answer: one line naming the inputs instead."""
     v = np.asarray(values, float)
@@ -612,7 +622,7 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
                     and 0 <= n[k] < 1e3):
                 raise ValueError(f"fringe CSV {str(data)!r}, line {line}: x_m, z_m must be numbers within 1 m "
                                  "of the contact and N a fringe order in [0, 1000); fix or delete the row")
-        r, h = to_si(radius, "m", "--radius"), to_si(thickness, "m", "--thickness")
+        r, h = _positive(radius, "m", "--radius"), _positive(thickness, "m", "--thickness")
         dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
         f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
         if not np.all(np.isfinite([f.normal_load, f.tangential_load, f.b])):
@@ -648,10 +658,13 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
         img = img.astype(float) / (255.0 if img.dtype == np.uint8 else 1.0)
         c = tuple(float(v) for v in centre.split(","))
         pts = [tuple(float(v) for v in p.split(",")) for p in contacts.split(";") if p.strip()]
+        if not (len(c) == 2 and np.all(np.isfinite(c)) and pts and np.all(np.isfinite(pts))):
+            raise ValueError(f"--centre {centre!r} / --contacts {contacts!r}: give finite pixel positions 'col,row'")
+        _finite("radius-px", radius_px, unit="pixels")
         ang = inversion.contact_angles_from_points(c, radius_px, pts)
         m = get(material)
-        ppm = 2 * radius_px / to_si(diameter, "m", "--diameter")
-        f = inversion.fit_disk(inversion.DiskImage(img, c, radius_px, ang), ppm, to_si(thickness, "m", "--thickness"),
+        ppm = 2 * radius_px / _positive(diameter, "m", "--diameter")
+        f = inversion.fit_disk(inversion.DiskImage(img, c, radius_px, ang), ppm, _positive(thickness, "m", "--thickness"),
                                m.fringe_value, m.youngs_modulus, m.poisson_ratio, field)
     except ValueError as exc:
         _fail(str(exc))

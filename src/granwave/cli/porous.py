@@ -1,6 +1,7 @@
 """`granwave porous PLATE.toml --out DIR`: one Paper G plate, simulated and measured as the report did.
 
-PLATE.toml is a plate file (docs/porous.md documents its tables; quantities as strings with units).  The plate runs through ``granwave.porous.experiment.run_plate``, the pipeline the report's plates
+PLATE.toml is a plate file (docs/porous.md documents its tables; quantities as strings with units).
+The plate runs through ``granwave.porous.experiment.run_plate``, the pipeline the report's plates
 use, with the report's camera (``granwave.report.photoelastic.paper_g_camera_times``).
 
 Writes OUT/fields.nc (fringe order of the 20 frames), OUT/frames/ (anti-aliased PNG per frame
