@@ -171,3 +171,42 @@ def test_plate_file_reader_converts_units_and_names_the_bad_field():
     assert "\n" not in str(e.value)
     with pytest.raises(GranwaveError, match="run.angles.0"):
         plate_file.parse({"run": {"angles": [95]}})
+
+
+@pytest.mark.parametrize("theta", [0.0, 15.0, 30.0, 60.0])
+def test_zone_window_is_where_the_ray_runs_inside_the_porous_zone(theta):
+    """The ray from the charge at theta against the zone's rectangle, found by walking along it (not by the
+    formula): at 30 and 60 deg the zone's side (half its width), not its bottom, ends the window."""
+    from types import SimpleNamespace
+
+    plate = G.Plate()                                  # zone 152.4 x 152.4 mm, 25.4 mm below the charge
+    near, far = Me.zone_window(SimpleNamespace(model=SimpleNamespace(plate=plate)), theta)
+    s = np.linspace(0, 0.5, 500_001)
+    x, y = np.outer(s, Me.ray(theta)).T
+    inside = (np.abs(x) <= plate.zone_width / 2) & (y <= -plate.zone_top) & (y >= -plate.zone_top - plate.zone_depth)
+    assert near == pytest.approx(s[inside][0], abs=2e-6) and far == pytest.approx(s[inside][-1], abs=2e-6)
+    if theta >= 30:
+        assert far == pytest.approx(plate.zone_width / 2 / np.sin(np.radians(theta)))
+
+
+def test_frame_pictures_are_anti_aliased_towards_the_converged_picture(runs):
+    """The mean intensity over s x s samples of a pixel converges as s grows; one sample a pixel (aliasing)
+    is further from the converged picture than the 4 x 4 mean the CLI writes."""
+    r, _ = runs["A"]
+    k = 8                                               # a frame with the front inside the plate
+    pic = {s: list(Me.frame_pictures(r, 1000.0, s))[k][1] for s in (1, 4, 8)}
+    err = {s: np.abs(pic[s] - pic[8]).mean() for s in (1, 4)}
+    assert err[4] < 0.5 * err[1]
+    assert pic[4].min() >= 0 and pic[4].max() <= 1 and np.isfinite(pic[4]).all()
+
+
+def test_frame_labels_are_white_on_black(tmp_path):
+    from PIL import Image
+
+    from granwave.cli.porous import save_pictures
+
+    grey = np.full((200, 300), 0.9)                     # a bright plate, where a yellow label did not read
+    (png,) = save_pictures([(51e-6, grey)], tmp_path, gif=False)
+    img = np.asarray(Image.open(png).convert("L")).astype(int)
+    box = img[:20, :150]
+    assert (box == 0).mean() > 0.5 and (box == 255).any()           # text on a black box

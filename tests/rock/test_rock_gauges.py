@@ -101,3 +101,13 @@ def test_flat_gauge_is_refused_with_its_name():
     rec.strain[:, 2] = np.random.default_rng(0).normal(0, 1e-6, rec.time.size)
     with pytest.raises(gauges.RecordError, match="gauge 'g2'.*noise"):
         gauges.analyse(rec)
+
+
+def test_arrivals_of_a_noise_free_record_are_x_over_c_plus_the_pulse_onset_offset():
+    """The threshold crossing of a half-sine sin(pi s / T) at fraction f comes T asin(f) / pi after its onset at
+    x / c: each arrival to 0.02 us (a crossing placed the wrong way within its step is off by up to 2 steps)."""
+    speed, f, T = 1300.0, 0.1, 75e-6
+    rec = synthetic(speed=speed, dt=0.1e-6)
+    expected = rec.positions / speed + T * np.arcsin(f) / np.pi
+    got = [gauges.read_gauge(rec.time, rec.strain[:, g], fraction=f).arrival for g in range(rec.positions.size)]
+    np.testing.assert_allclose(got, expected, atol=0.02e-6, rtol=0)

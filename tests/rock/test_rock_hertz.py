@@ -94,3 +94,14 @@ def test_bad_input_is_named():
         hg.averaging_error(1e-3, 3e-3, 1e-4, M, RADIUS)
     with pytest.raises(ValueError, match="strain unit"):
         hg.invert(0.5, 7e-3, M, RADIUS, THICKNESS)              # 0.5 strain: microstrain given as strain?
+
+
+def test_chain_delta_and_half_width_are_the_closed_forms_of_two_equal_cylinders():
+    """Delta of two equal disks is 2 R (1 - nu^2) / E (Paper I after eq. 3); the Hertz half-width is Johnson's
+    (Contact Mechanics, 4.2): b = sqrt(4 P R* / (pi E*)), P = F / h, R* = R / 2, 1 / E* = 2 (1 - nu^2) / E."""
+    E, nu = M.youngs_modulus, M.poisson_ratio
+    assert hg.chain_delta(M, RADIUS) == pytest.approx(2 * RADIUS * (1 - nu ** 2) / E, rel=1e-12)
+    r_star, e_star = RADIUS / 2, E / (2 * (1 - nu ** 2))
+    for load in (10.0, 1e3, 2e4):
+        johnson = np.sqrt(4 * (load / THICKNESS) * r_star / (np.pi * e_star))
+        assert hg.half_width_of(load, M, RADIUS, THICKNESS) == pytest.approx(johnson, rel=1e-12)
