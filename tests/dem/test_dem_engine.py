@@ -5,6 +5,7 @@ import pytest
 
 from granwave import assembly as asm
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, UnstableTimeStep, Wall, set_threads
+from granwave.dem.threads import available
 from granwave.materials import HOMALITE_100, STEEL
 
 LAW = ContactLaw(normal_stiffness=6.4e6, normal_damping=32.0, friction=0.4)
@@ -25,6 +26,7 @@ def pulse_run(a, threads=1, steps=150):
         set_threads(1)
 
 
+@pytest.mark.skipif(available() < 2, reason="one thread allowed (NUMBA_NUM_THREADS=1): nothing to compare")
 def test_results_do_not_depend_on_threads():
     a = asm.hcp(12, 13)
     r1 = pulse_run(a, threads=1)

@@ -182,8 +182,13 @@ def test_energy_budget_closes_with_damping_and_friction():
 
 
 def test_momentum_is_conserved_in_a_free_assembly():
+    """Two rows of touching disks, radii alternating R and 0.6 R: a torque arm taken from the wrong disk of a
+    pair breaks the angular momentum (with equal radii it would not show)."""
     rng = np.random.default_rng(3)
-    a = asm.hcp(6, 7)
+    r = np.tile([D / 2, 0.3 * D], 6)
+    x = np.concatenate([[0.0], np.cumsum(r[:-1] + r[1:])])
+    a = asm.Assembly.from_arrays(np.concatenate([np.stack([x, 0 * x], 1), np.stack([x + r[0], D + 0 * x], 1)]),
+                                 np.concatenate([r, r[::-1]]))
     law = ContactLaw(normal_stiffness=K, friction=0.3, normal_damping=20.0, tangential_damping=5.0)
     sim = Simulation(a, law, dt=1e-6)
     v0 = rng.normal(0, 0.5, size=(a.n, 2))
@@ -194,7 +199,7 @@ def test_momentum_is_conserved_in_a_free_assembly():
     m = a.masses()[a.index_of(res.disk_ids)]
     p = (m[None, :, None] * res.disk_velocity).sum(axis=1)
     assert np.abs(p - p[0]).max() < 1e-10 * np.abs(m[:, None] * v0).sum()
-    inertia = 0.5 * m * a.radii[0] ** 2
+    inertia = 0.5 * m * a.radii[a.index_of(res.disk_ids)] ** 2
     x, v = res.disk_position, res.disk_velocity
     L = (m * (x[..., 0] * v[..., 1] - x[..., 1] * v[..., 0])).sum(axis=1) + (inertia * res.disk_omega).sum(axis=1)
     assert np.abs(L - L[0]).max() < 1e-3 * np.abs(inertia * 20.0).sum()
