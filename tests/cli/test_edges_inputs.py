@@ -63,7 +63,8 @@ def binary(tmp_path):
 def test_a_binary_file_is_refused_naming_the_file_and_its_role(tmp_path, binary, args, role):
     args = [str(binary) if a == "FILE" else a for a in args] + ([] if "fit-contact" in args else ["--out",
                                                                                                 str(tmp_path / "o")])
-    refused(runner.invoke(app, args), role, str(binary), "binary")
+    err = refused(runner.invoke(app, args), role, str(binary))
+    assert "is a binary file" in err.replace(str(binary), "")
 
 
 @pytest.mark.parametrize("content, words", [(b"", ["empty"]), (b"# only a comment\n", ["no field"]),
