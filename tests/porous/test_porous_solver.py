@@ -133,3 +133,19 @@ def test_unstable_dt_refused_and_critical_value_is_real():
     with pytest.raises(RuntimeError, match="diverged"):
         with np.errstate(all="ignore"):
             S.run(model, S.Charge(), 1500 * crit, dt=1.1 * crit)
+
+
+def test_a_run_that_leaves_double_precision_stops_in_one_line_naming_the_charge(monkeypatch):
+    """It raised 'RuntimeError: the run diverged ... this should not happen' after RuntimeWarnings."""
+    import warnings
+
+    from granwave.errors import GranwaveError
+
+    plate = G.Plate(width=60e-3, height=60e-3, zone_top=5e-3, zone_width=40e-3, zone_depth=40e-3)
+    model = S.assemble(M.build(plate, 5e-3), plate)
+    monkeypatch.setattr(S.Charge, "amplitude", lambda self, t: np.inf)      # what an overflowing charge gives
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(GranwaveError, match="charge.peak_force") as e:
+            S.run(model, S.Charge(), 2e-6)
+    assert "\n" not in str(e.value) and "double precision" in str(e.value)

@@ -17,13 +17,11 @@ def sweep(sweep_file: Path = typer.Argument(..., help="sweep TOML file (see docs
 
     Points already completed in OUT are kept and skipped, so an interrupted sweep is resumed by running it again.
     """
-    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from granwave import sweep as S
-    from granwave.cli.main import _fail, _out_folder     # at call time: main imports this module
+    from granwave.cli.main import _fail, _out_folder, console     # at call time: main imports this module
 
-    console = Console(soft_wrap=True)
     if workers < 1:
         _fail(f"--workers {workers}: give a whole number >= 1")
     _out_folder(out)
