@@ -105,8 +105,8 @@ def check_npz(path: str | Path, role: str, error: type[Exception] = GranwaveErro
         with zipfile.ZipFile(path) as z:
             bad = z.testzip()
     except (zipfile.BadZipFile, OSError, EOFError):
-        raise error(f"{role} {str(path)!r} is not an npz archive (another kind of file, or cut short): "
-                    "delete it and run again without --resume") from None
+        raise error(f"{role} {str(path)!r} is not a granwave {role} (not an npz archive: another kind of file, or "
+                    "cut short); delete it and run again without --resume") from None
     if bad is not None:
         raise error(f"{role} {str(path)!r} is damaged ({bad} fails its check): delete it and run again "
                     "without --resume")

@@ -232,8 +232,9 @@ def with_an_extreme_number(draw, seed: bytes):
 
 def mangled(seed: bytes):
     """The seed as it is, cut short, emptied, as binary, or with one number in it made extreme."""
-    return st.one_of(st.just(seed), st.just(b""), st.binary(min_size=1, max_size=600),
-                     st.integers(0, max(len(seed) - 1, 0)).map(lambda n: seed[:n]), with_an_extreme_number(seed))
+    whole = st.one_of(st.just(seed), with_an_extreme_number(seed))         # half the inputs read as files
+    return st.one_of(whole, st.one_of(st.just(b""), st.binary(min_size=1, max_size=600),
+                                      st.integers(0, max(len(seed) - 1, 0)).map(lambda n: seed[:n])))
 
 
 class SlowInput(Exception):
@@ -275,7 +276,8 @@ FILES = settings(FUZZ, max_examples=int(os.environ.get("GRANWAVE_FUZZ_EXAMPLES",
 
 
 @FILES
-@given(command=st.sampled_from(sorted(SEEDS)), data=st.data(), option=st.sampled_from(EXTREME[:8] + ["1", "0.5"]))
+@given(command=st.sampled_from(sorted(SEEDS)), data=st.data(),
+       option=st.one_of(st.sampled_from(["1", "0.5"]), st.sampled_from(EXTREME[:8])))
 def test_every_command_answers_any_file_and_number_in_one_line(command, data, option, a_run, no_simulation):
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)

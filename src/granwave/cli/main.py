@@ -620,8 +620,9 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
                 x[k] = np.nan
             if not (np.all(np.isfinite([x[k], z[k], n[k]])) and max(abs(x[k]), abs(z[k])) < 1.0
                     and 0 <= n[k] < 1e3):
-                raise ValueError(f"fringe CSV {str(data)!r}, line {line}: x_m, z_m must be numbers within 1 m "
-                                 "of the contact and N a fringe order in [0, 1000); fix or delete the row")
+                raise ValueError(f"fringe CSV {str(data)!r}, line {line} is not three numbers x_m,z_m,N with x_m, "
+                                 "z_m within 1 m of the contact and N a fringe order in [0, 1000); fix or delete "
+                                 "the row")
         r, h = _positive(radius, "m", "--radius"), _positive(thickness, "m", "--thickness")
         dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
         f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
