@@ -20,7 +20,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 # table's cells to "me..."; REDIRECTED_WIDTH lets them wrap whole instead
 REDIRECTED_WIDTH = 200
 console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else REDIRECTED_WIDTH)
-# the frames a fringe image may have (the camera's own limit): beyond it the sizes say what went wrong
+# the pixels a rendered frame may have (the camera's own limit), checked here so the refusal says why
 MAX_PIXELS = 50_000_000
 # whose warnings guess at a file that is no image (then refused in one line): not shown
 IMAGE_READERS = ("imageio", "/pil/", "tifffile", "rawpy")
@@ -73,11 +73,10 @@ def _at_least_one(**options) -> None:
             _fail(f"--{name} {value}: give a whole number >= 1")
 
 
-def _finite(name: str, value: float, lo: float = 0.0, hi: float = float("inf"), unit: str = "") -> float:
-    """Refuse an option that is not a finite number in (lo, hi] before any work."""
-    if not (np.isfinite(value) and lo < value <= hi):
-        _fail(f"--{name} {value:.4g}: give a finite number above {lo:g}" + (f" and at most {hi:.3g}"
-              if np.isfinite(hi) else "") + (f" ({unit})" if unit else ""))
+def _finite(name: str, value: float, unit: str) -> float:
+    """Refuse an option that is not a finite number above 0 before any work."""
+    if not (np.isfinite(value) and value > 0):
+        _fail(f"--{name} {value:.4g}: give a finite number above 0 ({unit})")
     return value
 
 
