@@ -196,6 +196,7 @@ def test_threads_by_size_and_the_users_choice():
             set_threads(bad)
 
 
+@pytest.mark.skipif(threads.available() < 2, reason="one thread allowed (NUMBA_NUM_THREADS=1): nothing to compare")
 def test_the_threaded_path_gives_the_same_bits_on_any_thread_count(monkeypatch):
     """Large assemblies step the parallel kernels; made to take that path here, on 1 and 2 threads."""
     monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10)

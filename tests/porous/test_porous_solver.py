@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import brentq
 
 from granwave.analysis.waves import arrival_time, wave_speed
+from granwave.errors import GranwaveError
 from granwave.porous import geometry as G
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
@@ -130,16 +131,13 @@ def test_unstable_dt_refused_and_critical_value_is_real():
         S.run(model, S.Charge(), 20e-6, dt=1.05 * crit)
     S.run(model, S.Charge(), 200 * crit, dt=0.99 * crit)           # stable just below
     model.omega_max /= 1.5                                          # let the run accept a step 10 % too long
-    with pytest.raises(RuntimeError, match="diverged"):
-        with np.errstate(all="ignore"):
-            S.run(model, S.Charge(), 1500 * crit, dt=1.1 * crit)
+    with pytest.raises(GranwaveError, match="left double precision.*critical"):
+        S.run(model, S.Charge(), 1500 * crit, dt=1.1 * crit)
 
 
 def test_a_run_that_leaves_double_precision_stops_in_one_line_naming_the_charge(monkeypatch):
     """It raised 'RuntimeError: the run diverged ... this should not happen' after RuntimeWarnings."""
     import warnings
-
-    from granwave.errors import GranwaveError
 
     plate = G.Plate(width=60e-3, height=60e-3, zone_top=5e-3, zone_width=40e-3, zone_depth=40e-3)
     model = S.assemble(M.build(plate, 5e-3), plate)

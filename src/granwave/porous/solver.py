@@ -137,11 +137,11 @@ def max_frequency(model: Model) -> float:
     return float(1.01 * np.sqrt(lam))
 
 
-def _diverged(charge, t: float) -> GranwaveError:
+def _diverged(charge, t: float, dt: float, crit: float) -> GranwaveError:
     return GranwaveError(f"the plate's motion left double precision by t = {t * 1e6:.4g} us under "
                          f"charge.peak_force = {charge.peak_force:.4g} N, charge.width = {charge.width:.4g} m, "
-                         f"charge.duration = {charge.duration:.4g} s: give a smaller charge.peak_force",
-                         "charge.peak_force")
+                         f"charge.duration = {charge.duration:.4g} s, with dt = {dt:.4g} s (critical "
+                         f"{crit:.4g} s): give a smaller charge.peak_force", "charge.peak_force")
 
 
 @dataclass(frozen=True)
@@ -301,11 +301,11 @@ def run(model: Model, charge: Charge, t_end: float, dt: float | None = None, fra
             u += dt * v
             if k % 200 == 0:
                 if not np.isfinite(u).all():
-                    raise _diverged(charge, t)
+                    raise _diverged(charge, t, dt, crit)
                 if progress:
                     progress(k, steps)
     if not np.all(np.isfinite(u)):
-        raise _diverged(charge, t_end)
+        raise _diverged(charge, t_end, dt, crit)
     if progress:
         progress(steps, steps)
     return Result(model, charge, dt, frame_steps * dt, frames, np.arange(steps + 1) * dt, probe_u, peak,
