@@ -100,8 +100,14 @@ scenario = st.fixed_dictionaries({"assembly": assembly, "run": run}, optional={
 })
 
 
-def check(r):
+LOG = os.environ.get("GRANWAVE_FUZZ_LOG")      # benchmarks/fuzz.py: one line per input, so a run cut short counts
+
+
+def check(r, command="run"):
     """The CLI's contract: exit 0, or exit 2 with one error line on stderr; never a traceback."""
+    if LOG:
+        with open(LOG, "a") as fh:
+            fh.write(f"{command}\t{r.exit_code}\t{type(r.exception).__name__ if r.exception else ''}\n")
     assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
     assert "Traceback" not in r.output
     assert r.exit_code in (0, 2), (r.exit_code, r.output)
@@ -159,7 +165,7 @@ def test_dbt_options_are_answered_or_refused_in_one_line(kind, v_a, v_b, l, b, a
         r = runner.invoke(app, ["dbt", "--kind", kind, "--v-a", repr(v_a), "--v-b", repr(v_b), "--l", l, "--b", b,
                                 "--a0", a0, "--depth", depth, "--points", str(points), "--length-unit", unit,
                                 "--out", str(Path(d) / "o")])
-        check(r)
+        check(r, "dbt")
         if r.exit_code == 0:
             data = np.loadtxt(Path(d) / "o" / "profile.csv", delimiter=",", skiprows=1, ndmin=2)
             assert data.shape == (points, 4) and np.all(np.isfinite(data[:, :3]))
@@ -290,7 +296,7 @@ def test_every_command_answers_any_file_and_number_in_one_line(command, data, op
         path.write_bytes(content)
         r = invoke_within_deadline(_argv(command, path, d, option))
         hypothesis.event(f"{command}: {'refused' if r.exit_code else 'answered'}")
-        check(r)
+        check(r, command)
         for j in d.rglob("*.json"):
             finite_json(j)
         for c in d.rglob("*.csv"):
