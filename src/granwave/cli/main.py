@@ -664,7 +664,8 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
         ang = inversion.contact_angles_from_points(c, radius_px, pts)
         m = get(material)
         ppm = 2 * radius_px / _positive(diameter, "m", "--diameter")
-        f = inversion.fit_disk(inversion.DiskImage(img, c, radius_px, ang), ppm, _positive(thickness, "m", "--thickness"),
+        h = _positive(thickness, "m", "--thickness")
+        f = inversion.fit_disk(inversion.DiskImage(img, c, radius_px, ang), ppm, h,
                                m.fringe_value, m.youngs_modulus, m.poisson_ratio, field)
     except ValueError as exc:
         _fail(str(exc))

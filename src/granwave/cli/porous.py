@@ -52,7 +52,8 @@ def save_pictures(pictures, folder: Path, gif: bool = True) -> list[Path]:
     return paths
 
 
-def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [holes], [charge], [run] (see docs/porous.md, 'The plate file')"),
+def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [holes], [charge], [run] "
+                                                  "(see docs/porous.md, 'The plate file')"),
            out: Path = typer.Option(..., "--out", help="folder for the results"),
            gif: bool = typer.Option(True, help="also write frames/sequence.gif")):
     """Simulate a Paper G porous plate and measure it as the report did (front speeds, hole fringe orders, k)."""
