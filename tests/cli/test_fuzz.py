@@ -220,6 +220,9 @@ def _argv(command, path: Path, d: Path, option: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def a_run(tmp_path_factory):
+    import granwave.cli.porous, granwave.cli.rock, granwave.cli.sweep, granwave.cli.image  # noqa: E401,F401
+    import matplotlib.figure, PIL.Image, scipy.signal, skimage.io  # noqa: E401,F401  (imports before any deadline)
+
     d = tmp_path_factory.mktemp("run")
     (d / "s.toml").write_text(CHAIN6)
     assert runner.invoke(app, ["run", str(d / "s.toml"), "--out", str(d / "run")]).exit_code == 0
@@ -243,24 +246,31 @@ def mangled(seed: bytes):
                                       st.integers(0, max(len(seed) - 1, 0)).map(lambda n: seed[:n])))
 
 
-class SlowInput(Exception):
+class Stalled(Exception):
     pass
 
 
 def _alarm(signum, frame):
-    raise SlowInput(f"slow input: over {DEADLINE_S:g} s")
+    raise Stalled(f"stalled input: over {5 * DEADLINE_S:g} s")
 
 
 def invoke_within_deadline(argv):
+    """An input slower than DEADLINE_S fails after it returns; one five times slower is interrupted (a stall).
+    Interrupting earlier could land inside an import and leave a module half made for the inputs after."""
     import signal
+    import time
 
     old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, DEADLINE_S)
+    signal.setitimer(signal.ITIMER_REAL, 5 * DEADLINE_S)
+    t0 = time.perf_counter()
     try:
-        return runner.invoke(app, argv)
+        r = runner.invoke(app, argv)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+    took = time.perf_counter() - t0
+    assert took <= DEADLINE_S, f"slow input: {took:.0f} s, over the {DEADLINE_S:g} s deadline: {argv}"
+    return r
 
 
 @pytest.fixture(scope="module")
