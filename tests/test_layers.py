@@ -20,7 +20,7 @@ UNITS = sorted(p.stem if p.is_file() else p.name for p in SRC.iterdir()
 BASE = {"errors", "units", "materials", "files"}
 MAY_IMPORT = {
     "errors": set(),
-    "files": set(),
+    "files": {"errors"},                                          # its refusals are GranwaveErrors
     "units": {"errors"},
     "materials": {"errors"},
     "assembly": BASE,                                            # geometry: no engine
