@@ -624,7 +624,12 @@ def fit_contact_cmd(data: Path = typer.Argument(..., help="CSV with columns x_m,
                                  "the row")
         r, h = _positive(radius, "m", "--radius"), _positive(thickness, "m", "--thickness")
         dl = contact.delta(r, r, m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio)
-        f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
+        with np.errstate(all="ignore"):       # a point on the contact itself: refused below, in one line
+            try:
+                f = fit.fit_contact(x, z, n, dl, h, m.fringe_value, geometry=geometry)
+            except ValueError as exc:
+                raise ValueError(f"fringe CSV {str(data)!r}: the fit cannot start ({exc}); check the points (one "
+                                 "at the contact itself?) and --radius") from None
         if not np.all(np.isfinite([f.normal_load, f.tangential_load, f.b])):
             raise ValueError(f"fringe CSV {str(data)!r}: the fit did not converge to finite loads; check the points "
                              "and --radius")
