@@ -65,3 +65,15 @@ def test_brazil_bad_cell(tmp_path):
     p.write_text("grade,test_1\nA,1x\n")
     r = runner.invoke(app, ["brazil", str(p), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and "line 2" in r.output and "'test_1'" in r.output and "Traceback" not in r.output
+
+
+def test_brazil_refuses_entries_whose_mean_overflows(tmp_path):
+    """Found by the fuzz: strengths near 1e308 wrote Infinity into summary.json with exit code 0."""
+    from typer.testing import CliRunner
+
+    from granwave.cli.main import app
+
+    (tmp_path / "b.csv").write_text("grade,test_1,test_2\nA,1e308,1.5e308\n")
+    r = CliRunner().invoke(app, ["brazil", str(tmp_path / "b.csv"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and r.stderr.startswith("error: ") and r.stderr.count("\n") == 1
+    assert "not finite" in r.stderr and not (tmp_path / "o" / "summary.json").exists()

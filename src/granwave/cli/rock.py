@@ -121,9 +121,14 @@ def brazil(data: Path = typer.Argument(..., help="CSV, one row per specimen grou
                 r[c.replace("load_", "test_")] = float(B.tensile_strength(r[c], d, t))
         table.columns += [c.replace("load_", "test_") for c in loads]
     try:
-        av = B.averages(table)
+        with np.errstate(over="ignore", invalid="ignore"):    # an overflow is refused below, in one line
+            av = B.averages(table)
     except B.TableError as exc:
         _fail(f"{exc}; or give loads as load_1, load_2, ... in N")
+    over = [g for g, a in av.items() if not (np.isfinite(a["mean"]) and np.isfinite(a["std"]))]
+    if over:
+        _fail(f"{data}: group {over[0]!r}: its mean or scatter is not finite (an entry near 1e308 overflows); "
+              "fix the entries")
     notes = []
     for g, a in av.items():
         if np.isfinite(a["printed_average"]) and abs(a["mean"] - a["printed_average"]) > 1.0:
