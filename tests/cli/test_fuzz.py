@@ -299,10 +299,7 @@ def test_every_command_answers_any_file_and_number_in_one_line(command, data, op
         d = Path(d)
         (d / "chain.toml").write_text(CHAIN6)
         seed = a_run if command == "render" else SEEDS[command]
-        # solve-image's reader (photoelastic/detect.py, not this layer's) raises struct.error on a short file:
-        # test_solve_image_short_file_is_refused_in_one_line; until it is fixed, it gets readable images only
-        content = data.draw(with_an_extreme_number(seed) if command == "solve-image" else mangled(seed),
-                            label="file")
+        content = data.draw(mangled(seed), label="file")
         suffix = {"render": ".nc", "fit-image": ".png", "solve-image": ".png", "porous": ".toml", "sweep": ".toml",
                   "export-lammps": ".toml"}.get(command, ".csv")
         path = d / f"input{suffix}"
@@ -317,14 +314,12 @@ def test_every_command_answers_any_file_and_number_in_one_line(command, data, op
                 assert "nan" not in c.read_text().lower() and "inf" not in c.read_text().lower(), c
 
 
-@pytest.mark.xfail(strict=True, reason="cli/image.py divides by --pixel-size before checking it (ZeroDivisionError)")
 def test_solve_image_pixel_size_zero_is_refused_in_one_line(tmp_path):
     r = runner.invoke(app, ["solve-image", str(EX / "disk_four_contacts.png"), "--pixel-size", "0 mm", "--radius",
                             "45,55", "--out", str(tmp_path / "o")])
     check(r)
 
 
-@pytest.mark.xfail(strict=True, reason="photoelastic/detect.py: a 1-byte image gives struct.error (found by the fuzz)")
 def test_solve_image_short_file_is_refused_in_one_line(tmp_path):
     (tmp_path / "p.png").write_bytes(b"\x00")
     r = runner.invoke(app, ["solve-image", str(tmp_path / "p.png"), "--pixel-size", "1 mm", "--radius", "45,55",

@@ -60,7 +60,10 @@ def solve_image(photo: Path = typer.Argument(..., help="photograph (PNG, JPEG, T
     if (radius is None) == (disks is None):
         _fail("give either --radius MIN,MAX (pixels) to detect the disks, or --disks FILE.csv")
     try:
-        optics = network.Optics(1.0 / to_si(pixel_size, "m", "--pixel-size"), to_si(thickness, "m", "--thickness"),
+        pixel = to_si(pixel_size, "m", "--pixel-size")
+        if not pixel > 0:
+            raise ValueError(f"--pixel-size {pixel_size!r} must be > 0, e.g. '0.1 mm'")
+        optics = network.Optics(1.0 / pixel, to_si(thickness, "m", "--thickness"),
                                 to_si(fringe_value, "N/m", "--fringe-value"), to_si(youngs, "Pa", "--youngs"),
                                 float(poisson), to_si(density, "kg/m**3", "--density"), field, float(blur))
         if not (np.isfinite(blur) and blur >= 0):
