@@ -206,8 +206,7 @@ def _argv(command, path: Path, d: Path, option: str) -> list[str]:
         "fit-contact": ["fit-contact", str(path), "--radius", f"{option} mm"],
         "fit-image": ["fit-image", str(path), "--centre", "51.5,51.5", "--radius-px", option or "50", "--contacts",
                       "99.27,36.72;30.69,6.04;6.66,73.63;65.68,99.45"],
-        # --pixel-size <= 0 divides by zero in cli/image.py (not this layer's): test_solve_image_pixel_size_zero
-        "solve-image": ["solve-image", str(path), "--pixel-size", f"{option if option not in ('0', '-1') else 1} mm",
+        "solve-image": ["solve-image", str(path), "--pixel-size", f"{option} mm",
                         "--radius", "45,55"] + out,
         "porous": ["porous", str(path)] + out,
         "sweep": ["sweep", str(path)] + out,
@@ -325,3 +324,11 @@ def test_solve_image_short_file_is_refused_in_one_line(tmp_path):
     r = runner.invoke(app, ["solve-image", str(tmp_path / "p.png"), "--pixel-size", "1 mm", "--radius", "45,55",
                             "--out", str(tmp_path / "o")])
     check(r)
+
+
+def test_fit_image_radius_below_a_pixel_is_refused_in_one_line():
+    """Found by the fuzz: --radius-px 1e-308 overflowed in the contact angles before its refusal."""
+    r = runner.invoke(app, ["fit-image", str(EX / "disk_four_contacts.png"), "--centre", "51.5,51.5",
+                            "--radius-px", "1e-308", "--contacts", "99.27,36.72;30.69,6.04;6.66,73.63;65.68,99.45"])
+    check(r)
+    assert "--radius-px" in r.stderr

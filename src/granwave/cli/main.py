@@ -664,6 +664,9 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
         if not (len(c) == 2 and np.all(np.isfinite(c)) and pts and np.all(np.isfinite(pts))):
             raise ValueError(f"--centre {centre!r} / --contacts {contacts!r}: give finite pixel positions 'col,row'")
         _finite("radius-px", radius_px, unit="pixels")
+        if not radius_px >= 1.0:
+            raise ValueError(f"--radius-px {radius_px:g}: a disk must span at least a pixel; give its radius in "
+                             "pixels, e.g. 50")
         ang = inversion.contact_angles_from_points(c, radius_px, pts)
         m = get(material)
         ppm = 2 * radius_px / _positive(diameter, "m", "--diameter")
