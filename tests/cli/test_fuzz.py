@@ -332,3 +332,24 @@ def test_fit_image_radius_below_a_pixel_is_refused_in_one_line():
                             "--radius-px", "1e-308", "--contacts", "99.27,36.72;30.69,6.04;6.66,73.63;65.68,99.45"])
     check(r)
     assert "--radius-px" in r.stderr
+
+
+def test_a_run_shorter_than_one_step_is_refused_in_one_line(tmp_path):
+    """Found by the fuzz: export-lammps divided by zero steps on a duration of 1e-38 us."""
+    f = tmp_path / "short.toml"
+    f.write_text(CHAIN6.replace('duration = "100 us"', 'duration = "1e-38 us"'))
+    assert 'duration = "1e-38 us"' in f.read_text()
+    for argv in (["export-lammps", str(f), "--out", str(tmp_path / "l")], ["run", str(f), "--out", str(tmp_path / "r")]):
+        r = runner.invoke(app, argv)
+        check(r)
+        assert "run.duration" in r.stderr
+
+
+def test_a_gauge_height_below_a_micrometre_is_refused_in_one_line(tmp_path):
+    """Found by the fuzz: a record's height of 1e-308 mm made the Hertz gauge's solve go NaN, with a warning."""
+    src = (Path(__file__).parents[2] / "src/granwave/data/rock/marble_A_gauge_record.csv").read_text()
+    f = tmp_path / "g.csv"
+    f.write_text("\n".join("# height: 1e-308 mm" if ln.startswith("# height") else ln for ln in src.splitlines()))
+    r = runner.invoke(app, ["gauges", str(f), "--out", str(tmp_path / "o")])
+    check(r)
+    assert "height" in r.stderr

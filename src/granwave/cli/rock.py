@@ -64,6 +64,8 @@ def gauges(data: Path = typer.Argument(..., help="gauge CSV: a time column (time
     except G.RecordError as exc:
         _fail(str(exc))
     z = _length(height, "--height") if height else rec.height
+    if z is not None and not z >= G.MIN_HEIGHT:
+        _fail(f"--height {height!r}: a gauge sits at least 1 um above its contact, e.g. '7 mm'")
     summary = {"file": str(data), "front": front, "speed_m_per_s": an.speed, "speed_error_m_per_s": an.speed_error,
                "peak_drop_over_span": an.attenuation, "pulse_duration_s": an.duration, "wavelength_m": an.wavelength,
                "gauges": []}

@@ -296,6 +296,9 @@ def build_simulation(sc: Scenario, base: Path = Path(".")) -> Simulation:
     try:
         sim = Simulation(assembly, law, loading, dt=sc.run.dt)
         steps = np.ceil(sc.run.duration / sim.dt - 1e-9)
+        if not steps >= 1:
+            raise ValueError(f"run.duration = {sc.run.duration:.4g} s is shorter than one time step of {sim.dt:.3g} s: "
+                             "give a longer run")
         if not steps <= MAX_STEPS:
             raise ValueError(f"run.duration = {sc.run.duration:.4g} s takes {steps:.3g} steps of {sim.dt:.3g} s, "
                              f"more than {MAX_STEPS:.0e}: shorten the run or soften the stiffest contact")

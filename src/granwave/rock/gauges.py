@@ -48,6 +48,9 @@ class RecordError(ValueError):
     """A malformed gauge record; the message names the line, the column and the fix."""
 
 
+MIN_HEIGHT = 1e-6     # m: below it the Hertz gauge's solve for the load underflows (a grid is millimetres)
+
+
 @dataclass
 class GaugeRecord:
     """Strain histories (SI) of gauges at known positions along the path."""
@@ -128,6 +131,9 @@ def read_csv(path: Path | str) -> GaugeRecord:
             height = units.to_si(float(h) if _is_number(h) else h, "m", field="height")
         except ValueError as e:
             raise RecordError(f"{path}, line {n}: {e}") from None
+        if not height >= MIN_HEIGHT:
+            raise RecordError(f"{path}, line {n}: height {h!r}: a gauge sits at least 1 um above its contact; "
+                              "give its height, e.g. 7 mm")
     data = np.empty((len(rows) - 1, len(header)))
     for r, (n, line) in enumerate(rows[1:]):
         cells = next(csv.reader(io.StringIO(line)))
