@@ -45,6 +45,8 @@ class Uniform(_Strict):
 
     @model_validator(mode="after")
     def _order(self):
+        if not (np.isfinite(self.low) and np.isfinite(self.high) and self.high - self.low < np.inf):
+            raise ValueError(f"low = {self.low}, high = {self.high}: give a finite range to draw from")
         if not self.high > self.low:
             raise ValueError(f"high = {self.high} must be greater than low = {self.low}")
         return self

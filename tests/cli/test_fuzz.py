@@ -353,3 +353,13 @@ def test_a_gauge_height_below_a_micrometre_is_refused_in_one_line(tmp_path):
     r = runner.invoke(app, ["gauges", str(f), "--out", str(tmp_path / "o")])
     check(r)
     assert "height" in r.stderr
+
+
+def test_a_sample_range_to_infinity_is_refused_in_one_line(tmp_path):
+    """Found by the fuzz: a [sample] range with high = inf overflowed numpy's uniform draw."""
+    f = tmp_path / "s.toml"
+    f.write_text((EX / "branch_sweep.toml").read_text().replace('{ low = 0.3, high = 0.7 }', '{ low = 0.3, high = inf }'))
+    assert "high = inf" in f.read_text()
+    r = runner.invoke(app, ["sweep", str(f), "--out", str(tmp_path / "o")])
+    check(r)
+    assert "high" in r.stderr
