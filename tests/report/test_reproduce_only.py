@@ -114,8 +114,11 @@ def test_rows_are_exactly_the_ids_asked_and_only_their_parts_run(no_dem, monkeyp
     rows = rep.rows
     want = [v["id"] for v in rp.reference_values() if v["id"].startswith("contact.") or v["id"] in (
         "rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles")]
-    assert [r.id for r in rows] == want and len(want) == 6
-    assert all(r.status != "not_reproduced" or r.id == "contact.contact_time" for r in rows)
+    # Paper H's photographed observations (contact.length_*, ...) wait for a simulation of its experiments
+    computed = {"rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles",
+                "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R"}
+    assert [r.id for r in rows] == want and computed < set(want)
+    assert all(r.status != "not_reproduced" for r in rows if r.id in computed)
     assert not rep.parts["transfer"].figures                    # no packing ran: no transfer figures
     assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock"}
     assert set(rep.parts["rock"].figures) == {"contact", "brazil"}
