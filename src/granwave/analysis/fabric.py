@@ -16,10 +16,10 @@ def touching_pairs(a: Assembly, tol: float = 1e-6) -> np.ndarray:
 def touching_branches(a: Assembly, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`touching_pairs`, each pair's branch vector x_j - x_i and its length."""
     tree = cKDTree(a.positions, balanced_tree=False)       # the sliding-midpoint tree builds 3x faster here
-    found = tree.query_pairs(2 * a.radii.max() * (1 + tol), output_type="ndarray").astype(np.int64)
+    found = tree.query_pairs(2 * a.radii.max() * (1 + tol), output_type="ndarray").astype(np.int64, copy=False)
     key = np.sort(found[:, 0] * a.n + found[:, 1])          # rows ascending, as (i, j) tuples sort
-    pairs = np.stack([key // a.n, key % a.n], axis=1).reshape(-1, 2)
-    v = a.positions[pairs[:, 1]] - a.positions[pairs[:, 0]]
+    pairs = np.stack(np.divmod(key, a.n), axis=1).reshape(-1, 2)
+    v = np.take(a.positions, pairs[:, 1], axis=0) - np.take(a.positions, pairs[:, 0], axis=0)   # take: 6x fancy
     d = np.hypot(v[:, 0], v[:, 1])
     keep = d <= (a.radii[pairs[:, 0]] + a.radii[pairs[:, 1]]) * (1 + tol)
     return pairs[keep], v[keep], d[keep]

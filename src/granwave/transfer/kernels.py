@@ -48,7 +48,9 @@ def feed_triples(feed_disk, feed_contact, feed_angle, first, degree, h_to, h_con
     theta = np.empty(cap)
     theta123 = np.full((n_feed, 3), 90.0)
     idx = np.empty(3, np.int64)
-    num = np.zeros(degree.max() if degree.size else 0, np.int64)
+    width = degree.max() if degree.size else 0
+    num = np.zeros(width, np.int64)
+    phi = np.empty(width)           # each half-edge's phi, wrapped once per feed
     n = 0
     for f in range(n_feed):
         i = feed_disk[f]
@@ -56,7 +58,8 @@ def feed_triples(feed_disk, feed_contact, feed_angle, first, degree, h_to, h_con
         k = 0
         for h in range(lo, lo + degree[i]):
             num[h - lo] = 0
-            if h_contact[h] != feed_contact[f] and abs(_wrap(feed_angle[f] - h_angle[h])) < 90.0 - angle_tol:
+            phi[h - lo] = _wrap(feed_angle[f] - h_angle[h])
+            if h_contact[h] != feed_contact[f] and abs(phi[h - lo]) < 90.0 - angle_tol:
                 if k == 3:
                     return t_feed[:n], t_half[:n], number[:n], theta[:n], theta123, f
                 idx[k] = h
@@ -64,7 +67,7 @@ def feed_triples(feed_disk, feed_contact, feed_angle, first, degree, h_to, h_con
         # left to right: insertion sort of at most 3 by phi
         for a in range(1, k):
             b = a
-            while b > 0 and _wrap(feed_angle[f] - h_angle[idx[b - 1]]) > _wrap(feed_angle[f] - h_angle[idx[b]]):
+            while b > 0 and phi[idx[b - 1] - lo] > phi[idx[b] - lo]:
                 idx[b - 1], idx[b] = idx[b], idx[b - 1]
                 b -= 1
         if k == 1:
@@ -74,15 +77,16 @@ def feed_triples(feed_disk, feed_contact, feed_angle, first, degree, h_to, h_con
         elif k == 3:
             num[idx[0] - lo], num[idx[1] - lo], num[idx[2] - lo] = 1, 2, 3
         for a in range(k):
-            theta123[f, num[idx[a] - lo] - 1] = abs(_wrap(feed_angle[f] - h_angle[idx[a]]))
+            theta123[f, num[idx[a] - lo] - 1] = abs(phi[idx[a] - lo])
+        far = dist[i] + tie
         for h in range(lo, lo + degree[i]):
-            if h_contact[h] == feed_contact[f] or not dist[h_to[h]] > dist[i] + tie:
+            if h_contact[h] == feed_contact[f] or not dist[h_to[h]] > far:
                 continue
             if num[h - lo] > 0 or all_later:
                 t_feed[n] = f
                 t_half[n] = h
                 number[n] = num[h - lo]
-                theta[n] = abs(_wrap(feed_angle[f] - h_angle[h]))
+                theta[n] = abs(phi[h - lo])
                 n += 1
     return t_feed[:n], t_half[:n], number[:n], theta[:n], theta123, -1
 
