@@ -14,7 +14,7 @@ from granwave.errors import GranwaveError
 LAW = ContactLaw(normal_stiffness=6.4e6, normal_damping=32.0, friction=0.4)
 
 
-def block_sim(skin=None, dt=1e-6):
+def block_sim(skin=None, dt=1e-6, law=LAW):
     """An HCP block on a floor under two pulses (triangular and tabulated): walls, friction, every recorder."""
     a = asm.hcp(6, 7)
     floor = float((a.positions[:, 1] - a.radii).min())
@@ -22,7 +22,7 @@ def block_sim(skin=None, dt=1e-6):
     load = Loading(pulses=[Pulse(a.tags["charge"], 900.0, 60e-6, direction=(0.3, -1.0)),
                            Pulse([int(a.ids[0])], 1.0, shape="table", table=table, direction=(1.0, 0.0))],
                    walls=[Wall((-0.5, floor), (0.5, floor))])
-    sim = Simulation(a, LAW, load, dt=dt, skin=skin)
+    sim = Simulation(a, law, load, dt=dt, skin=skin)
     sim.record_contacts(stride=1)
     sim.record_disks(stride=7)
     sim.record_energy(stride=3)
@@ -50,6 +50,26 @@ def test_one_compiled_call_equals_step_by_step_and_any_chunking():
     called = block_sim().run(steps=120, callback=lambda s: seen.append(s.step_count))
     assert seen[-120:] == list(range(1, 121))
     same(whole, called.result())
+
+
+@pytest.mark.parametrize("law", [LAW, ContactLaw(kind="hertz", tangential_stiffness_ratio=1.0, friction=0.4)],
+                         ids=["linear", "hertz"])
+def test_the_loop_that_reads_its_law_gives_the_frozen_loops_results(law, monkeypatch):
+    """Laws other than the presets share one loop that reads the law's codes at run time; run a preset
+    through it and it must give the preset's own loop's results (walls, friction, pulses, every recorder) to
+    round-off: the two vectorise the contact loop differently, so the last bits may differ."""
+    from granwave.dem import loop as L
+
+    frozen = block_sim(law=law).run(steps=120).result()
+    monkeypatch.setattr(L, "FROZEN_LAWS", ())
+    monkeypatch.setattr(L, "_LOOPS", {})
+    runtime = block_sim(law=law).run(steps=120).result()
+    for name in ("contact_normal", "contact_tangential", "peak_normal", "wall_contact_normal", "disk_position",
+                 "disk_velocity", "disk_rotation"):
+        a, b = getattr(frozen, name), getattr(runtime, name)
+        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a)) and np.max(np.abs(a)) > 0, name
+    for k in ("kinetic", "elastic", "work_of_loads", "friction"):
+        assert np.allclose(frozen.energy[k], runtime.energy[k], rtol=1e-12, atol=1e-12 * np.max(frozen.energy[k])), k
 
 
 def test_rebuilds_inside_the_loop_change_nothing():

@@ -128,7 +128,7 @@ def load(sim, path) -> dict:
                             "checkpoint")
     _restore_state(sim, data)
     sim._sc[:] = data["scalars"]
-    sim._ic[:] = data["integers"]
+    sim._ic[:L.I_LAW] = data["integers"][:L.I_LAW]        # the law is the scenario's
     for k in ("force", "wforce", "wtorque", "wall_force_disk", "wall_torque_disk"):
         getattr(sim, k)[...] = data[k]
     folder = parts_folder(path)

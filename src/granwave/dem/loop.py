@@ -27,9 +27,16 @@ WALL_CHUNKS = 8            # fixed, so the wall energy sums do not depend on the
 # scalar state, one float array: time, travel since the last rebuild, work of loads, dissipation
 S_TIME, S_TRAVEL, S_WORK, S_LOCAL, S_FRICTION, S_GLOBAL, S_FIRST = range(7)
 N_SCALARS = 7
-# integer state: steps done, and the sample counts of the contact, disk and energy recorders
-I_STEP, I_NCONTACT, I_NDISK, I_NENERGY = range(4)
-N_INTS = 4
+# integer state: steps done, the sample counts of the contact, disk and energy recorders, and the law's
+# three sub-model codes (read by the loop that is not compiled for one law)
+I_STEP, I_NCONTACT, I_NDISK, I_NENERGY, I_LAW = range(5)
+N_INTS = I_LAW + 3
+# the laws with a loop of their own (the presets: report's linear law and Hertz-Mindlin); the other
+# combinations of sub-models share one loop that reads its law at run time, so a new combination costs
+# no compile, at some speed (benchmarks/README.md)
+FROZEN_LAWS = ((K.NORMAL_HOOKE, K.DAMPING_VELOCITY, K.TANGENTIAL_LINEAR),
+               (K.NORMAL_HERTZ, K.DAMPING_VELOCITY, K.TANGENTIAL_MINDLIN))
+RUNTIME_LAW = (-1, -1, -1)
 # energy record columns
 E_TIME, E_KINETIC, E_ELASTIC, E_WORK, E_LOCAL, E_FRICTION, E_GLOBAL = range(7)
 ENERGY_COLUMNS = ("time", "kinetic", "elastic", "work_of_loads", "local_damping", "friction", "global_damping")
@@ -132,19 +139,20 @@ _LOOPS: dict = {}
 
 def loop_kernel(law, single: bool):
     """The compiled loop for one law and one or many materials (built once a process, cached on disk by numba
-    under its frozen choices)."""
-    key = (law, single)
+    under its frozen choices); laws outside :data:`FROZEN_LAWS` get the loop that reads the law from ``ic``."""
+    key = (tuple(law) if tuple(law) in FROZEN_LAWS else RUNTIME_LAW, single)
     if key not in _LOOPS:
-        _LOOPS[key] = _build_loop(law, single)
+        _LOOPS[key] = _build_loop(*key)
     return _LOOPS[key]
 
 
-def _build_loop(law, single):
+def _build_loop(frozen_law, single):
     """The loop with the kernels inlined (their prange loops run as plain loops) and ``law``, ``single``
     frozen.  Only ints and bools are frozen: numba keys its disk cache on the frozen values, which a
     frozen function object would make new in every process.  Fast-math only as reassociation (it lets the
     contact loop vectorise) and no signed zeros: the overflow check must still see a NaN or an infinite speed,
     and fused or reciprocal arithmetic would leave rounding where a force must be exactly zero."""
+    frozen = frozen_law != RUNTIME_LAW
 
     @njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"})
     def loop(nsteps, resume_mid, evaluate_only, dt, cg, skin, sc, ic,
@@ -157,6 +165,11 @@ def _build_loop(law, single):
              e_stride, e_buf, vel_full, omega_full):
         """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW).  ``evaluate_only``:
         the forces at the current state with increments over ``dt``, nothing else (the engine's start)."""
+        # numba prunes the branch not taken: frozen, the law stays a literal the kernels specialise on
+        if frozen:
+            law = frozen_law
+        else:
+            law = (ic[I_LAW], ic[I_LAW + 1], ic[I_LAW + 2])
         flat = state.reshape(-1)
         fflat = force.reshape(-1)
         has_wall = cand_d.shape[0] > 0

@@ -95,6 +95,7 @@ class Simulation:
                           for m in range(len(materials))])
         self.pair_params = contact.pair_table(materials, thick)
         self.law = contact.law_code
+        self._ic[L.I_LAW:L.I_LAW + 3] = self.law
         with np.errstate(over="ignore"):       # refused just below
             mass = a.masses()[o]
             inertia = a.inertias()[o]
