@@ -905,7 +905,8 @@ def figures(network: Network, photo: np.ndarray, fringe: np.ndarray) -> dict:
         ax.set_xlabel(f"{'vertical' if name == 'horizontal' else 'horizontal'} load across the cut (N)")
         ax.set_ylabel(label)
         ax.set_title(f"{name} cuts")
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[1]:        # no cut and no wall: nothing to name
+            ax.legend(fontsize=7)
     fig.tight_layout()
     out["cuts"] = fig
     return out
