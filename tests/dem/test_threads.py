@@ -75,6 +75,8 @@ def test_a_users_count_is_used_untimed():
 class Alternating:
     """A tuner that changes the count every 3 steps."""
 
+    best, per_step = 1, {}          # what a result's parameters read
+
     def __init__(self):
         self.seen = []
 
@@ -107,3 +109,25 @@ def test_switching_counts_mid_run_keeps_the_bits(monkeypatch):
     switching = sim.run(steps=60).result()
     assert ran_on == [c for c in sim._tuner.seen for _ in range(3)] and set(ran_on) == {1, 2}
     same(fixed, switching)
+
+
+@pytest.mark.skipif(threads.available() < 2, reason="needs 2 threads")
+def test_the_run_reports_the_count_the_tuner_chose(monkeypatch):
+    """The parameters a result carries name the count the run settled on, and what each count cost a step."""
+    monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10)
+    clock = Clock()
+    sim = block_sim()
+    sim._tuner = threads.Tuner((2, 1), clock=clock)
+    cost = {2: 3e-3, 1: 1e-3}          # one thread faster: a busy machine
+    step = sim._step_threaded
+
+    def timed():
+        clock.t += cost[numba.get_num_threads()]
+        step()
+
+    sim._step_threaded = timed
+    monkeypatch.setattr(threads.time, "perf_counter", clock)
+    sim.run(steps=200)
+    p = sim.parameters()
+    assert p["threads"] == 1
+    assert p["seconds_per_step_by_threads"] == pytest.approx({"2": 3e-3, "1": 1e-3})

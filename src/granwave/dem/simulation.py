@@ -753,7 +753,11 @@ class Simulation:
             "friction": c.friction, "cohesion_N": c.cohesion, "normal_damping_N_s_per_m": c.normal_damping,
             "tangential_damping_N_s_per_m": c.tangential_damping, "global_damping_N_s_per_m": self.global_damping,
             "n_disks": int(self.pos.shape[0]), "materials": [m.name for m in self.materials],
-            "threads": threads.threads_for(self.pos.shape[0]),
+            # the tuner's choice where it timed the counts (it may change during a run), else the size's
+            "threads": (self._tuner.best if self._tuner is not None and self._tuner.per_step
+                        else threads.threads_for(self.pos.shape[0])),
+            "seconds_per_step_by_threads": ({str(k): v for k, v in self._tuner.per_step.items()}
+                                            if self._tuner is not None else {}),
         }
 
     def save_checkpoint(self, path, metadata: dict | None = None) -> None:
