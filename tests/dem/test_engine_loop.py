@@ -52,8 +52,9 @@ def test_one_compiled_call_equals_step_by_step_and_any_chunking():
     same(whole, called.result())
 
 
-@pytest.mark.parametrize("law", [LAW, ContactLaw(kind="hertz", tangential_stiffness_ratio=1.0, friction=0.4)],
-                         ids=["linear", "hertz"])
+@pytest.mark.parametrize("law", [LAW, ContactLaw(kind="hertz", tangential_stiffness_ratio=1.0, friction=0.4),
+                                 ContactLaw(kind="hertz", damping="tsuji", damping_coefficient=0.6, friction=0.4)],
+                         ids=["linear", "hertz", "hertz-tsuji"])
 def test_the_loop_that_reads_its_law_gives_the_frozen_loops_results(law, monkeypatch):
     """Laws other than the presets share one loop that reads the law's codes at run time; run a preset
     through it and it must give the preset's own loop's results (walls, friction, pulses, every recorder) to

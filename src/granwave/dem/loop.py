@@ -31,11 +31,12 @@ N_SCALARS = 7
 # three sub-model codes (read by the loop that is not compiled for one law)
 I_STEP, I_NCONTACT, I_NDISK, I_NENERGY, I_LAW = range(5)
 N_INTS = I_LAW + 3
-# the laws with a loop of their own (the presets: report's linear law and Hertz-Mindlin); the other
-# combinations of sub-models share one loop that reads its law at run time, so a new combination costs
-# no compile, at some speed (benchmarks/README.md)
+# the laws with a loop of their own: the two presets (the report's linear law, Hertz-Mindlin) and LAMMPS's
+# usual hertz/material + tsuji + mindlin.  The other combinations of sub-models share one loop that reads its
+# law at run time: no compile of their own, at 7-15 % of speed on small assemblies (benchmarks/law_loops.py)
 FROZEN_LAWS = ((K.NORMAL_HOOKE, K.DAMPING_VELOCITY, K.TANGENTIAL_LINEAR),
-               (K.NORMAL_HERTZ, K.DAMPING_VELOCITY, K.TANGENTIAL_MINDLIN))
+               (K.NORMAL_HERTZ, K.DAMPING_VELOCITY, K.TANGENTIAL_MINDLIN),
+               (K.NORMAL_HERTZ, K.DAMPING_TSUJI, K.TANGENTIAL_MINDLIN))
 RUNTIME_LAW = (-1, -1, -1)
 # energy record columns
 E_TIME, E_KINETIC, E_ELASTIC, E_WORK, E_LOCAL, E_FRICTION, E_GLOBAL = range(7)
