@@ -232,3 +232,17 @@ def test_the_threaded_path_gives_the_same_bits_on_any_thread_count(monkeypatch):
     serial = block_sim()
     monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10 ** 9)
     assert np.allclose(serial.run(steps=60).result().contact_normal, res[1].contact_normal, rtol=1e-9, atol=1e-6)
+
+
+def test_the_contact_pass_gets_arrays_that_do_not_overlap():
+    """``loop.serial_disk_forces`` is compiled with its arrays declared apart (no aliasing): the simulation
+    must hand it buffers that share no element, or LLVM may reorder their reads and writes."""
+    sim = block_sim()
+    sim.run(steps=5)
+    arrays = {"state": sim.state, "material": sim.material, "row_ptr": sim.row_ptr, "ci": sim.ci, "cj": sim.cj,
+              "pair_params": sim.pair_params, "ft_spring": sim.ft_spring, "peak_f": sim.peak[:, 0],
+              "peak_t": sim.peak[:, 1], "force": sim.force}
+    names = list(arrays)
+    for a in range(len(names)):
+        for b in range(a + 1, len(names)):
+            assert not np.shares_memory(arrays[names[a]], arrays[names[b]]), (names[a], names[b])

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.core.compiler import Compiler
 
 from granwave.dem import kernels as K
 
@@ -136,6 +137,26 @@ def wall_sample(pos, wall_a, wall_b, cand_d, cand_w, wforce, out):
         out[k, 3] = ny
 
 
+class NoAliasCompiler(Compiler):
+    """numba's pipeline, with the array arguments declared not to alias one another, as numba declares the
+    bodies of its parallel loops.  Without it LLVM does not vectorise the serial contact pass: 1.8x slower on
+    linear contacts and 3.5x on Hertz ones at 80,000 disks (benchmarks/README.md)."""
+
+    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
+        flags = flags.copy()
+        flags.noalias = True
+        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"}, pipeline_class=NoAliasCompiler)
+def serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f,
+                       peak_t, t, fflat):
+    """The loop's contact pass, compiled apart so that its arrays can be declared apart: each is its own
+    buffer (the peaks two columns of one, whose elements never meet; tests/dem/test_engine_loop.py checks)."""
+    return K._disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
+                          peak_f, peak_t, t, fflat)
+
+
 _LOOPS: dict = {}
 
 def loop_kernel(law, single: bool):
@@ -209,7 +230,7 @@ def _build_loop(frozen_law, single):
                         i = pk_disks[q]
                         acc += (fext[i, 0] - prev[q, 0]) * vel[i, 0] + (fext[i, 1] - prev[q, 1]) * vel[i, 1]
                     sc[S_WORK] += 0.5 * dt * acc
-            dd, df = K._disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
+            dd, df = serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
                                     ft_spring, peak_f, peak_t, t, fflat)
             if has_wall:
                 wd, wf = K.wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w,
