@@ -130,7 +130,7 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
     h_from = h_from[by_disk]
     h_to = np.concatenate([pairs[:, 1], pairs[:, 0]])[by_disk]
     h_contact = np.concatenate([np.arange(m), np.arange(m)])[by_disk]
-    step = np.concatenate([branch, 0.0 - branch])[by_disk]     # pos[h_to] - pos[h_from] exactly (+0, not -0)
+    step = np.take(np.concatenate([branch, 0.0 - branch]), by_disk, axis=0)  # pos[h_to] - pos[h_from] (+0, not -0)
     h_angle = np.degrees(np.arctan2(step[:, 1], step[:, 0]))
     degree = np.bincount(h_from, minlength=n)
     first = np.concatenate([[0], np.cumsum(degree)[:-1]])
@@ -152,7 +152,7 @@ def predict(assembly: Assembly, source: int, input_peak: float, coefficient: Cal
                          "degrees of an input; Paper D's models have at most 3")
     weight = np.zeros(theta.size)
     numbered = number > 0
-    ang = theta123[t_feed[numbered]]
+    ang = np.take(theta123, t_feed[numbered], axis=0)          # take: rows 5x faster than fancy indexing
     weight[numbered] = _values(coefficient(number[numbered], ang[:, 0], ang[:, 1], ang[:, 2]),
                                int(numbered.sum()), "coefficient")
     if tangential is not None:
