@@ -98,10 +98,10 @@ def test_hcp_pulse_without_friction_balances_its_energy(tmp_path):
     assert _budget_error(res) < 0.01
 
 
-@pytest.mark.xfail(strict=True, reason="with tangential springs and friction on, kinetic + elastic + dissipated "
-                                       "exceeds the work of the loads by 5-7 % (the engine's friction or tangential "
-                                       "energy; its owner's to fix)")
 def test_hcp_pulse_with_friction_balances_its_energy(tmp_path):
+    """Tangential springs and friction on, as the example is: the slip the integrator's steps make dissipate
+    what the trapezoid puts into the springs less what they keep (counting a spring's drop from its trial
+    value overcounted friction by 6.6 % of the work at this step)."""
     assert _budget_error(_run_example("hcp_pulse.toml", tmp_path)) < 0.01
 
 

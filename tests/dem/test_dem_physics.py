@@ -260,3 +260,19 @@ def test_wall_impact_peak_load_is_v_sqrt_km_and_reaches_the_outputs(tmp_path):
     assert back.wall_peak_pairs.tolist() == [[0, 0]] and back.wall_peak_normal[0] == vals[0, 0]
     walls = json.loads((tmp_path / "summary.json").read_text())["wall_contacts"]
     assert walls == [{"disk": 0, "wall": 0, "peak_normal_force_N": vals[0, 0], "time_of_peak_s": vals[0, 1]}]
+
+
+def test_steady_sliding_dissipates_the_coulomb_force_times_the_slip():
+    """A contact sliding at a steady rate (its spring already at the Coulomb limit) loses mu F_n |v_t| dt a
+    step to friction, exactly: the spring keeps its energy and the force never left the limit."""
+    from granwave.dem import kernels as K
+
+    law = (K.NORMAL_HOOKE, K.DAMPING_VELOCITY, K.TANGENTIAL_LINEAR)
+    kn, kt, mu, dt, ov = 6.4e6, 6.4e6, 0.5, 2e-6, 1e-5
+    fn = kn * ov
+    for vt in (0.3, -0.3, 2.0):
+        f_old = np.sign(vt) * mu * fn
+        out = K._contact(law, ov, 0.0, vt, 6e-3, 2e-3, kn, kt, 0.0, 0.0, mu, 0.0, 0.0, 0.0, dt, f_old)
+        fn_got, ft, spring, _, dfric = out
+        assert fn_got == pytest.approx(fn) and spring == pytest.approx(f_old) and ft == pytest.approx(f_old)
+        assert dfric == pytest.approx(mu * fn * abs(vt) * dt, rel=1e-12)

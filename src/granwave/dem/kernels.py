@@ -307,8 +307,11 @@ def _contact(law, ov, vn, vt, rstar, meff, kn, kt, cn, ct, mu, coh, estar, gstar
     limit = mu * fn + coh
     slip = abs(ftot) > limit
     fs = limit if ftot > 0.0 else -limit
-    # a slipping spring drops from ftrial to fs: the difference of its energy is lost to friction
-    dfric = (ftrial * ftrial - fs * fs) * (0.5 / kt if kt > 0.0 else 0.0)
+    # slipping, the spring went from ft_old to fs over the step's tangential displacement (ftrial - ft_old) / kt:
+    # the work put in, by the trapezoid the integrator's energy follows, less what the spring gained, is lost
+    # to friction: (ft_old + fs)(ftrial - fs) / 2kt.  (Counting the drop of a spring from ftrial to fs,
+    # (ftrial^2 - fs^2) / 2kt, adds (ftrial - fs)^2 / 2kt a step while it slides: first order in dt.)
+    dfric = (ft_old + fs) * (ftrial - fs) * (0.5 / kt if kt > 0.0 else 0.0)
     return (fn, fs if slip else ftot, fs if slip else ftrial, ddamp if slip else ddamp + fdamp * vt * dt,
             dfric if slip else 0.0)
 
