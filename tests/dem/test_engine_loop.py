@@ -235,7 +235,7 @@ def test_the_threaded_path_gives_the_same_bits_on_any_thread_count(monkeypatch):
 
 
 def test_the_contact_pass_gets_arrays_that_do_not_overlap():
-    """``loop.serial_disk_forces`` is compiled with its arrays declared apart (no aliasing): the simulation
+    """``kernels.serial_disk_forces`` is compiled with its arrays declared apart (no aliasing): the simulation
     must hand it buffers that share no element, or LLVM may reorder their reads and writes."""
     sim = block_sim()
     sim.run(steps=5)

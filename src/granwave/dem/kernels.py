@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 from numba.core import types
+from numba.core.compiler import Compiler
 from numba.extending import overload
 
 # A law is one code per role, (normal, damping, tangential), frozen into each force kernel as a constant;
@@ -435,6 +436,26 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
             d_damp[st] = acc_damp
             d_fric[st] = acc_fric
     return d_damp.sum(), d_fric.sum()
+
+
+class NoAliasCompiler(Compiler):
+    """numba's pipeline, with the array arguments declared not to alias one another, as numba declares the
+    bodies of its parallel loops.  Without it LLVM does not vectorise the serial contact pass: 1.8x slower on
+    linear contacts and 3.5x on Hertz ones at 80,000 disks (benchmarks/README.md)."""
+
+    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
+        flags = flags.copy()
+        flags.noalias = True
+        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"}, pipeline_class=NoAliasCompiler)
+def serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f,
+                       peak_t, t, fflat):
+    """The loop's contact pass, compiled apart so that its arrays can be declared apart: each is its own
+    buffer (the peaks two columns of one, whose elements never meet; tests/dem/test_engine_loop.py checks)."""
+    return _disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
+                        peak_f, peak_t, t, fflat)
 
 
 def _force_kernel(law, single):

@@ -16,8 +16,10 @@ the parallel kernels from Python instead, where a step's work dwarfs the calls.
 from __future__ import annotations
 
 import numpy as np
+import hashlib
+from pathlib import Path
+
 from numba import njit
-from numba.core.compiler import Compiler
 
 from granwave.dem import kernels as K
 
@@ -137,27 +139,10 @@ def wall_sample(pos, wall_a, wall_b, cand_d, cand_w, wforce, out):
         out[k, 3] = ny
 
 
-class NoAliasCompiler(Compiler):
-    """numba's pipeline, with the array arguments declared not to alias one another, as numba declares the
-    bodies of its parallel loops.  Without it LLVM does not vectorise the serial contact pass: 1.8x slower on
-    linear contacts and 3.5x on Hertz ones at 80,000 disks (benchmarks/README.md)."""
-
-    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
-        flags = flags.copy()
-        flags.noalias = True
-        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
-
-
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"}, pipeline_class=NoAliasCompiler)
-def serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f,
-                       peak_t, t, fflat):
-    """The loop's contact pass, compiled apart so that its arrays can be declared apart: each is its own
-    buffer (the peaks two columns of one, whose elements never meet; tests/dem/test_engine_loop.py checks)."""
-    return K._disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
-                          peak_f, peak_t, t, fflat)
-
-
 _LOOPS: dict = {}
+# numba's disk cache of a function follows its own file only; the loop inlines kernels.py, so it is keyed
+# on that file's text too (a frozen value), or an edit there would run the loop cached before it
+KERNELS_SOURCE = hashlib.sha256(Path(K.__file__).read_bytes()).hexdigest()
 
 def loop_kernel(law, single: bool):
     """The compiled loop for one law and one or many materials (built once a process, cached on disk by numba
@@ -175,6 +160,7 @@ def _build_loop(frozen_law, single):
     contact loop vectorise) and no signed zeros: the overflow check must still see a NaN or an infinite speed,
     and fused or reciprocal arithmetic would leave rounding where a force must be exactly zero."""
     frozen = frozen_law != RUNTIME_LAW
+    kernels_source = KERNELS_SOURCE
 
     @njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"})
     def loop(nsteps, resume_mid, evaluate_only, dt, cg, skin, sc, ic,
@@ -187,6 +173,8 @@ def _build_loop(frozen_law, single):
              e_stride, e_buf, vel_full, omega_full):
         """Advance up to ``nsteps`` steps; returns (steps done, DONE | REBUILD | OVERFLOW).  ``evaluate_only``:
         the forces at the current state with increments over ``dt``, nothing else (the engine's start)."""
+        if len(kernels_source) == 0:     # never: it only puts the kernels' text in the cache key
+            return 0, DONE
         # numba prunes the branch not taken: frozen, the law stays a literal the kernels specialise on
         if frozen:
             law = frozen_law
@@ -230,7 +218,7 @@ def _build_loop(frozen_law, single):
                         i = pk_disks[q]
                         acc += (fext[i, 0] - prev[q, 0]) * vel[i, 0] + (fext[i, 1] - prev[q, 1]) * vel[i, 1]
                     sc[S_WORK] += 0.5 * dt * acc
-            dd, df = serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
+            dd, df = K.serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pair_params, dt,
                                     ft_spring, peak_f, peak_t, t, fflat)
             if has_wall:
                 wd, wf = K.wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, cand_d, cand_w,
