@@ -61,7 +61,7 @@ def lammps_case(case: str, steps: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         glmp.export(case_file(case), tmp)
         deck = [ln for ln in (Path(tmp) / glmp.DECK).read_text().splitlines()
-                if not ln.startswith(("dump", "run ", "compute", "thermo"))]
+                if not ln.startswith(("dump", "run ", "compute", "thermo", "restart", "print"))]
         lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         os.chdir(tmp)                # the deck reads its data file by a relative name
         try:

@@ -33,6 +33,7 @@ frame = true
 duration = "150 us"
 dt = "{dt}"
 [record]
+contacts = "all"
 disks = "all"
 disk_stride = 25
 energy_stride = 1000
@@ -241,4 +242,4 @@ def test_import_refuses_a_folder_that_is_not_a_run_deck(tmp_path):
     (tmp_path / "s.toml").write_text(block())
     L.export(tmp_path / "s.toml", tmp_path / "deck")
     r = CliRunner().invoke(app, ["import-lammps", str(tmp_path / "deck"), "--out", str(tmp_path / "o")])
-    assert r.exit_code == 2 and "run the deck first" in r.output
+    assert r.exit_code == 2 and "run the deck first" in r.output and "lmp -in in.granwave" in r.output

@@ -38,21 +38,35 @@ tangential force, ``compute pair/local``) and ``disks.dump`` into a
 
 from __future__ import annotations
 
+import gzip
+import itertools
 import json
+import os
+import secrets
+import shutil
+import subprocess
+import sys
+import time
+import zipfile
+import zlib
 from dataclasses import asdict
 from pathlib import Path
 
+import h5netcdf
 import numpy as np
 
 from granwave.dem import kernels as K
 from granwave.io import scenario as scn
 from granwave.files import atomic_write
 
-DECK, DATA, META = "in.granwave", "data.granwave", "granwave.json"
-CONTACT_DUMP, DISK_DUMP = "contacts.dump", "disks.dump"
+DECK, CONTINUE, DATA, META, ASSEMBLY = "in.granwave", "in.continue", "data.granwave", "granwave.json", "assembly.npz"
+DONE, RESTART = "granwave.done", "restart.*.granwave"
+EXTRA = "bench"            # the pyproject extra that installs lmp and mpirun (lammps[mpi])
+PEAK_SAMPLES = 20          # peak dumps per shortest pulse duration (docs/lammps.md: the error this costs)
+CHUNK_ROWS = 1 << 22       # dump values the import holds before it appends them to results.nc
 NO_LIMIT = 1e30            # a friction coefficient that never limits (granwave's "friction = None")
 CLASSIC_MU_MAX = 1e4       # the largest friction coefficient gran/hooke/history accepts
-META_FORMAT = 1
+META_FORMAT = 2
 
 
 def _g(x) -> str:
@@ -167,219 +181,635 @@ def _pulse_expr(ld) -> str:
     return f"{_g(ld.peak)}*{inside}*(({s}<{_g(r)})*{s}/{_g(r)}+({s}>={_g(r)})*({_g(d)}-{s})/{_g(d - r)})"
 
 
-def export(scenario: str | Path, out: str | Path) -> dict:
-    """Write the deck, the data file and granwave.json for a scenario; refuse what LAMMPS cannot run."""
+def peak_stride(sim, pulses, steps: int) -> int:
+    """Steps between the dumps that peaks are taken from: PEAK_SAMPLES samples over the shortest pulse (every
+    step without a pulse).  A contact's force rises and falls over about a pulse duration, so the parabola
+    through the three samples around its maximum (:func:`running peaks <_Peaks>`) stays close to the
+    every-step peak (docs/lammps.md gives the error measured against a dump at every step)."""
+    if not pulses:
+        return 1
+    shortest = min(p.duration for p in pulses)
+    return int(max(1, min(steps, np.floor(shortest / (PEAK_SAMPLES * sim.dt) + 1e-9))))
+
+
+def _asked(sc: scn.Scenario) -> tuple[bool, bool]:
+    """Whether [record] names contact histories and disk frames (fields written in the file, not defaults)."""
+    given = sc.record.model_fields_set
+    return bool(given & {"contacts", "contact_stride"}), bool(given & {"disks", "disk_stride"}) and \
+        sc.record.disks != "none"
+
+
+def _dump_name(kind: str, start: str, gz: bool) -> str:
+    return f"{kind}.{start}.bin" if kind == "disks" else f"{kind}.{start}.dump" + (".gz" if gz else "")
+
+
+def export(scenario: str | Path, out: str | Path, peak_every: int | None = None, compress: bool = True) -> dict:
+    """Write the deck, its continuation, the data file, granwave.json and assembly.npz for a scenario; refuse
+    what LAMMPS cannot run.
+
+    The deck dumps what ``[record]`` names (contact histories, disk frames at their strides) and, for every
+    contact's peak, its normal force every ``peak_every`` steps (default :func:`peak_stride`); contacts as
+    gzip text (``dump local/gz``: LAMMPS has no binary local dump; ``compress = False`` for a LAMMPS built
+    without its COMPRESS package), disks in LAMMPS's binary dump format; a restart file at the scenario's
+    checkpoint cadence (``run.checkpoint_every``, default a tenth of the run), from which ``in.continue``
+    goes on.
+    """
+    from granwave.dem.recorders import ContactRecorder
+
     sc, base = scn.load(scenario)
     sim = scn.build_simulation(sc, base)
     bad = refusals(sc, sim)
     if bad:
         raise LammpsError(f"{scenario}: no LAMMPS equivalent for " + "; ".join(bad))
+    if peak_every is not None and not (int(peak_every) == peak_every and peak_every >= 1):
+        raise LammpsError(f"--peak-every {peak_every!r}: give a whole number of steps >= 1 (or leave it out: "
+                          "derived from the pulse)")
     a = sim.assembly
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     steps = scn.n_steps(sim, sc)
+    r = sc.record
+    want_contacts, want_disks = _asked(sc)
+    history = np.zeros((0, 2), np.int64)
+    if want_contacts:
+        rec = ContactRecorder(None if r.contacts == "all" else r.contacts)
+        try:
+            rec.bind(sim)
+        except ValueError as exc:
+            raise LammpsError(f"{scenario}: scenario field record.contacts: {exc}") from None
+        history = rec.pairs
+    disks = np.zeros(0, np.int64)
+    if want_disks:
+        disks = np.arange(a.n) if r.disks == "all" else np.sort(a.index_of(scn.disk_ids(r.disks, a, "record.disks")))
+    every = int(peak_every) if peak_every is not None else peak_stride(sim, sim.loading.pulses, steps)
+    checkpoint = sc.run.checkpoint_every or max(1, steps // 10)
+
     # atom types: one per (material, radius, thickness)
     keys = list(zip(a.material.tolist(), a.radii.tolist(), a.thickness.tolist()))
     classes = sorted(set(keys))
-    atype = np.array([classes.index(k) + 1 for k in keys])
+    index = {c: t for t, c in enumerate(classes, start=1)}
+    atype = np.array([index[k] for k in keys])
     mass = a.masses()
     span = np.ptp(a.positions, axis=0).max() + 4 * a.radii.max()
     lo, hi = a.positions.min(axis=0) - span, a.positions.max(axis=0) + span
-    lines = ["granwave export: LAMMPS data file (units si, atom_style sphere)", "",
-             f"{a.n} atoms", f"{len(classes)} atom types", "",
-             f"{_g(lo[0])} {_g(hi[0])} xlo xhi", f"{_g(lo[1])} {_g(hi[1])} ylo yhi", "-0.5 0.5 zlo zhi", "",
-             "Atoms # sphere", ""]
-    for k in range(a.n):
-        r = a.radii[k]
-        lines.append(f"{k + 1} {atype[k]} {_g(2 * r)} {_g(mass[k] / (np.pi * r * r))} "
-                     f"{_g(a.positions[k, 0])} {_g(a.positions[k, 1])} 0.0")
-    atomic_write(out / DATA, lambda p: p.write_text("\n".join(lines) + "\n"))
+    head = ["granwave export: LAMMPS data file (units si, atom_style sphere)", "",
+            f"{a.n} atoms", f"{len(classes)} atom types", "",
+            f"{_g(lo[0])} {_g(hi[0])} xlo xhi", f"{_g(lo[1])} {_g(hi[1])} ylo yhi", "-0.5 0.5 zlo zhi", "",
+            "Atoms # sphere", ""]
+    density = mass / (np.pi * a.radii ** 2)
+
+    def write_data(p):
+        with open(p, "w") as fh:
+            fh.write("\n".join(head) + "\n")
+            for k in range(a.n):
+                fh.write(f"{k + 1} {atype[k]} {_g(2 * a.radii[k])} {_g(density[k])} "
+                         f"{_g(a.positions[k, 0])} {_g(a.positions[k, 1])} 0.0\n")
+    atomic_write(out / DATA, write_data)
 
     lid = {int(i): k + 1 for k, i in enumerate(a.ids)}         # granwave id -> LAMMPS atom id
     mats = sim.materials
-    deck = [f"# granwave export of {Path(scenario).name}: run with  lmp -in {DECK}  (or lammps.file)",
-            "units si", "dimension 2", "atom_style sphere", "atom_modify map array", "boundary m m p",
-            "comm_modify vel yes", f"read_data {DATA}"]
-    for t, (m, r, h) in enumerate(classes, start=1):
-        deck.append(f"set type {t} mass {_g(float(mass[keys.index((m, r, h))]))}   # {mats[m].name}, R = {_g(r)} m")
+    setup = ["units si", "dimension 2", "atom_style sphere", "atom_modify map array", "boundary m m p",
+             "comm_modify vel yes", f"read_data {DATA}"]
+    first = {}
+    for k, key in enumerate(keys):
+        first.setdefault(key, k)
+    for t, (m, rad, h) in enumerate(classes, start=1):
+        setup.append(f"set type {t} mass {_g(float(mass[first[(m, rad, h)]]))}   # {mats[m].name}, R = {_g(rad)} m")
     style, classic = pair_style_of(sim, classes)
     if classic:
-        deck += [classic + "   # the granwave law exactly, torque of F_t at the full radius", "pair_coeff * *"]
+        setup += [classic + "   # the granwave law exactly, torque of F_t at the full radius", "pair_coeff * *"]
     else:
-        deck.append("pair_style granular   # torque of F_t at R - overlap/2, granwave at R: see docs/lammps.md")
+        setup.append("pair_style granular   # torque of F_t at R - overlap/2, granwave at R: see docs/lammps.md")
         for ti, (mi, _, _) in enumerate(classes, start=1):
             for tj, (mj, _, _) in enumerate(classes, start=1):
                 if tj >= ti:
-                    deck.append(f"pair_coeff {ti} {tj} {_law_words(sim.contact, sim.pair_params[mi, mj])}")
-    deck += [f"neighbor {_g(sim.skin)} bin", "neigh_modify delay 0 every 1 check yes"]
+                    setup.append(f"pair_coeff {ti} {tj} {_law_words(sim.contact, sim.pair_params[mi, mj])}")
     fixed = sorted(lid[int(i)] for i in sim.loading.fixed)
     if fixed:
-        deck += ["group held id " + " ".join(map(str, fixed)), "group free subtract all held"]
-        if sim.contact.damping_model.mass_dependent:
-            deck.append("fix freeze held freeze   # m* of a contact with a held disk is the other's mass, as granwave")
+        setup += ["group held id " + " ".join(map(str, fixed)), "group free subtract all held"]
     else:
-        deck.append("group free union all")
-    deck += ["fix integrate free nve/sphere disc", "fix flat all enforce2d"]
-    g = np.asarray(sc.supports.gravity, float)
-    if np.any(g):
-        deck.append(f"fix gravity free gravity {_g(np.hypot(*g))} vector {_g(g[0])} {_g(g[1])} 0.0")
+        setup.append("group free union all")
     for k, s in enumerate(sim.loading.static):
-        deck += [f"group static{k} id " + " ".join(str(lid[int(i)]) for i in s.disks),
-                 f"fix static{k} static{k} addforce {_g(s.force[0])} {_g(s.force[1])} 0.0"]
-    for k, (ld, pulse) in enumerate(zip(sc.load, sim.loading.pulses)):
-        ux, uy = pulse.direction
-        deck += [f"group pulse{k} id " + " ".join(str(lid[int(i)]) for i in pulse.disks),
-                 f"variable p{k} equal \"{_pulse_expr(ld)}\"",
-                 f"variable p{k}x equal \"v_p{k}*{_g(ux)}\"", f"variable p{k}y equal \"v_p{k}*{_g(uy)}\"",
-                 f"fix pulse{k} pulse{k} addforce v_p{k}x v_p{k}y 0.0"]
+        setup.append(f"group static{k} id " + " ".join(str(lid[int(i)]) for i in s.disks))
+    for k, pulse in enumerate(sim.loading.pulses):
+        setup.append(f"group pulse{k} id " + " ".join(str(lid[int(i)]) for i in pulse.disks))
     disk_mats = sorted(set(a.material.tolist()))
     for m in disk_mats:
-        deck.append(f"group mat{m} type " + " ".join(str(t) for t, c in enumerate(classes, 1) if c[0] == m))
+        setup.append(f"group mat{m} type " + " ".join(str(t) for t, c in enumerate(classes, 1) if c[0] == m))
+    named = r.contacts != "all" and history.size
+    if named:          # compute pair/local keeps the pairs with both disks in its group: the named ones' disks
+        setup.append("group recorded id " + " ".join(map(str, sorted({lid[int(i)] for i in history.ravel()}))))
+    if disks.size and disks.size < a.n:
+        setup.append("group disks id " + " ".join(str(k + 1) for k in disks))
+
+    run = [f"neighbor {_g(sim.skin)} bin", "neigh_modify delay 0 every 1 check yes"]
+    if fixed and sim.contact.damping_model.mass_dependent:
+        run.append("fix freeze held freeze   # m* of a contact with a held disk is the other's mass, as granwave")
+    run += ["fix integrate free nve/sphere disc", "fix flat all enforce2d"]
+    g = np.asarray(sc.supports.gravity, float)
+    if np.any(g):
+        run.append(f"fix gravity free gravity {_g(np.hypot(*g))} vector {_g(g[0])} {_g(g[1])} 0.0")
+    for k, s in enumerate(sim.loading.static):
+        run.append(f"fix static{k} static{k} addforce {_g(s.force[0])} {_g(s.force[1])} 0.0")
+    for k, (ld, pulse) in enumerate(zip(sc.load, sim.loading.pulses)):
+        ux, uy = pulse.direction
+        run += [f"variable p{k} equal \"{_pulse_expr(ld)}\"",
+                f"variable p{k}x equal \"v_p{k}*{_g(ux)}\"", f"variable p{k}y equal \"v_p{k}*{_g(uy)}\"",
+                f"fix pulse{k} pulse{k} addforce v_p{k}x v_p{k}y 0.0"]
     for w, (wa, wb) in enumerate(zip(sim.wall_a, sim.wall_b)):
         axis = _wall_axis(wa, wb)
         plane = f"{'xy'[axis]}plane {_g(wa[axis])} NULL"
         for m in disk_mats:
-            deck.append(f"fix wall{w}m{m} mat{m} wall/gran granular "
-                        f"{_law_words(sim.contact, sim.pair_params[m, sim.wall_mat[w]])} {plane}")
-    r = sc.record
-    deck += [f"timestep {_g(sim.dt)}",
-             "compute pairs all property/local patom1 patom2 cutoff radius",
-             "compute forces all pair/local force p1 p2 dx dy cutoff radius",
-             f"dump contacts all local {r.contact_stride} {CONTACT_DUMP} c_pairs[1] c_pairs[2] c_forces[1] "
-             "c_forces[2] c_forces[3] c_forces[4] c_forces[5]",
-             "dump_modify contacts format float %.17g"]
-    if r.disks != "none":
-        deck += [f"dump disks all custom {r.disk_stride} {DISK_DUMP} id x y vx vy omegaz",
-                 "dump_modify disks sort id format float %.17g"]
-    deck += ["thermo 1000", f"run {steps}"]
-    atomic_write(out / DECK, lambda p: p.write_text("\n".join(deck) + "\n"))
-    meta = {"granwave_lammps": META_FORMAT, "scenario": str(scenario), "dt_s": sim.dt, "steps": steps,
-            "contact_stride": r.contact_stride, "disk_stride": r.disk_stride,
-            "record_contacts": r.contacts, "record_disks": r.disks,
-            "assembly": {"positions": a.positions.tolist(), "radii": a.radii.tolist(),
-                         "thickness": a.thickness.tolist(), "material": a.material.tolist(),
-                         "materials": [asdict(m) for m in a.materials], "ids": a.ids.tolist(), "tags": a.tags},
+            run.append(f"fix wall{w}m{m} mat{m} wall/gran granular "
+                       f"{_law_words(sim.contact, sim.pair_params[m, sim.wall_mat[w]])} {plane}")
+    run += [f"timestep {_g(sim.dt)}",
+            "compute pairs all property/local patom1 patom2 cutoff radius",
+            "compute forces all pair/local force p1 p2 dx dy cutoff radius"]
+    if named:
+        run += ["compute rpairs recorded property/local patom1 patom2 cutoff radius",
+                "compute rforces recorded pair/local force p1 p2 dx dy cutoff radius"]
+    dumps = []
+    local = "local/gz" if compress else "local"
+    one = want_contacts and r.contacts == "all" and r.contact_stride <= every
+    if not one:
+        dumps.append({"kind": "peaks", "stride": every, "peaks": True, "history": False,
+                      "columns": "c_pairs[1] c_pairs[2] c_forces[1]"})
+    if want_contacts:
+        c = "c_rpairs" if named else "c_pairs"
+        f = "c_rforces" if named else "c_forces"
+        dumps.append({"kind": "contacts", "stride": r.contact_stride, "peaks": one, "history": True,
+                      "columns": f"{c}[1] {c}[2] " + " ".join(f"{f}[{q}]" for q in range(1, 6)),
+                      "group": "recorded" if named else "all"})
+    if disks.size:
+        dumps.append({"kind": "disks", "stride": r.disk_stride, "peaks": False, "history": True,
+                      "columns": "id x y vx vy omegaz", "group": "disks" if disks.size < a.n else "all"})
+    for d in dumps:
+        d["pattern"] = _dump_name(d["kind"], "*", compress)
+
+    token = secrets.token_hex(8)
+
+    def deck_of(start: str, head: list[str], note: str) -> str:
+        lines = [note] + head + run
+        for d in dumps:
+            name = _dump_name(d["kind"], start, compress)
+            if d["kind"] == "disks":
+                lines += [f"dump disks {d['group']} custom {d['stride']} {name} {d['columns']}",
+                          "dump_modify disks sort id"]
+            else:
+                lines += [f"dump {d['kind']} {d.get('group', 'all')} {local} {d['stride']} {name} {d['columns']}",
+                          f"dump_modify {d['kind']} format float %.17g"]
+        lines += [f"restart {checkpoint} {RESTART}", "thermo 1000", f"run {steps} upto",
+                  f"print \"granwave {token} finished at step $(step)\" file {DONE} screen no"]
+        return "\n".join(lines) + "\n"
+
+    atomic_write(out / DECK, lambda p: p.write_text(deck_of(
+        "0", setup, f"# granwave export of {Path(scenario).name}: run with  lmp -in {DECK}  (or mpirun -np N lmp "
+        f"-in {DECK}); after a stop, continue from the last restart with  lmp -in {CONTINUE}")))
+    atomic_write(out / CONTINUE, lambda p: p.write_text(deck_of(
+        "$(step)", ["atom_modify map array", f"read_restart {RESTART}", "comm_modify vel yes"],
+        f"# continue {DECK} from its newest restart file (groups, pair style and contact history come from it); "
+        f"run with  lmp -in {CONTINUE}")))
+
+    def write_assembly(p):
+        with open(p, "wb") as fh:
+            np.savez(fh, positions=a.positions, radii=a.radii, thickness=a.thickness, material=a.material,
+                     ids=a.ids, history=history, disks=disks, tags=np.array(json.dumps(a.tags)),
+                     materials=np.array(json.dumps([asdict(m) for m in a.materials])))
+    atomic_write(out / ASSEMBLY, write_assembly)
+    meta = {"granwave_lammps": META_FORMAT, "scenario": str(scenario), "token": token, "dt_s": sim.dt,
+            "steps": steps, "n_disks": a.n, "dumps": dumps, "checkpoint_every": checkpoint,
             "pulses": [{k: v for k, v in asdict(p).items() if k != "table"} for p in sim.loading.pulses],
             "pair_style": style,
             "parameters": sim.parameters() | {"engine": f"LAMMPS pair_style {style} (granwave export)"}}
     atomic_write(out / META, lambda p: p.write_text(json.dumps(meta, indent=1)))
-    return {"deck": out / DECK, "data": out / DATA, "meta": out / META}
+    return {"deck": out / DECK, "continue": out / CONTINUE, "data": out / DATA, "meta": out / META}
 
 
-# ----------------------------------------------------------------- reading the dumps back
+# ----------------------------------------------------------------- running the deck
 
-def _frames(path: Path):
-    """(timestep, rows as a float array) of each frame of a LAMMPS text dump."""
-    with path.open() as fh:
+def _binary(name: str) -> str | None:
+    here = Path(sys.prefix) / "bin" / name
+    return str(here) if here.exists() else shutil.which(name)
+
+
+def run_deck(folder: str | Path, ranks: int = 1, deck: str = DECK) -> float:
+    """Run an exported deck in its folder with ``lmp`` (under ``mpirun -np ranks`` when ranks > 1), its log in
+    log.lammps; returns the wall time.  A missing LAMMPS or a failed run is one line (LammpsError)."""
+    folder = Path(folder)
+    lmp, mpirun = _binary("lmp"), _binary("mpirun")
+    if lmp is None:
+        raise LammpsError(f"LAMMPS is not installed (no lmp on PATH): pip install \"granwave[{EXTRA}]\" "
+                          "(LAMMPS and MPICH from PyPI), or put your own lmp on PATH")
+    if ranks > 1 and mpirun is None:
+        raise LammpsError(f"--ranks {ranks} needs mpirun: pip install \"granwave[{EXTRA}]\" (lammps[mpi])")
+    cmd = ([mpirun, "-np", str(ranks)] if ranks > 1 else []) + [lmp, "-in", deck, "-log", "log.lammps", "-nocite",
+                                                                 "-screen", "none"]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if p.returncode:
+        log = (folder / "log.lammps").read_text(errors="replace") if (folder / "log.lammps").is_file() else ""
+        err = [ln for ln in (log + p.stdout + p.stderr).splitlines() if "ERROR" in ln]
+        raise LammpsError(f"{folder / deck}: LAMMPS stopped ({err[0].strip() if err else f'exit {p.returncode}'}); "
+                          f"see {folder / 'log.lammps'}")
+    return wall
+
+
+# ----------------------------------------------------------------- reading the dumps back, as a stream
+
+class DumpError(LammpsError):
+    """A dump that is cut short, or is not the one this folder's deck writes."""
+
+
+def _text_frames(path: Path, offset: int, columns: str):
+    """(step, byte offset after the frame, rows) of each frame of a LAMMPS text dump (gzip or plain) from
+    byte ``offset`` of its uncompressed text."""
+    opener = gzip.open if path.suffix == ".gz" else open
+    ncol = len(columns.split())
+    with opener(path, "rb") as fh:
+        fh.seek(offset)
         while True:
-            line = fh.readline()
-            if not line:
-                return
-            if not line.startswith("ITEM: TIMESTEP"):
-                raise LammpsError(f"{path}: not a LAMMPS text dump (expected 'ITEM: TIMESTEP', got {line[:40]!r})")
-            step = int(fh.readline())
-            fh.readline()
-            n = int(fh.readline())
-            line = fh.readline()
-            while not line.startswith(("ITEM: ENTRIES", "ITEM: ATOMS")):
+            at = fh.tell()
+            try:
                 line = fh.readline()
-            rows = [fh.readline() for _ in range(n)]
-            yield step, np.loadtxt(rows, ndmin=2) if n else np.zeros((0, len(line.split()) - 2))
+                if not line:
+                    return
+                where = f"{path}, byte {at}"
+                if not line.startswith(b"ITEM: TIMESTEP"):
+                    raise DumpError(f"{where}: not a LAMMPS dump frame (expected 'ITEM: TIMESTEP', got "
+                                    f"{line[:40].decode(errors='replace')!r}); the file is damaged or not a dump")
+                head = [fh.readline() for _ in range(3)]
+                step, n = int(head[0]), int(head[2])
+                label = fh.readline()
+                while label and not label.startswith((b"ITEM: ENTRIES", b"ITEM: ATOMS")):
+                    label = fh.readline()
+                got = label.split(maxsplit=2)[2].decode().strip() if label.count(b" ") >= 2 else ""
+                if got != columns:
+                    raise DumpError(f"{where}, frame at step {step}: columns {got!r}, not this deck's {columns!r}; "
+                                    "the dump is from another deck: run this folder's deck again")
+                lines = list(itertools.islice(fh, n))
+                values = np.fromstring(b"".join(lines), sep=" ") if n else np.zeros(0)
+            except (EOFError, zlib.error, gzip.BadGzipFile, ValueError, IndexError, UnicodeDecodeError) as exc:
+                if isinstance(exc, DumpError):
+                    raise
+                raise DumpError(f"{path}, byte {at}: the frame there is cut short or damaged ({exc}); the run "
+                                "stopped while writing it, or the file was copied in part") from None
+            if len(lines) != n or values.size != n * ncol:
+                raise DumpError(f"{path}, frame at step {step} (byte {at}): cut short, {len(lines)} of its {n} rows; "
+                                "the run stopped while writing it, or the file was copied in part")
+            yield step, fh.tell(), values.reshape(n, ncol)
 
 
-def read(folder: str | Path):
-    """A ``SimulationResult`` from an exported deck's folder after LAMMPS has run it."""
+def _binary_frames(path: Path, offset: int, columns: str):
+    """(step, byte offset after the frame, rows) of each frame of a LAMMPS binary dump (dump custom to *.bin;
+    the layout of LAMMPS's reader_native_bin.cpp, revision 2)."""
+    ncol = len(columns.split())
+    with open(path, "rb") as fh:
+        fh.seek(offset)
+
+        def take(fmt_or_n, count=1):
+            size = np.dtype(fmt_or_n).itemsize * count if isinstance(fmt_or_n, str) else fmt_or_n
+            data = fh.read(size)
+            if len(data) != size:
+                raise EOFError(f"{len(data)} of {size} bytes")
+            return np.frombuffer(data, dtype=np.dtype(fmt_or_n), count=count) if isinstance(fmt_or_n, str) else data
+
+        while True:
+            at = fh.tell()
+            if not fh.peek(1)[:1]:
+                return
+            try:
+                step = int(take("<i8")[0])
+                if step < 0:                                   # revision >= 2: magic string, endian, revision
+                    take(-step)
+                    take("<i4", 2)
+                    step = int(take("<i8")[0])
+                n = int(take("<i8")[0])
+                triclinic = int(take("<i4")[0])
+                take("<i4", 6)
+                take("<f8", 9 if triclinic else 6)
+                size_one = int(take("<i4")[0])
+                units = int(take("<i4")[0])
+                take(units)
+                if take(1) != b"\0":
+                    take("<f8")
+                got = take(int(take("<i4")[0])).decode(errors="replace").strip()
+                if got != columns or size_one != ncol:
+                    raise DumpError(f"{path}, byte {at}, frame at step {step}: columns {got!r}, not this deck's "
+                                    f"{columns!r}; the dump is from another deck: run this folder's deck again")
+                chunks = [take("<f8", int(take("<i4")[0])) for _ in range(int(take("<i4")[0]))]
+            except EOFError as exc:
+                raise DumpError(f"{path}, byte {at}: the frame there is cut short ({exc}); the run stopped while "
+                                "writing it, or the file was copied in part") from None
+            values = np.concatenate(chunks) if chunks else np.zeros(0)
+            if values.size != n * ncol:
+                raise DumpError(f"{path}, frame at step {step} (byte {at}): {values.size // ncol} of its {n} rows; "
+                                "the file is damaged")
+            yield step, fh.tell(), values.reshape(n, ncol)
+
+
+def _parts(folder: Path, dump: dict) -> list[tuple[int, Path]]:
+    """The files of one dump, (first step, path), in order: the run's, then each continuation's."""
+    head, tail = dump["pattern"].split("*")
+    found = []
+    for p in folder.glob(dump["pattern"]):
+        mid = p.name[len(head):len(p.name) - len(tail)]
+        if mid.isdigit():
+            found.append((int(mid), p))
+    return sorted(found)
+
+
+class _Peaks:
+    """Every contact's largest sampled normal force, with the samples either side of it, kept frame by frame.
+
+    Contacts are keys i * n + j of LAMMPS atom indices (i < j); a contact missing from a frame is open
+    (force 0).  :meth:`result` refines each maximum by the parabola through its three samples
+    (``parabolic_peak_time``'s vertex): the time always, the force too when the dump skipped steps.
+    """
+
+    NAMES = ("keys", "best", "before", "after", "best_step", "prev", "waiting")
+
+    def __init__(self, data: dict | None = None):
+        if data is None:
+            data = {"keys": np.zeros(0, np.int64), "best_step": np.zeros(0, np.int64),
+                    "waiting": np.zeros(0, bool)} | {k: np.zeros(0) for k in ("best", "before", "after", "prev")}
+        self.__dict__.update({k: np.array(data[k]) for k in self.NAMES})
+
+    def state(self) -> dict:
+        return {k: getattr(self, k) for k in self.NAMES}
+
+    def frame(self, step: int, first: bool, keys: np.ndarray, fn: np.ndarray) -> None:
+        new = np.setdiff1d(keys, self.keys)
+        if new.size:
+            merged = np.union1d(self.keys, new)
+            at = np.searchsorted(merged, self.keys)
+            for name in self.NAMES[1:]:
+                old = getattr(self, name)
+                grown = np.zeros(merged.size, old.dtype)
+                grown[at] = old
+                setattr(self, name, grown)
+            self.keys = merged
+        v = np.zeros(self.keys.size)
+        v[np.searchsorted(self.keys, keys)] = np.maximum(fn, 0.0)
+        self.after[self.waiting] = v[self.waiting]
+        self.waiting[:] = False
+        up = v > self.best
+        self.best[up] = v[up]
+        self.before[up] = np.nan if first else self.prev[up]
+        self.best_step[up] = step
+        self.waiting[up] = True
+        self.after[up] = np.nan
+        self.prev = v
+
+    def result(self, n: int, gid: np.ndarray, dt: float, stride: int):
+        """(pairs by granwave id, peak force, time of peak) of the contacts that closed, by (disk_a, disk_b)."""
+        c = np.nonzero(self.best > 0)[0]
+        f, fb, fa = self.best[c], self.before[c], self.after[c]
+        t = self.best_step[c] * dt
+        den = fb - 2 * f + fa
+        ok = np.isfinite(den) & (den < 0)
+        shift = np.where(ok, 0.5 * (fb - fa) / np.where(ok, den, -1.0), 0.0)
+        t = t + shift * stride * dt
+        if stride > 1:        # the samples skip the maximum: the parabola's vertex estimates it
+            f = f - np.where(ok, 0.125 * (fb - fa) ** 2 / np.where(ok, den, -1.0), 0.0)
+        ia, ib = gid[self.keys[c] // n], gid[self.keys[c] % n]
+        pairs = np.stack([np.minimum(ia, ib), np.maximum(ia, ib)], 1)
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        return pairs[order], f[order], t[order]
+
+
+def _contact_rows(rows: np.ndarray, n: int, gid: np.ndarray):
+    """(contact keys, F_n, F_t along t = (n_y, -n_x), n from disk_a to disk_b) of a compute pair/local frame."""
+    i, j = rows[:, 0].astype(np.int64) - 1, rows[:, 1].astype(np.int64) - 1
+    if rows.shape[0] and (min(i.min(), j.min()) < 0 or max(i.max(), j.max()) >= n):
+        raise ValueError(f"atom ids up to {max(i.max(), j.max()) + 1}, beyond this export's {n} disks")
+    keys = np.minimum(i, j) * n + np.maximum(i, j)
+    if rows.shape[1] < 7:
+        return keys, rows[:, 2], None
+    swap = gid[i] > gid[j]                                    # granwave's order: disk_a < disk_b
+    f_on_i, d_ij = rows[:, 3:5], rows[:, 5:7]                 # force on I, x_I - x_J
+    nvec = np.where(swap[:, None], d_ij, -d_ij)
+    nvec = nvec / np.hypot(nvec[:, 0], nvec[:, 1])[:, None]
+    f_on_a = np.where(swap[:, None], -f_on_i, f_on_i)         # Ft t acts on disk_b, -Ft t on disk_a
+    ft = -(f_on_a[:, 0] * nvec[:, 1] - f_on_a[:, 1] * nvec[:, 0])
+    return keys, rows[:, 2], ft
+
+
+def _load_export(folder: Path):
     from granwave.assembly.core import Assembly
-    from granwave.dem.loads import Loading, Pulse
-    from granwave.results import SimulationResult, parabolic_peak_time
     from granwave.materials import Material
 
-    folder = Path(folder)
     try:
         meta = json.loads((folder / META).read_text())
     except (OSError, ValueError):
         raise LammpsError(f"{folder}: no {META}; give the folder granwave export-lammps wrote (and LAMMPS ran "
                           "its deck in)") from None
     if meta.get("granwave_lammps") != META_FORMAT:
-        raise LammpsError(f"{folder / META}: not a granwave export-lammps file of format {META_FORMAT}")
-    if not (folder / CONTACT_DUMP).is_file():
-        raise LammpsError(f"{folder}: no {CONTACT_DUMP}; run the deck first: cd {folder} && lmp -in {DECK}")
-    am = meta["assembly"]
-    a = Assembly(np.array(am["positions"]), np.array(am["radii"]), np.array(am["thickness"]),
-                 np.array(am["material"]), [Material(**m) for m in am["materials"]], np.array(am["ids"]),
-                 tags=am["tags"])
-    gid = a.ids                                               # LAMMPS atom id k+1 -> granwave id gid[k]
-    dt = meta["dt_s"]
-    times, frames = [], []
-    for step, rows in _frames(folder / CONTACT_DUMP):
-        times.append(step * dt)
-        frames.append(rows)
-    if not times or times[-1] < meta["steps"] * dt * (1 - 1e-12):
-        raise LammpsError(f"{folder / CONTACT_DUMP}: the run did not finish (last frame at step "
-                          f"{int(round(times[-1] / dt)) if times else 'none'} of {meta['steps']}); run the deck "
-                          "to its end")
-    pairs: dict[tuple[int, int], int] = {}
-    per_frame = []
-    for rows in frames:
-        i, j = rows[:, 0].astype(np.int64) - 1, rows[:, 1].astype(np.int64) - 1
-        a_id, b_id = gid[i], gid[j]
-        swap = a_id > b_id                                        # granwave's order: disk_a < disk_b
-        fn = rows[:, 2]
-        f_on_i = rows[:, 3:5]
-        d_ij = rows[:, 5:7]                                       # x_i - x_j
-        # t = (n_y, -n_x) with n from disk_a to disk_b; Ft t acts on disk_b, -Ft t on disk_a
-        n = np.where(swap[:, None], d_ij, -d_ij)
-        n /= np.hypot(n[:, 0], n[:, 1])[:, None]
-        f_on_a = np.where(swap[:, None], -f_on_i, f_on_i)
-        ft = -(f_on_a[:, 0] * n[:, 1] - f_on_a[:, 1] * n[:, 0])
-        keys = list(zip(np.minimum(a_id, b_id).tolist(), np.maximum(a_id, b_id).tolist()))
-        for k in keys:
-            pairs.setdefault(k, len(pairs))
-        per_frame.append((keys, fn, ft))
-    order = sorted(pairs)
-    col = {k: c for c, k in enumerate(order)}
-    normal = np.zeros((len(times), len(order)))
-    tangential = np.zeros_like(normal)
-    for f, (keys, fn, ft) in enumerate(per_frame):
-        idx = [col[k] for k in keys]
-        normal[f, idx] = np.maximum(fn, 0.0)
-        tangential[f, idx] = ft
-    t = np.array(times)
-    top = normal.max(axis=0, initial=0.0)
-    closed = np.nonzero(top > 0)[0]
-    refine = meta["contact_stride"] == 1 and t.size >= 3
-    peak_time = np.array([parabolic_peak_time(t, normal[:, c]) if refine else t[np.argmax(normal[:, c])]
-                          for c in closed])
-    if meta["record_contacts"] == "all":
-        rec = np.arange(len(order))
-    else:
-        want = {tuple(sorted(map(int, p))) for p in meta["record_contacts"]}
-        rec = np.array([c for c, k in enumerate(order) if k in want], np.int64)
-    disk = _disks(folder, meta, gid, a)
-    return SimulationResult(
-        contact_pairs=np.array(order, np.int64).reshape(-1, 2)[rec], contact_time=t,
-        contact_normal=normal[:, rec], contact_tangential=tangential[:, rec],
-        peak_pairs=np.array(order, np.int64).reshape(-1, 2)[closed], peak_normal=top[closed], peak_time=peak_time,
-        wall_peak_pairs=np.zeros((0, 2), np.int64), wall_peak_normal=np.zeros(0), wall_peak_time=np.zeros(0),
-        **disk, energy_time=np.zeros(0), energy={}, assembly=a, parameters=meta["parameters"],
-        loading=Loading(pulses=[Pulse(**p) for p in meta["pulses"]]))
+        raise LammpsError(f"{folder / META}: not a granwave export-lammps file of format {META_FORMAT}; export "
+                          "the scenario again with this granwave")
+    try:
+        with np.load(folder / ASSEMBLY, allow_pickle=False) as z:
+            arr = {k: z[k] for k in z.files}
+    except (OSError, ValueError, zipfile.BadZipFile, KeyError):
+        raise LammpsError(f"{folder / ASSEMBLY}: missing or damaged; export the scenario again") from None
+    a = Assembly(arr["positions"], arr["radii"], arr["thickness"], arr["material"],
+                 [Material(**m) for m in json.loads(str(arr["materials"]))], arr["ids"],
+                 tags=json.loads(str(arr["tags"])))
+    return meta, a, arr["history"].reshape(-1, 2), arr["disks"]
 
 
-def _disks(folder: Path, meta: dict, gid: np.ndarray, a) -> dict:
-    """Disk frames from disks.dump (spin integrated to a rotation by the trapezoid rule over the frames)."""
-    empty = {"disk_ids": np.zeros(0, np.int64), "disk_time": np.zeros(0), "disk_position": np.zeros((0, 0, 2)),
-             "disk_velocity": np.zeros((0, 0, 2)), "disk_omega": np.zeros((0, 0)), "disk_rotation": np.zeros((0, 0))}
-    if meta["record_disks"] == "none" or not (folder / DISK_DUMP).is_file():
-        return empty
-    keep = np.arange(a.n) if meta["record_disks"] == "all" else np.sort(a.index_of(meta["record_disks"]))
-    t, pos, vel, om = [], [], [], []
-    for step, rows in _frames(folder / DISK_DUMP):
-        rows = rows[np.argsort(rows[:, 0])][keep]
-        t.append(step * meta["dt_s"])
-        pos.append(rows[:, 1:3])
-        vel.append(rows[:, 3:5])
-        om.append(rows[:, 5])
-    t, om = np.array(t), np.array(om)
-    rot = np.concatenate([np.zeros((1, om.shape[1])), np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t)[:, None], 0)])
-    return {"disk_ids": gid[keep], "disk_time": t, "disk_position": np.array(pos), "disk_velocity": np.array(vel),
-            "disk_omega": om, "disk_rotation": rot}
+def _skeleton(path: Path, meta: dict, a, history: np.ndarray, disks: np.ndarray) -> None:
+    """results.nc with every fixed part written and its time axes (and the peaks) empty and unlimited."""
+    from granwave.dem.loads import Loading, Pulse
+    from granwave.results import SimulationResult
+
+    c, nd = history.shape[0], disks.size
+    one = np.zeros(1 if nd else 0)
+    res = SimulationResult(
+        contact_pairs=history, contact_time=np.zeros(1), contact_normal=np.zeros((1, c)),
+        contact_tangential=np.zeros((1, c)), peak_pairs=np.zeros((0, 2), np.int64), peak_normal=np.zeros(0),
+        peak_time=np.zeros(0), wall_peak_pairs=np.zeros((0, 2), np.int64), wall_peak_normal=np.zeros(0),
+        wall_peak_time=np.zeros(0), disk_ids=a.ids[disks], disk_time=one, disk_position=np.zeros((one.size, nd, 2)),
+        disk_velocity=np.zeros((one.size, nd, 2)), disk_omega=np.zeros((one.size, nd)),
+        disk_rotation=np.zeros((one.size, nd)), energy_time=np.zeros(0), energy={}, assembly=a,
+        parameters=meta["parameters"], loading=Loading(pulses=[Pulse(**p) for p in meta["pulses"]]))
+    enc = {}
+    for name, var in res.dataset.data_vars.items():
+        if var.dims[:1] in (("time",), ("disk_time",)) and all(var.shape[1:]):
+            per = int(np.prod(var.shape[1:]))
+            enc[name] = {"chunksizes": (max(1, min(256, 2 ** 18 // per)),) + tuple(min(s, 2 ** 18) for s in var.shape[1:])}
+    atomic_write(path, lambda p: res.dataset.to_netcdf(
+        p, engine="h5netcdf", unlimited_dims=["time", "disk_time", "peak_contact"], encoding=enc))
+    with h5netcdf.File(path, "a") as nc:
+        nc.resize_dimension("time", 0)
+        if nd:
+            nc.resize_dimension("disk_time", 0)
+
+
+def _source(folder: Path, meta: dict, files) -> str:
+    """What an interrupted import must find again to resume: the export's token and every dump's size."""
+    return json.dumps([meta["token"]] + [[p.name, p.stat().st_size] for _, p in files])
+
+
+def import_run(folder: str | Path, out: str | Path, chunk_rows: int = CHUNK_ROWS, state_every_s: float = 10.0) -> Path:
+    """Stream an exported, run deck's dumps into ``out/results.nc``; returns its path.
+
+    The dumps are read frame by frame; peaks are kept running (:class:`_Peaks`) and the recorded
+    histories are appended to results.nc along ``time`` and ``disk_time`` every ``chunk_rows`` dump rows,
+    so memory is bounded by a chunk (or one frame, if larger) and the contacts' peaks, not by the run.
+    At most every ``state_every_s`` seconds the import saves where it is (``.lammps-import.npz`` beside a
+    ``.results.partial.nc``); run it again after an interruption and it goes on from there.
+    """
+    folder, out = Path(folder), Path(out)
+    meta, a, history, disks = _load_export(folder)
+    n, gid, dt, steps = a.n, a.ids, meta["dt_s"], meta["steps"]
+    parts = {d["kind"]: _parts(folder, d) for d in meta["dumps"]}
+    for d in meta["dumps"]:
+        if not parts[d["kind"]]:
+            raise LammpsError(f"{folder}: no {d['pattern']}; run the deck first: cd {folder} && lmp -in {DECK}")
+    done = folder / DONE
+    if not done.is_file():
+        raise LammpsError(f"{folder}: the run did not finish (no {DONE}); continue it from its last restart: "
+                          f"cd {folder} && lmp -in {CONTINUE}")
+    if meta["token"] not in done.read_text(errors="replace"):
+        raise DumpError(f"{done}: written by another deck's run, not this export's; run this folder's {DECK}")
+    out.mkdir(parents=True, exist_ok=True)
+    partial, state_path = out / ".results.partial.nc", out / ".lammps-import.npz"
+    source = _source(folder, meta, [f for d in meta["dumps"] for f in parts[d["kind"]]])
+    state = None
+    if partial.is_file() and state_path.is_file():
+        try:
+            with np.load(state_path, allow_pickle=False) as z:
+                state = {k: z[k] for k in z.files}
+            if str(state["source"]) != source:
+                state = None
+            else:
+                h5netcdf.File(partial, "r").close()
+        except (OSError, ValueError, zipfile.BadZipFile, KeyError):
+            state = None                   # a state from another run, or a file a hard kill left broken
+    if state is None:
+        _skeleton(partial, meta, a, history, disks)
+        state = {"stage": 0, "part": 0, "offset": 0, "last_step": -1, "n_time": 0, "n_disk_time": 0,
+                 "rotation": np.zeros(disks.size), "omega": np.zeros(disks.size), "disk_t": np.nan}
+    peaks = _Peaks(state if "keys" in state else None)
+    pos = {k: int(state[k]) for k in ("stage", "part", "offset", "last_step", "n_time", "n_disk_time")}
+    rotation, omega, disk_t = np.array(state["rotation"]), np.array(state["omega"]), float(state["disk_t"])
+    hi, hj = a.index_of(history[:, 0]), a.index_of(history[:, 1])
+    hk = np.minimum(hi, hj).astype(np.int64) * n + np.maximum(hi, hj)
+    hist_order = np.argsort(hk)
+    hist_sorted = hk[hist_order]
+    disk_lid = disks + 1
+    peak_stride = next(d["stride"] for d in meta["dumps"] if d["peaks"])
+    saved = time.perf_counter()
+
+    with h5netcdf.File(partial, "a") as nc:
+        buf: dict[str, list] = {}
+
+        def flush():
+            for axis, names in (("time", ("time", "normal_force", "tangential_force")),
+                                ("disk_time", ("disk_time", "position", "velocity", "spin", "rotation"))):
+                if not buf.get(names[0]):
+                    continue
+                key = "n_time" if axis == "time" else "n_disk_time"
+                start, k = pos[key], len(buf[names[0]])
+                nc.resize_dimension(axis, start + k)
+                for name in names:
+                    nc.variables[name][start:start + k] = np.asarray(buf.pop(name))
+                pos[key] = start + k
+            buf.clear()
+            nc.flush()
+
+        def save_state():
+            data = {k: np.array(v) for k, v in pos.items()} | peaks.state() | {
+                "rotation": rotation, "omega": omega, "disk_t": np.array(disk_t), "source": np.array(source)}
+
+            def write(p):
+                with open(p, "wb") as fh:
+                    np.savez(fh, **data)
+            atomic_write(state_path, write)
+
+        rows_held = 0
+        for stage, d in enumerate(meta["dumps"]):
+            if stage < pos["stage"]:
+                continue
+            files = parts[d["kind"]]
+            frames = _binary_frames if d["kind"] == "disks" else _text_frames
+            stride = d["stride"]
+            for k in range(pos["part"], len(files)):
+                first_step, path = files[k]
+                stop = files[k + 1][0] if k + 1 < len(files) else None
+                for step, after, rows in frames(path, pos["offset"], d["columns"]):
+                    if stop is not None and step >= stop:
+                        break
+                    expect = 0 if pos["last_step"] < 0 else pos["last_step"] + stride
+                    if step != expect:
+                        raise DumpError(f"{path}: a frame at step {step} where step {expect} was due (every "
+                                        f"{stride} steps from 0); frames are missing, or the dump is from another deck")
+                    try:
+                        if d["kind"] == "disks":
+                            ids = rows[:, 0].astype(np.int64)
+                            at = np.searchsorted(ids, disk_lid) if ids.size else np.zeros(disk_lid.size, np.int64)
+                            if ids.size != disk_lid.size or np.any(ids[np.minimum(at, ids.size - 1)] != disk_lid):
+                                raise ValueError(f"{ids.size} disks, not the {disk_lid.size} this deck dumps")
+                            r = rows[at]
+                            t = step * dt
+                            if np.isfinite(disk_t):
+                                rotation = rotation + 0.5 * (r[:, 5] + omega) * (t - disk_t)
+                            omega, disk_t = r[:, 5].copy(), t
+                            for name, v in (("disk_time", t), ("position", r[:, 1:3]), ("velocity", r[:, 3:5]),
+                                            ("spin", r[:, 5]), ("rotation", rotation)):
+                                buf.setdefault(name, []).append(v)
+                        else:
+                            keys, fn, ft = _contact_rows(rows, n, gid)
+                            if d["peaks"]:
+                                peaks.frame(step, pos["last_step"] < 0, keys, fn)
+                            if d["history"]:
+                                j = np.searchsorted(hist_sorted, keys)
+                                hit = j < hist_sorted.size
+                                hit[hit] = hist_sorted[j[hit]] == keys[hit]
+                                col = hist_order[j[hit]]
+                                fnr, ftr = np.zeros(history.shape[0]), np.zeros(history.shape[0])
+                                fnr[col] = np.maximum(fn[hit], 0.0)
+                                ftr[col] = ft[hit]
+                                for name, v in (("time", step * dt), ("normal_force", fnr), ("tangential_force", ftr)):
+                                    buf.setdefault(name, []).append(v)
+                    except ValueError as exc:
+                        raise DumpError(f"{path}, frame at step {step}: {exc}; the dump is from another deck: "
+                                        "run this folder's deck again") from None
+                    pos["last_step"], pos["offset"] = step, after
+                    rows_held += rows.size
+                    if rows_held >= chunk_rows:
+                        flush()
+                        rows_held = 0
+                        if time.perf_counter() - saved >= state_every_s:
+                            save_state()
+                            saved = time.perf_counter()
+                pos["part"], pos["offset"] = k + 1, 0
+            last = steps - steps % stride
+            if pos["last_step"] != last:
+                raise DumpError(f"{files[-1][1]}: its last frame is at step {pos['last_step']}, not {last}; the run "
+                                f"stopped early: continue it (cd {folder} && lmp -in {CONTINUE})")
+            flush()
+            pos.update(stage=stage + 1, part=0, offset=0, last_step=-1)
+            save_state()
+            saved = time.perf_counter()
+        pairs, top, when = peaks.result(n, gid, dt, peak_stride)
+        nc.resize_dimension("peak_contact", top.size)
+        for name, v in (("peak_contact", np.arange(top.size)), ("peak_disk_a", pairs[:, 0]),
+                        ("peak_disk_b", pairs[:, 1]), ("peak_normal_force", top), ("time_of_peak", when)):
+            nc.variables[name][:] = v
+    final = out / "results.nc"
+    os.replace(partial, final)
+    state_path.unlink(missing_ok=True)
+    return final
+
+
+def read(folder: str | Path):
+    """A ``SimulationResult`` from an exported deck's folder after LAMMPS has run it (streamed through a
+    temporary results.nc)."""
+    import tempfile
+
+    from granwave.results import SimulationResult
+
+    with tempfile.TemporaryDirectory() as tmp:
+        return SimulationResult.open(import_run(folder, tmp))
