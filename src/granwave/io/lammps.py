@@ -441,8 +441,10 @@ def _text_frames(path: Path, offset: int, columns: str):
                 head = [fh.readline() for _ in range(3)]
                 step, n = int(head[0]), int(head[2])
                 label = fh.readline()
-                while label and not label.startswith((b"ITEM: ENTRIES", b"ITEM: ATOMS")):
+                while label.endswith(b"\n") and not label.startswith((b"ITEM: ENTRIES", b"ITEM: ATOMS")):
                     label = fh.readline()
+                if not label.endswith(b"\n"):
+                    raise EOFError(f"the header of the frame at step {step} ends early")
                 got = label.split(maxsplit=2)[2].decode().strip() if label.count(b" ") >= 2 else ""
                 if got != columns:
                     raise DumpError(f"{where}, frame at step {step}: columns {got!r}, not this deck's {columns!r}; "
@@ -638,8 +640,8 @@ def _skeleton(path: Path, meta: dict, a, history: np.ndarray, disks: np.ndarray)
         if var.dims[:1] in (("time",), ("disk_time",)) and all(var.shape[1:]):
             per = int(np.prod(var.shape[1:]))
             enc[name] = {"chunksizes": (max(1, min(256, 2 ** 18 // per)),) + tuple(min(s, 2 ** 18) for s in var.shape[1:])}
-    atomic_write(path, lambda p: res.dataset.to_netcdf(
-        p, engine="h5netcdf", unlimited_dims=["time", "disk_time", "peak_contact"], encoding=enc))
+    unlimited = [d for d in ("time", "disk_time", "peak_contact") if d in res.dataset.dims]
+    atomic_write(path, lambda p: res.dataset.to_netcdf(p, engine="h5netcdf", unlimited_dims=unlimited, encoding=enc))
     with h5netcdf.File(path, "a") as nc:
         nc.resize_dimension("time", 0)
         if nd:
@@ -704,17 +706,19 @@ def import_run(folder: str | Path, out: str | Path, chunk_rows: int = CHUNK_ROWS
 
     with h5netcdf.File(partial, "a") as nc:
         buf: dict[str, list] = {}
+        axes = [(axis, key, [(name, nc.variables[name]) for name in names if name in nc.variables])
+                for axis, key, names in (("time", "n_time", ("time", "normal_force", "tangential_force")),
+                                         ("disk_time", "n_disk_time", ("disk_time", "position", "velocity", "spin",
+                                                                      "rotation")))]
 
         def flush():
-            for axis, names in (("time", ("time", "normal_force", "tangential_force")),
-                                ("disk_time", ("disk_time", "position", "velocity", "spin", "rotation"))):
-                if not buf.get(names[0]):
+            for axis, key, names in axes:
+                if not buf.get(axis):
                     continue
-                key = "n_time" if axis == "time" else "n_disk_time"
-                start, k = pos[key], len(buf[names[0]])
+                start, k = pos[key], len(buf[axis])
                 nc.resize_dimension(axis, start + k)
-                for name in names:
-                    nc.variables[name][start:start + k] = np.asarray(buf.pop(name))
+                for name, var in names:
+                    var[start:start + k] = np.asarray(buf.pop(name))
                 pos[key] = start + k
             buf.clear()
             nc.flush()
@@ -777,7 +781,8 @@ def import_run(folder: str | Path, out: str | Path, chunk_rows: int = CHUNK_ROWS
                         raise DumpError(f"{path}, frame at step {step}: {exc}; the dump is from another deck: "
                                         "run this folder's deck again") from None
                     pos["last_step"], pos["offset"] = step, after
-                    rows_held += rows.size
+                    # what this frame holds until the next flush: its rows, or what it appended, whichever is more
+                    rows_held += max(rows.size, 2 * history.shape[0] + 6 * disks.size if d["history"] else 0) + 64
                     if rows_held >= chunk_rows:
                         flush()
                         rows_held = 0
