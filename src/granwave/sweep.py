@@ -310,8 +310,11 @@ def _connect(scheduler: str | None, workers: int):
 
 def dashboard(client) -> str:
     """The dashboard's address, or why there is none (it needs bokeh on the scheduler)."""
-    link = client.dashboard_link
-    return link if link else "none (install bokeh for the dask dashboard)"
+    try:
+        link = client.dashboard_link
+    except KeyError:                       # a scheduler started without bokeh serves no dashboard
+        link = None
+    return link if link else "none (install bokeh where the scheduler runs for the dask dashboard)"
 
 
 def run(sw: Sweep, out: str | Path, scheduler: str | None = None, workers: int = 2, progress=None,
@@ -319,7 +322,9 @@ def run(sw: Sweep, out: str | Path, scheduler: str | None = None, workers: int =
     """Run the sweep's missing points on dask.distributed and gather ``out/table.nc``.
 
     ``progress(done, total)`` after each point; ``on_start(dashboard_address)``
-    once the cluster is up.  Returns the table and the number of points run now.
+    once the cluster is up.  Returns the table and the number of points run now.  A point whose
+    worker died (dask gave it up: ``KilledWorker``) is lost alone: the others go on, the table
+    has it as not completed (``lost`` in its attributes), and running the sweep again runs it.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -329,23 +334,38 @@ def run(sw: Sweep, out: str | Path, scheduler: str | None = None, workers: int =
     total, done = len(sw.points), len(sw.points) - len(todo)
     if progress:
         progress(done, total)
+    lost = 0
     if todo:
-        from dask.distributed import as_completed
+        from concurrent.futures import CancelledError
+
+        from dask.distributed import KilledWorker, as_completed
 
         client, cluster = _connect(scheduler, workers)
         try:
             if on_start:
                 on_start(dashboard(client))
             spec_json = sw.spec.measure.model_dump_json()
-            futures = []
-            for k in todo:
+
+            def submit(k):
                 data = copy.deepcopy(sw.base_data)
                 for f, v in sw.points[k]["values"].items():
                     set_field(data, f, v)
-                futures.append(client.submit(run_point, data, str(sw.base_dir.resolve()), spec_json,
-                                             str(folders[k].resolve()), key=f"granwave-point-{keys[k]}"))
-            for fut in as_completed(futures):
-                fut.result()
+                return client.submit(run_point, data, str(sw.base_dir.resolve()), spec_json,
+                                     str(folders[k].resolve()), key=f"granwave-point-{keys[k]}")
+            # as many points in flight as the cluster has threads: a worker holds only the point it runs, so
+            # one that dies takes no queued points with it
+            window = max(1, sum(client.nthreads().values()))
+            queue = list(todo)
+            running = as_completed([submit(k) for k in queue[:window]])
+            queue = queue[window:]
+            for fut in running:
+                if queue:
+                    running.add(submit(queue.pop(0)))
+                try:
+                    fut.result()
+                except (KilledWorker, CancelledError):      # its worker died, or the scheduler lost it
+                    lost += 1
+                    continue
                 done += 1
                 if progress:
                     progress(done, total)
@@ -356,12 +376,15 @@ def run(sw: Sweep, out: str | Path, scheduler: str | None = None, workers: int =
     table = gather(sw, folders)
     from granwave.files import atomic_write
     atomic_write(out / "table.nc", lambda p: table.to_netcdf(p, engine="h5netcdf"))
-    return table, len(todo)
+    return table, len(todo) - lost
 
 
 def gather(sw: Sweep, folders: list[Path]) -> xr.Dataset:
     """The table: grid fields (and ``sample``) as dimensions, measurements as variables, NaN where a point failed."""
-    results = [json.loads((f / "measurements.json").read_text()) for f in folders]
+    results = [json.loads((f / "measurements.json").read_text()) if (f / "measurements.json").is_file() else None
+               for f in folders]
+    lost = [", ".join(f"{k}={v}" for k, v in p["values"].items()) for p, r in zip(sw.points, results) if r is None]
+    results = [{"lost": True} if r is None else r for r in results]
     dims = sw.grid_fields + (["sample"] if sw.spec.sample else [])
     shape = tuple(len(v) for v in sw.spec.grid.values()) + ((sw.spec.sample.n,) if sw.spec.sample else ())
     scen = [point_scenario(sw, p) for p in sw.points]
@@ -374,13 +397,14 @@ def gather(sw: Sweep, folders: list[Path]) -> xr.Dataset:
         for name in sw.sample_fields:
             col = [get_si(s, name) for s, p in zip(scen, sw.points) if all(i == 0 for i in p["index"][:-1])]
             coords[name] = ("sample", np.array(col), {"long_name": "value drawn for this replicate (SI)"})
-    names = sorted({k for r in results for k in r if k != "error"})
+    names = sorted({k for r in results for k in r if k not in ("error", "lost")})
     ds = xr.Dataset(coords=coords, attrs={
         "title": "granwave parameter sweep",
         "base_scenario": json.dumps(sw.base_data),
         "measure": sw.spec.measure.model_dump_json(),
         "errors": json.dumps({", ".join(f"{k}={v}" for k, v in p["values"].items()): r["error"]
-                              for p, r in zip(sw.points, results) if "error" in r})})
+                              for p, r in zip(sw.points, results) if "error" in r}),
+        "lost": json.dumps(lost)})
     for name in names:
         vals = [r.get(name) for r in results]
         if any(isinstance(v, list) for v in vals):         # peaks along a path: padded with NaN
@@ -397,7 +421,8 @@ def gather(sw: Sweep, folders: list[Path]) -> xr.Dataset:
                 arr[p["index"]] = np.nan if v is None else v
             unit = "N" if name.startswith("peak_") else "m/s" if "speed" in name else "1"
             ds[name] = (dims, arr, {"units": unit})
-    ds["completed"] = (dims, np.reshape([("error" not in r) for r in results], shape),
-                       {"long_name": "the point ran (false: its scenario was refused)"})
+    ds["completed"] = (dims, np.reshape([not ({"error", "lost"} & set(r)) for r in results], shape),
+                       {"long_name": "the point ran (false: its scenario was refused, or it was lost with its worker: "
+                                     "attributes 'errors' and 'lost')"})
     ds["point_folder"] = (dims, np.reshape([f"points/{f.name}" for f in folders], shape))
     return ds

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Optional
 
@@ -39,7 +40,11 @@ def sweep(sweep_file: Path = typer.Argument(..., help="sweep TOML file (see docs
                                on_start=lambda link: console.print(f"dask dashboard: {link}", markup=False))
     except S.SweepError as exc:
         _fail(str(exc))
-    failed = int((~table["completed"].values).sum())
-    console.print(f"{len(sw.points)} points ({ran} run now, {len(sw.points) - ran} already complete"
+    lost = len(json.loads(table.attrs["lost"]))
+    failed = int((~table["completed"].values).sum()) - lost
+    console.print(f"{len(sw.points)} points ({ran} run now, {len(sw.points) - ran - lost} already complete"
                   + (f", {failed} refused: see table.nc attribute 'errors'" if failed else "")
                   + f"); wrote {out / 'table.nc'}", markup=False)
+    if lost:
+        _fail(f"{lost} point(s) lost with their dask worker ({'; '.join(json.loads(table.attrs['lost']))}): run the "
+              "same sweep again to run them; the completed points are kept", code=1)
