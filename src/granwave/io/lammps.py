@@ -1,8 +1,10 @@
 """LAMMPS interop: a scenario as a LAMMPS GRANULAR deck, and LAMMPS dumps back into granwave's results.
 
-``export(scenario, out)`` writes ``in.granwave`` (the deck), ``data.granwave``
-(the disks) and ``granwave.json`` (what the import needs: the assembly, the
-pulses, the ids, the time step).
+``export(scenario, out)`` writes ``in.granwave`` (the deck), ``in.continue`` (the same run from its
+newest restart file), ``data.granwave`` (the disks), ``granwave.json`` (the run: time step, strides,
+dumps, pulses) and ``assembly.npz`` (the disks and the recorded contacts, for the import).  The deck
+dumps what ``[record]`` names and, for the peaks, every contact's normal force at a stride set by
+the shortest pulse (docs/lammps.md).
 
 The disk-disk law is written in one of two pair styles (``pair_style_of``):
 
@@ -31,8 +33,8 @@ Walls are ``fix wall/gran granular`` (full-radius torque) with each wall pair's
 constants.  Disks of one material, radius and thickness share an atom type,
 whose mass is set to rho pi R^2 h; ``fix nve/sphere disc`` gives I = m R^2 / 2.
 
-``read(folder)`` turns ``contacts.dump`` (every contact's normal and
-tangential force, ``compute pair/local``) and ``disks.dump`` into a
+``import_run(folder, out)`` streams the dumps into ``results.nc`` (running peaks, histories appended
+along time; memory bounded by a chunk; resumable); ``read(folder)`` returns it as a
 ``SimulationResult``.  docs/lammps.md lists what is refused and why.
 """
 
@@ -357,7 +359,7 @@ def export(scenario: str | Path, out: str | Path, peak_every: int | None = None,
                           "dump_modify disks sort id"]
             else:
                 lines += [f"dump {d['kind']} {d.get('group', 'all')} {local} {d['stride']} {name} {d['columns']}",
-                          f"dump_modify {d['kind']} format float %.17g"]
+                          f"dump_modify {d['kind']} format float %.17g" + (" compression_level 1" if compress else "")]
         lines += [f"restart {checkpoint} {RESTART}", "thermo 1000", f"run {steps} upto",
                   f"print \"granwave {token} finished at step $(step)\" file {DONE} screen no"]
         return "\n".join(lines) + "\n"
@@ -701,7 +703,7 @@ def import_run(folder: str | Path, out: str | Path, chunk_rows: int = CHUNK_ROWS
     hist_order = np.argsort(hk)
     hist_sorted = hk[hist_order]
     disk_lid = disks + 1
-    peak_stride = next(d["stride"] for d in meta["dumps"] if d["peaks"])
+    peak_every = next(d["stride"] for d in meta["dumps"] if d["peaks"])
     saved = time.perf_counter()
 
     with h5netcdf.File(partial, "a") as nc:
@@ -798,7 +800,7 @@ def import_run(folder: str | Path, out: str | Path, chunk_rows: int = CHUNK_ROWS
             pos.update(stage=stage + 1, part=0, offset=0, last_step=-1)
             save_state()
             saved = time.perf_counter()
-        pairs, top, when = peaks.result(n, gid, dt, peak_stride)
+        pairs, top, when = peaks.result(n, gid, dt, peak_every)
         nc.resize_dimension("peak_contact", top.size)
         for name, v in (("peak_contact", np.arange(top.size)), ("peak_disk_a", pairs[:, 0]),
                         ("peak_disk_b", pairs[:, 1]), ("peak_normal_force", top), ("time_of_peak", when)):

@@ -1,7 +1,7 @@
 """LAMMPS decks that record what the scenario asks, peaks from a strided dump, restarts, and the streaming import.
 
 Every run here is the exported deck run by the `lmp` of the `bench` extra, on the 18-disk block of
-tests/dem/test_lammps.py."""
+test_lammps.py."""
 
 import gzip
 import json
@@ -16,30 +16,9 @@ from typer.testing import CliRunner
 
 from granwave.cli.lammps import export_lammps, import_lammps
 from granwave.io import lammps as L
-from granwave.io import scenario as scn
 from granwave.results import SimulationResult
+from test_lammps import block
 
-BLOCK = """
-[assembly]
-kind = "hcp"
-rows = 4
-cols = 5
-[contact]
-kind = "linear"
-normal_stiffness = "6.4e6 N/m"
-tangential_stiffness_ratio = 1.0
-friction = 0.5
-[[load]]
-peak = "1 kN"
-duration = "60 us"
-[supports]
-frame = true
-[run]
-duration = "{duration}"
-dt = "1 us"
-{run}
-{record}
-"""
 ALL = '[record]\ncontacts = "all"\ndisks = "all"\ndisk_stride = 25\nenergy_stride = 1000'
 PULSE = 60e-6
 
@@ -49,8 +28,10 @@ app.command("import-lammps")(import_lammps)
 
 
 def scenario(tmp_path, record=ALL, duration="150 us", name="s.toml", run=""):
+    """test_lammps's block with tangential springs (K_t = K_n, mu = 0.5), undamped, dt = 1 us."""
+    text = block(ratio=1.0)
     path = tmp_path / name
-    path.write_text(BLOCK.format(record=record, duration=duration, run=run))
+    path.write_text(text[:text.index("[run]")] + f'[run]\nduration = "{duration}"\ndt = "1 us"\n{run}\n{record}\n')
     return path
 
 
@@ -297,8 +278,8 @@ def test_a_missing_lammps_is_one_line_naming_the_extra(tmp_path, monkeypatch):
 
 
 def test_a_feature_lammps_lacks_is_still_refused_naming_the_field(tmp_path):
-    (tmp_path / "s.toml").write_text(BLOCK.format(record="", duration="150 us", run="").replace(
-        "[supports]", '[[load]]\nshape = "table"\ntable = "p.csv"\n[supports]'))
+    path = scenario(tmp_path, record="")
+    path.write_text(path.read_text().replace("[supports]", '[[load]]\nshape = "table"\ntable = "p.csv"\n[supports]'))
     (tmp_path / "p.csv").write_text("time_s,force_N\n0,0\n1e-5,10\n2e-5,0\n")
     r = CliRunner().invoke(app, ["export-lammps", str(tmp_path / "s.toml"), "--out", str(tmp_path / "d")])
     _one_line(r, "load.1.shape = 'table'")
