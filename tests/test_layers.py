@@ -38,6 +38,7 @@ MAY_IMPORT = {
     "pipeline": BASE | {"assembly", "results", "dem", "io", "analysis"},
     "sweep": BASE | {"assembly", "results", "io", "analysis", "pipeline"},
     "bench": BASE | {"dem", "io"},                               # times the engine beside LAMMPS
+    "elastodynamics": BASE | {"photoelastic"},                   # finite elements; photoelastic: optics, frames
 }
 TOP = {"report", "cli"}
 MAY_IMPORT["report"] = set(UNITS) - {"report", "cli"}
