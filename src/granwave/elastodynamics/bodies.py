@@ -164,9 +164,10 @@ def disk(name: str, centre, radius: float, material: Material, thickness: float,
     body = Body(name, p, t, material, thickness, "disk", (cx, cy), (float(radius), float(hole_radius)))
     pairs = boundary_pairs(t)
     mid = p[:, pairs].mean(axis=1)
-    body.edges["mirror"] = pairs[:, np.abs(mid[0] - cx) < 1e-9 * radius] if mirror else np.zeros((2, 0), int)
+    on_mirror = (np.abs(mid[0] - cx) < 1e-9 * radius) if mirror else np.zeros(pairs.shape[1], bool)
+    body.edges["mirror"] = pairs[:, on_mirror]
     rr = np.hypot(mid[0] - cx, mid[1] - cy)
-    body.edges["rim"] = pairs[:, rr > (radius + hole_radius) / 2]
+    body.edges["rim"] = pairs[:, (rr > (radius + hole_radius) / 2) & ~on_mirror]
     body.edges["hole"] = pairs[:, (rr <= (radius + hole_radius) / 2) & (rr > 0.5 * hole_radius)]
     return body
 
@@ -182,18 +183,17 @@ def block(name: str, corner, width: float, height: float, material: Material, th
     x0, y0 = map(float, corner)
     reach = 0.3 * width if reach is None else reach
     marks = np.asarray(marks, float)
-    if np.any((marks <= x0) | (marks >= x0 + width)):
-        raise ValueError(f"marks = {marks.tolist()}: the top-edge marks must lie inside x0 < x < x0 + width")
+    if np.any((marks < x0) | (marks > x0 + width)):
+        raise ValueError(f"marks = {marks.tolist()}: the top-edge marks must lie within x0 <= x <= x0 + width")
 
     def build(geo, xs):
-        top = sorted(set(float(x) for x in xs))
-        corners = [(x0, y0), (x0 + width, y0), (x0 + width, y0 + height)]
-        pts = [geo.addPoint(x, y, 0) for x, y in corners]
-        marked = [geo.addPoint(x, y0 + height, 0) for x in top[::-1]]
-        pts += marked + [geo.addPoint(x0, y0 + height, 0)]
+        top = sorted(set(float(x) for x in xs) | {x0, x0 + width}, reverse=True)
+        pts = [geo.addPoint(x0, y0, 0), geo.addPoint(x0 + width, y0, 0)]
+        on_top = [geo.addPoint(x, y0 + height, 0) for x in top]
+        pts += on_top
         lines = [geo.addLine(a, b) for a, b in zip(pts, pts[1:] + pts[:1])]
         geo.addPlaneSurface([geo.addCurveLoop(lines)])
-        return marked
+        return [tag for x, tag in zip(top, on_top) if np.any(np.isclose(x, xs, rtol=0, atol=1e-12))]
 
     p, t = _mesh(build, size, fine, marks, reach)
     body = Body(name, p, t, material, thickness, "block", (x0, y0), (float(width), float(height)))

@@ -37,6 +37,7 @@ class Run:
     frame_pressure: list = field(default_factory=list)  # per frame: pair name -> (positions (2, k) m, pressure Pa)
     probe_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     probe_stress: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))   # (time, point, sxx/syy/sxy) Pa
+    probe_displacement: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))  # (time, point, ux/uy) m
     energy: dict = field(default_factory=dict)         # "total", "work", "contact_work", "dashpots" (J) at ``time``
     body_motion: dict = field(default_factory=dict)    # body name -> centre-of-mass displacement (time, 2) m
 
@@ -61,6 +62,11 @@ class Run:
     def element_stress(self, times) -> np.ndarray:
         """Element stresses (len(times), 3, n_elements) in Pa at kept frame times."""
         return np.stack([self.model.stress(self.frame_u[i]) for i in self.frame_index(times)])
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    """a . b without BLAS: a threaded BLAS waits on its threads at every step on a loaded machine."""
+    return float(np.einsum("i,i->", a, b))
 
 
 def pair_name(pair: ct.Pair) -> str:
@@ -95,6 +101,7 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
     surfaces = [ct.surface(model, p) for p in pairs]
     names = [pair_name(p) for p in pairs]
     ops = probes.stress_operator(model, probe_points) if probe_points is not None else None
+    uops = probes.displacement_operator(model, probe_points) if probe_points is not None else None
     m, c, free = model.mass, supports.damping, supports.free
     minv = np.where(free, 1.0 / m, 0.0)
     lo = np.where(free, (m - 0.5 * dt * c) / (m + 0.5 * dt * c), 0.0)
@@ -111,6 +118,7 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
     energy = {k: np.zeros(n_rec) for k in ("total", "work", "contact_work", "dashpots")}
     motion = {nm: np.zeros((n_rec, 2)) for nm, _ in bodies}
     probe = np.zeros((n_rec, 0 if ops is None else ops[0].shape[0], 3))
+    probe_u = np.zeros((n_rec, probe.shape[1], 2))
     frame_u = np.zeros((frame_times.size, n))
     frame_p: list = [None] * frame_times.size
     work = cwork = loss = 0.0
@@ -139,21 +147,22 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
                 v_new[dofs] += corr / dt
                 fc[dofs] += m[dofs] * corr / (dt * dt)
         half = 0.5 * (u_new - u_prev)
-        work += f @ half
-        cwork += fc @ half
-        loss += dt * damp @ (0.5 * (v + v_new))
+        work += _dot(f, half)
+        cwork += _dot(fc, half)
+        loss += dt * _dot(damp, 0.5 * (v + v_new))
         ku_new = K @ u_new
         if k % every == 0:
             r = k // every
             for nm, s, st in zip(names, surfaces, last):
                 hist[nm][r] = ct.summary(s, st)
-            energy["total"][r] = 0.5 * v_new @ (m * v_new) + 0.5 * u @ ku_new
+            energy["total"][r] = 0.5 * _dot(v_new, m * v_new) + 0.5 * _dot(u, ku_new)
             energy["work"][r], energy["contact_work"][r], energy["dashpots"][r] = work, cwork, loss
             for nm, sl in bodies:
                 mm = m[sl].reshape(-1, 2)
                 motion[nm][r] = (mm * u[sl].reshape(-1, 2)).sum(axis=0) / mm.sum(axis=0)
             if ops is not None:
                 probe[r] = np.stack([op @ u for op in ops], axis=-1)
+                probe_u[r] = np.stack([op @ u for op in uops], axis=-1)
         if k % 500 == 0:
             if not np.all(np.isfinite(u_new)):
                 raise ValueError(f"the bodies' motion left double precision by t = {t * 1e6:.4g} us with dt = "
@@ -165,4 +174,4 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
     contact = {nm: {"normal": h[:, 0], "tangential": h[:, 1], "length": h[:, 2]} for nm, h in hist.items()}
     return Run(model, supports, dt, time, contact, frame_steps * dt, frame_u, frame_p,
                np.zeros((0, 2)) if probe_points is None else np.atleast_2d(np.asarray(probe_points, float)),
-               probe, energy, motion)
+               probe, probe_u, energy, motion)

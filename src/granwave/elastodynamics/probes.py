@@ -67,13 +67,24 @@ def _search(model: Model, q: np.ndarray, tol: float, k: int = 12) -> tuple[np.nd
     return el, np.clip(lam[:, r, best], 0.0, 1.0)
 
 
-def stress_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-    """(Sxx, Syy, Sxy): sparse (n_points, n_dofs) maps from displacements to the recovered stress at ``points``."""
+def interpolation(model: Model, points) -> sp.csr_matrix:
+    """(n_points, n_nodes): linear interpolation of a nodal field at ``points``."""
     el, bary = locate(model, points)
     n = bary.shape[1]
-    interp = sp.csr_matrix((bary.T.ravel(), (np.repeat(np.arange(n), 3), model.t[:, el].T.ravel())),
-                           shape=(n, model.p.shape[1]))
-    P = interp @ nodal_average(model)                # (n, nel)
+    return sp.csr_matrix((bary.T.ravel(), (np.repeat(np.arange(n), 3), model.t[:, el].T.ravel())),
+                         shape=(n, model.p.shape[1]))
+
+
+def displacement_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """(Ux, Uy): sparse (n_points, n_dofs) maps from the dofs to the displacement at ``points``."""
+    P = interpolation(model, points).tocoo()
+    nd = model.n_dofs
+    return tuple(sp.csr_matrix((P.data, (P.row, 2 * P.col + k)), shape=(P.shape[0], nd)) for k in (0, 1))
+
+
+def stress_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+    """(Sxx, Syy, Sxy): sparse (n_points, n_dofs) maps from displacements to the recovered stress at ``points``."""
+    P = interpolation(model, points) @ nodal_average(model)       # (n, nel)
     nd = model.n_dofs
     ex = sp.csr_matrix(model.Dx)
     ey = sp.csr_matrix(model.Dy)
