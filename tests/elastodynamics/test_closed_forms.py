@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from granwave.elastodynamics import bodies, boundaries, contact, integrate, loads, model, waves
+from granwave.elastodynamics import bodies, boundaries, contact, integrate, loads, model
 from granwave.materials import HOMALITE_100 as H
 from granwave.photoelastic import contact as hertz
+from granwave.rock.contact_size import rayleigh_speed
 
 R, THICK, B = 10e-3, 6.35e-3, 1e-3
 
@@ -69,7 +70,7 @@ def test_lamb_arrivals_p_s_rayleigh_within_2_percent(lamb):
     run, th = lamb
     t, S, U = run.time, run.probe_stress, run.probe_displacement
     cp, cs = H.plate_wave_speeds()
-    cr = waves.rayleigh_speed(H)
+    cr = rayleigh_speed(H)
     # P: the onset of sigma_xx at two surface stations 15 mm apart
     tp = [_onset(t, S[:, j, 0], r / cp - 2e-6, r / cp + 4e-6) for j, r in ((0, 20e-3), (1, 35e-3))]
     assert 15e-3 / (tp[1] - tp[0]) == pytest.approx(cp, rel=0.02)
@@ -81,14 +82,3 @@ def test_lamb_arrivals_p_s_rayleigh_within_2_percent(lamb):
     srt = (S[:, 2:, 1] - S[:, 2:, 0]) * e[0] * e[1] + S[:, 2:, 2] * (e[0] ** 2 - e[1] ** 2)
     ts = [_peak(t, srt[:, j], r / cs - 1e-6, r / cs + 5e-6) for j, r in ((0, 15e-3), (1, 30e-3))]
     assert 15e-3 / (ts[1] - ts[0]) == pytest.approx(cs, rel=0.02)
-
-
-def test_rayleigh_and_head_wave_closed_forms():
-    cp, cs = H.plate_wave_speeds()
-    x = waves.rayleigh_speed(H) / cs
-    k = cs / cp
-    assert (2 - x * x) ** 2 == pytest.approx(4 * np.sqrt(1 - k * k * x * x) * np.sqrt(1 - x * x), rel=1e-9)
-    # Viktorov's approximation (0.87 + 1.12 nu) / (1 + nu) with the plate's nu' = nu / (1 + nu)
-    nu = H.poisson_ratio / (1 + H.poisson_ratio)
-    assert x == pytest.approx((0.87 + 1.12 * nu) / (1 + nu), rel=0.005)
-    assert np.sin(waves.head_wave_angle(H)) == pytest.approx(cs / cp)

@@ -114,14 +114,16 @@ def test_rows_are_exactly_the_ids_asked_and_only_their_parts_run(no_dem, monkeyp
     rows = rep.rows
     want = [v["id"] for v in rp.reference_values() if v["id"].startswith("contact.") or v["id"] in (
         "rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles")]
-    # Paper H's photographed observations (contact.length_*, ...) wait for a simulation of its experiments
+    # Paper H's photographed observations are simulated (report.contact); two are not read off the simulation yet
     computed = {"rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles",
-                "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R"}
+                "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R", "contact.length_exp1_56us",
+                "contact.length_exp3_84us", "contact.lost_exp4_215us"}
     assert [r.id for r in rows] == want and computed < set(want)
     assert all(r.status != "not_reproduced" for r in rows if r.id in computed)
     assert not rep.parts["transfer"].figures                    # no packing ran: no transfer figures
-    assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock"}
-    assert set(rep.parts["rock"].figures) == {"contact", "brazil"}
+    assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock", "contact"}
+    assert set(rep.parts["rock"].figures) == {"brazil"}
+    assert set(rep.parts["contact"].figures) == {"bounds", "simulated"}
 
 
 def test_rock_figures_draw_only_the_parts_that_ran(tmp_path):

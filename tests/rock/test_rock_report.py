@@ -1,15 +1,15 @@
-"""The `rock.` and `contact.` rows of `granwave reproduce` that run fast (the marble chains are in test_rock_marble)."""
+"""The `rock.` rows and Paper H's eq. 1-2 `contact.` rows of `granwave reproduce` that run fast (the marble chains are in test_rock_marble)."""
 
 import numpy as np
 import pytest
 
-from granwave.report import rock
+from granwave.report import contact, rock
 from granwave.report.reproduce import measured_values
 
 
 def test_contact_rows():
     out = {}
-    rock._contact(out)
+    contact._bounds(out)
     m = measured_values()
     hp, dd = out["contact.disc_halfplane_a_over_R"], out["contact.disc_disc_a_over_R"]
     assert dd["computed"] / hp["computed"] == pytest.approx(1 / np.sqrt(2), rel=0.01)

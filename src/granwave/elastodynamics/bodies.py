@@ -144,14 +144,16 @@ def disk(name: str, centre, radius: float, material: Material, thickness: float,
     _positive("fine", fine)
     if not 0 <= hole_radius < radius:
         raise ValueError(f"hole_radius = {hole_radius!r}: give 0 <= hole_radius < radius = {radius} m")
-    if mirror and hole_radius:
-        raise ValueError("hole_radius: a mirrored (half) disk has no borehole; mesh the whole disk")
     cx, cy = map(float, centre)
     reach = 0.3 * radius if reach is None else reach
 
     def build(geo, angles):
         curves, ends, marked, c = _arcs(geo, cx, cy, radius, angles, mirror)
-        if mirror:
+        if mirror and hole_radius:
+            inner, ie, _, _ = _arcs(geo, cx, cy, hole_radius, (), True)
+            loops = [geo.addCurveLoop(curves + [geo.addLine(ends[-1], ie[-1])] + [-k for k in inner[::-1]]
+                                      + [geo.addLine(ie[0], ends[0])])]
+        elif mirror:
             loops = [geo.addCurveLoop(curves + [geo.addLine(ends[-1], c), geo.addLine(c, ends[0])])]
         else:
             loops = [geo.addCurveLoop(curves)]
@@ -168,7 +170,7 @@ def disk(name: str, centre, radius: float, material: Material, thickness: float,
     body.edges["mirror"] = pairs[:, on_mirror]
     rr = np.hypot(mid[0] - cx, mid[1] - cy)
     body.edges["rim"] = pairs[:, (rr > (radius + hole_radius) / 2) & ~on_mirror]
-    body.edges["hole"] = pairs[:, (rr <= (radius + hole_radius) / 2) & (rr > 0.5 * hole_radius)]
+    body.edges["hole"] = pairs[:, (rr <= (radius + hole_radius) / 2) & (rr > 0.5 * hole_radius) & ~on_mirror]
     return body
 
 

@@ -17,14 +17,17 @@ from granwave.photoelastic import optics
 from granwave.photoelastic.camera import Frame
 
 
-def frames(run: Run, times, extent=None, px_per_m: float = 4000.0) -> list[Frame]:
-    """Fringe-order frames at kept frame ``times`` over ``extent`` (x0, x1, y0, y1) m (default: every body)."""
+def frames(run: Run, times, extent=None, px_per_m: float = 4000.0, mirror: bool = False) -> list[Frame]:
+    """Fringe-order frames at kept frame ``times`` over ``extent`` (x0, x1, y0, y1) m (default: every body);
+    ``mirror``: the run is the half x >= 0 of a symmetric problem, drawn whole (reflected about x = 0)."""
     if not (np.isfinite(px_per_m) and px_per_m > 0):
         raise ValueError(f"px_per_m = {px_per_m!r}: give a positive resolution in pixels per m")
     m = run.model
     if extent is None:
         extent = (m.p[0].min(), m.p[0].max(), m.p[1].min(), m.p[1].max())
     x0, x1, y0, y1 = map(float, extent)
+    if mirror:
+        x0 = 0.0
     if not (x1 > x0 and y1 > y0):
         raise ValueError(f"extent = {extent!r}: give (x0, x1, y0, y1) with x1 > x0 and y1 > y0 in m")
     xs = np.arange(x0, x1, 1.0 / px_per_m) + 0.5 / px_per_m
@@ -41,7 +44,10 @@ def frames(run: Run, times, extent=None, px_per_m: float = 4000.0) -> list[Frame
         if ops is not None:
             s = [op @ run.frame_u[i] for op in ops]
             n[inside] = optics.principal_difference(*s) * h / fv
-        out.append(Frame(float(run.frame_times[i]), n.reshape(gx.shape), (x0, x1, y0, y1)))
+        img = n.reshape(gx.shape)
+        if mirror:
+            img = np.hstack([img[:, ::-1], img])
+        out.append(Frame(float(run.frame_times[i]), img, (-x1 if mirror else x0, x1, y0, y1)))
     return out
 
 

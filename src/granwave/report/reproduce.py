@@ -147,12 +147,13 @@ def _handlers(plates=None):
 
     Each handler is called with the progress callback, the report's figures and the ids asked (None: every id)
     and returns a :class:`Part`.  ``plates``: the porous plates already queued (``porous.start``)."""
-    from granwave.report import continuum, granular, porous, rock, transfer
+    from granwave.report import contact, continuum, granular, porous, rock, transfer
     return {"granular": (GRANULAR, granular.reproduce),
             "transfer": (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
             "porous": (("porous.", "homalite.plate"),
                        lambda progress, reference, ids: porous.reproduce(progress, ids, plates)),
-            "rock": (("rock.", "contact."), lambda progress, reference, ids: rock.reproduce(progress, ids)),
+            "rock": (("rock.",), lambda progress, reference, ids: rock.reproduce(progress, ids)),
+            "contact": (("contact.",), lambda progress, reference, ids: contact.reproduce(progress, ids)),
             "dbt": (("dbt.",), lambda progress, reference, ids: continuum.reproduce(ids))}
 
 

@@ -1,8 +1,7 @@
-"""The report's rock-media and dynamic-contact figures (Papers H and I): `rock.` and `contact.` ids.
+"""The report's rock-media figures (Paper I): `rock.` ids (Paper H's `contact.` ids: ``report.contact``).
 
 Paper I (white Vermont marble chains): the Brazilian tests of Table A, the gauge
-averaging error of Fig. 5, the wavelength, and the repeated-loading speed; Paper H:
-the upper bounds of the dynamic contact size and the contact time from eqs. 1-2.
+averaging error of Fig. 5, the wavelength, and the repeated-loading speed.
 The marble chains' speeds are calibration targets (granwave.rock.marble), said so
 in each row.
 """
@@ -18,13 +17,6 @@ from granwave.materials import HOMALITE_100
 from granwave.rock import brazil, contact_size, gauges, hertz_gauge, marble
 from granwave.report.reproduce import Part, asked, measured_values
 
-# Paper H's inputs (section 3.1 and the experimental procedure)
-H_C1 = 2120.0              # "Homalite 100 with c1 = 2120 m/s"
-H_PULSE = 12.5e-3          # "a half sine pulse length of 12.5 mm"
-H_FRINGES = 30.0           # "peak fringe order N_max = 30"
-H_RADIUS = 76.2e-3         # "R1 = R2 = R = 76.2 mm"
-H_THICKNESS = 6.35e-3      # "a 6.35 mm thick sheet of Homalite 100"
-H_RAYLEIGH_PRINTED = 110.0
 INCH = 0.0254
 GAUGE_HEIGHTS = (1e-3, 2e-3, 4e-3, 7e-3)
 
@@ -42,52 +34,6 @@ NINE_DISK_DROP = 1 - 0.25             # "attenuates to 25% of its peak value in 
 UNDAMAGED_SPEED = 1080.0              # the repeated-loading chain before its first shock
 SPEED_AFTER_FIRST = 1400.0
 TERMINAL_SPEED = 1450.0
-
-
-def _contact(out: dict) -> None:
-    measured = measured_values()
-    rows = {}
-    for name, r2 in (("halfplane", np.inf), ("disc", H_RADIUS)):
-        rows[name] = contact_size.contact_bounds(H_FRINGES, H_PULSE, HOMALITE_100, H_THICKNESS, H_RADIUS, r2, c1=H_C1)
-    ratio = rows["disc"]["a_over_R"] / rows["halfplane"]["a_over_R"]
-    printed = {"halfplane": measured["contact.disc_halfplane_a_over_R"], "disc": measured["contact.disc_disc_a_over_R"]}
-    c1p, c2p = HOMALITE_100.plate_wave_speeds()
-    c_r = contact_size.rayleigh_speed(HOMALITE_100)
-    c_r_h = contact_size.rayleigh_ratio(H_C1, c2p) * c2p
-    rayleigh = {"c_R from E, nu, rho of Homalite 100 (plate), m/s": c_r, "c_R with Paper H's c1 = 2120 m/s": c_r_h,
-                "printed c_R, m/s": H_RAYLEIGH_PRINTED, "c1, c2 of the plate, m/s": (c1p, c2p)}
-    for name, key in (("halfplane", "contact.disc_halfplane_a_over_R"), ("disc", "contact.disc_disc_a_over_R")):
-        r = rows[name]
-        r2 = np.inf if name == "halfplane" else H_RADIUS
-        u_needed = contact_size.displacement_for(printed[name], H_RADIUS, r2)
-        variants = {"free edge (v_r doubled)": contact_size.contact_bounds(
-            H_FRINGES, H_PULSE, HOMALITE_100, H_THICKNESS, H_RADIUS, r2, c1=H_C1, free_edge=True)["a_over_R"],
-            "eq. 1 as printed (first term unsquared)": float(np.sqrt(max(
-                (1 + r["u_r"] / H_RADIUS) - contact_size.eps(r["u_r"], H_RADIUS, r2) ** 2, 0.0)))}
-        out[key] = dict(
-            computed=r["a_over_R"], variants=variants,
-            measure="Paper H eqs. 1-2 (first term squared, as the two circles' intersection gives) with the edge "
-                    "displacement of the half-sine pulse under the plane-wave relation sigma_r = rho c1 v_r; peak "
-                    "sigma_r = N f / (h (1 - nu)) from N = 30, f = 21.9 kN/m (Paper F), h = 6.35 mm",
-            measure_value={"peak sigma_r, Pa": r["peak_stress"], "u_r, m": r["u_r"],
-                           "u_r the printed bound needs, m": u_needed,
-                           "fringe order the printed bound needs": H_FRINGES * u_needed / r["u_r"],
-                           "disc-disc / half-plane": ratio, "printed ratio": printed["disc"] / printed["halfplane"],
-                           "Rayleigh speed": rayleigh},
-            reason=f"the stated inputs give an edge displacement {r['u_r'] / u_needed:.0f} x the one the printed bound "
-                   f"needs (a ~ sqrt(u_r)); the text does not say how N_max = 30 became u_r, so the bound is not "
-                   f"reproduced from its inputs. What eqs. 1-2 fix independently of u_r is the ratio of the two "
-                   f"geometries, 1/sqrt(2) = {ratio:.3f} for small u_r, and the printed 0.005/0.007 = "
-                   f"{printed['disc'] / printed['halfplane']:.3f} agrees. Printed Rayleigh speed 110 m/s is garbled: "
-                   f"the Rayleigh equation gives {c_r:.0f} m/s ({c_r_h:.0f} m/s with c1 = 2120 m/s), a digit lost")
-    out["contact.contact_time"] = dict(
-        computed=rows["halfplane"]["contact_time"], variants={"one pulse duration Lambda / c1": H_PULSE / H_C1},
-        kind="holds by construction", why="2 Lambda / c1 was chosen as the reading because it gives the printed "
-        "12 us; the model itself gives no contact time",
-        measure="2 Lambda / c1 with Lambda = 12.5 mm, c1 = 2120 m/s: the pulse and its reflection passing the contact",
-        measure_value={"Lambda / c1, s": H_PULSE / H_C1},
-        reason="a reading: with a plane half-sine pulse the edge displacement of eqs. 1-2 only grows, so the contact "
-               "never opens again and the model gives no contact time; the printed 12 us is 2 Lambda / c1 to 2 %")
 
 
 def _averaging(out: dict, figs: dict) -> None:
@@ -194,29 +140,14 @@ def _chains(out: dict, figs: dict, progress) -> None:
     figs["loadings"] = speeds
 
 
-def _contact_curves() -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Paper H's a(t) / R upper bounds under the stated inputs, on the half-plane and on a disc."""
-    t = np.linspace(0, 2 * H_PULSE / H_C1, 200)
-    sigma = contact_size.plane_wave_stress(H_FRINGES, HOMALITE_100.fringe_value, H_THICKNESS,
-                                           HOMALITE_100.poisson_ratio)
-    u = contact_size.edge_displacement(t, sigma, H_PULSE, HOMALITE_100.density, H_C1)
-    return t, {label: contact_size.half_length(u, H_RADIUS, r2) / H_RADIUS
-               for label, r2 in (("disc on half-plane", np.inf), ("disc on disc", H_RADIUS))}
-
-
-def _contact_and_curves(out: dict, figs: dict) -> None:
-    _contact(out)
-    figs["contact"] = _contact_curves()
-
-
 # the parts of the reproduction, each with the ids it computes; then the marble chains (:func:`_chains`)
-PARTS = ((("contact",), _contact_and_curves), (("rock.gauge_averaging_error",), _averaging),
+PARTS = ((("rock.gauge_averaging_error",), _averaging),
          (("rock.brazilian_average_marble_C",), _brazil))
 CHAINS = ("rock.wavelength", "rock.speed_after_first_loading")
 
 
 def reproduce(progress=None, ids=None) -> Part:
-    """The `rock.` and `contact.` figures (module docstring) of ``ids`` (None: every one); the part's figure data
+    """The `rock.` figures (module docstring) of ``ids`` (None: every one); the part's figure data
     holds what each part that ran draws."""
     out: dict[str, dict] = {}
     figs: dict = {}
@@ -241,7 +172,7 @@ def reproduce(progress=None, ids=None) -> Part:
 
 
 def figures(figs: dict, folder) -> list[Path]:
-    """Paper I Figs. 4, 5, 7, 8 and the example gauge record; Tables B-C; Paper H's a(t)."""
+    """Paper I Figs. 4, 5, 7, 8 and the example gauge record; Tables B-C."""
     from matplotlib.figure import Figure
 
     from granwave.io.figures import save as save_all
@@ -314,14 +245,4 @@ def figures(figs: dict, folder) -> list[Path]:
             axis.legend(fontsize=7)
         save(fig, "rock_residual_strength.png")
 
-    if "contact" in figs:
-        t, curves = figs["contact"]
-        fig, ax = new()
-        for label, a in curves.items():
-            ax.plot(1e6 * t, a, label=label)
-        ax.set_xlabel("time after the pulse reaches the contact (us)")
-        ax.set_ylabel("a(t) / R, upper bound")
-        ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
-        ax.legend(fontsize=7)
-        save(fig, "contact_size.png")
     return save_all(drawn, folder)
