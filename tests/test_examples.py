@@ -28,6 +28,7 @@ COVERED = {
     "disk_four_contacts.png": "test_fit_examples_are_what_the_script_makes_and_fit_back_to_their_loads",
     "disk_four_contacts.txt": "test_fit_examples_are_what_the_script_makes_and_fit_back_to_their_loads",
     "make_marble_gauge_record.py": "test_marble_gauge_record_script_writes_a_record_at_the_calibrated_speed",
+    "contact_disc_halfplane.toml": "test_contact_example_touches_when_the_p_wave_arrives",
 }
 
 
@@ -201,3 +202,19 @@ def test_marble_gauge_record_script_writes_a_record_at_the_calibrated_speed(tmp_
     an = gauges.analyse(gauges.read_csv(out))
     # the chain was calibrated to marble A's speed; its noisy gauges give it back within their own error
     assert abs(an.speed - GRADES["A"].target_speed) < max(3 * an.speed_error, 0.03 * GRADES["A"].target_speed)
+
+
+def test_contact_example_touches_when_the_p_wave_arrives():
+    """The disc's contact force rises as its centre charge's P wave reaches the half-plane (run to 30 us, no frames)."""
+    import tomllib
+
+    from granwave.elastodynamics import scenario
+
+    spec = tomllib.loads((EXAMPLES / "contact_disc_halfplane.toml").read_text())
+    spec["run"]["t_end"] = "30 us"
+    del spec["frames"]
+    run = scenario.run(scenario.build(spec))
+    f, t = run.contact["disc/plane"]["normal"], run.time
+    arrival = (25.4e-3 - 2e-3) / mat.HOMALITE_100.plate_wave_speeds()[0]      # the rim, from the borehole's wall
+    assert t[np.flatnonzero(f > 0.01 * f.max())[0]] == pytest.approx(arrival, rel=0.05)
+    assert t[np.argmax(f)] == pytest.approx(arrival + 5.9e-6 / 2, rel=0.05)    # the half-sine's peak follows

@@ -683,6 +683,7 @@ def fit_image_cmd(image: Path = typer.Argument(..., help="grey or RGB image of o
     console.print(table)
 
 
+from granwave.cli.contact import contact  # noqa: E402
 from granwave.cli.image import solve_image  # noqa: E402  (their options only; heavy imports stay inside)
 from granwave.cli.lammps import export_lammps, import_lammps  # noqa: E402
 from granwave.cli.porous import porous  # noqa: E402
@@ -691,6 +692,7 @@ from granwave.cli.sweep import sweep  # noqa: E402
 
 app.command("solve-image")(solve_image)
 app.command("porous")(porous)
+app.command("contact")(contact)
 app.command("gauges")(gauges)
 app.command("brazil")(brazil)
 app.command("sweep")(sweep)

@@ -218,7 +218,7 @@ def build(spec: dict) -> Scenario:
         if count < 1:
             raise ValueError(f"frames.count = {fr.get('count')!r}: give at least 1 frame")
         frame_times = start + np.arange(count) / rate
-        if frame_times[-1] > t_end:
+        if frame_times[-1] > t_end * (1 + 1e-9):
             raise ValueError(f"frames: the last frame at {frame_times[-1] * 1e6:.4g} us is after run.t_end = "
                              f"{t_end * 1e6:.4g} us; run longer or take fewer frames")
     px = _positive(fr, "px_per_m", "frames", "1/m", 2000.0) if fr else 2000.0
