@@ -205,13 +205,13 @@ def test_marble_gauge_record_script_writes_a_record_at_the_calibrated_speed(tmp_
 
 
 def test_contact_example_touches_when_the_p_wave_arrives():
-    """The disc's contact force rises as its centre charge's P wave reaches the half-plane (run to 30 us, no frames)."""
+    """The disc's contact force rises as its centre charge's P wave reaches the half-plane (run to 18 us, no frames)."""
     import tomllib
 
     from granwave.elastodynamics import scenario
 
     spec = tomllib.loads((EXAMPLES / "contact_disc_halfplane.toml").read_text())
-    spec["run"]["t_end"] = "30 us"
+    spec["run"]["t_end"] = "18 us"
     del spec["frames"]
     run = scenario.run(scenario.build(spec))
     f, t = run.contact["disc/plane"]["normal"], run.time

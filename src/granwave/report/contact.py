@@ -238,6 +238,39 @@ def _rows_without_simulation(out: dict) -> None:
                "simulated contact force history")
 
 
+# the two-disk run the continuum set is fitted on: the report's pulse (60 us triangle, 1000 N), 250 us
+CONTINUUM_MESH = {"size": 3e-3, "fine": 0.5e-3}
+
+
+@lru_cache(maxsize=None)
+def continuum_fit(size: float = CONTINUUM_MESH["size"], fine: float = CONTINUUM_MESH["fine"]) -> dict:
+    """The DEM laws fitted to two elastic 25.4 mm Homalite disks' contact under the report's pulse
+    (``elastodynamics.chain``): the linear K_n, C_n, the Hertz K, eq. 2.10's alpha, the contact duration."""
+    from granwave.dem.contact_models import dynamic_stiffness
+    from granwave.elastodynamics import chain
+
+    run = chain.run_chain(n=2, t_end=250e-6, size=size, fine=fine, every=2)
+    f = run.contact["disk0/disk1"]["normal"]
+    d = chain.approach(run, "disk0", "disk1")
+    lin, hz = chain.fit_linear(run.time, f, d), chain.fit_hertz(run.time, f, d)
+    e = HOMALITE_100.youngs_modulus
+    return {"linear": lin, "hertz": hz, "alpha": lin.stiffness / dynamic_stiffness(e, e, chain.THICKNESS, alpha=1.0),
+            "duration": chain.contact_duration(run.time, f), "mesh": (size, fine)}
+
+
+def continuum():
+    """The ``continuum`` parameter set of the granular reproduction: the report's, with K_n = K_t and C_n fitted
+    on the two elastic disks (:func:`continuum_fit`).  The fitted damping is ~0 (an elastic continuum loses
+    nothing at a contact): C_n = max(fit, 0), Homalite's viscoelastic losses being what the continuum cannot give."""
+    from dataclasses import replace
+
+    from granwave.report.granular import REPORT
+
+    lin = continuum_fit()["linear"]
+    return replace(REPORT, normal_stiffness=lin.stiffness, tangential_stiffness=lin.stiffness,
+                   normal_damping=max(lin.damping, 0.0))
+
+
 def reproduce(progress=None, ids=None) -> Part:
     """The `contact.` rows of ``ids`` (None: every one): eqs. 1-2 and the simulated experiments."""
     out: dict = {}
@@ -257,7 +290,22 @@ def reproduce(progress=None, ids=None) -> Part:
     _rows_without_simulation(out)
     step()
     _simulated(out, figs, ids, step)
-    return Part(out, figs, figures)
+    return Part(out, figs, figures, notes=[continuum_note()] if ids is None else [])
+
+
+def continuum_note() -> str:
+    """The continuum's DEM contact law beside the report's (the ``continuum`` set of the granular part)."""
+    c = continuum_fit()
+    lin, hz = c["linear"], c["hertz"]
+    return (f"two elastic 25.4 mm Homalite disks under the report's 60 us, 1000 N pulse (finite elements, "
+            f"{c['mesh'][0] * 1e3:g} mm elements, {c['mesh'][1] * 1e3:g} mm at the contact): the DEM's linear law "
+            f"fitted to the contact force gives K_n = {lin.stiffness:.3g} N/m (eq. 2.10's alpha = {c['alpha']:.3f}; "
+            f"the report: 6.4e6 N/m, alpha = 0.27) and an apparent C_n = {lin.damping:.2g} N s/m (the report: 32, "
+            f"granwave's calibrated set: 3.4): an elastic continuum loses nothing at a contact, so Homalite's "
+            f"viscoelastic losses, which the report's damping stands for, are what it cannot give (the continuum "
+            f"set takes C_n = 0). The Hertz variant F = K delta^1.5 fits with K = {hz.stiffness:.3g} N/m^1.5 "
+            f"(RMS {hz.rms:.0f} N against the linear law's {lin.rms:.0f} N, peak {lin.peak:.0f} N); contact "
+            f"duration {c['duration'] * 1e6:.1f} us")
 
 
 def figures(figs: dict, folder) -> list[Path]:

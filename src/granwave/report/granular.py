@@ -877,7 +877,7 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
     dem = families is None or any(set(g) & families for g in GROUPS)
     calibrate = dem and (ids is None or bool(ids & set(FITTED_TO)))
     total = (1 + int(calibrate)) * _steps(families) + int(calibrate) + \
-        sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY)
+        sum(_steps(_within(families, AFFECTS[k])) for k in SENSITIVITY) + _steps(_within(families, {"chain"}))
     done = [0]
 
     def tick():
@@ -902,6 +902,11 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
                      "or with no --only): the rows carry the report set and its sensitivity variants")
     for name, q in SENSITIVITY.items():
         sets[name] = figures_of(q, _within(families, AFFECTS[name]), tick=tick, reference=reference, ids=ids)[0]
+    from granwave.report.contact import continuum      # K_n, C_n fitted on two elastic disks (finite elements)
+    cont_p = continuum() if dem and _within(families, {"chain"}) else None
+    if cont_p is not None:
+        sets["continuum"] = figures_of(cont_p, _within(families, {"chain"}), tick=tick, reference=reference,
+                                       ids=ids)[0]
     e = HOMALITE_100.youngs_modulus
     k = dynamic_stiffness(e, e, asm.lattices.THICKNESS, ALPHA)
     base["homalite.dynamic_stiffness"] = dict(computed=k, measure=f"eq. 2.10 with the printed alpha = {ALPHA}, "
@@ -928,11 +933,15 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
         row["variants"] = {"report": printed.get(key, row.get("computed"))}
         if calibrate:
             row["variants"]["calibrated"] = sets["calibrated"].get(key, {}).get("computed")
+        if cont_p is not None and key in sets["continuum"]:
+            row["variants"]["continuum"] = sets["continuum"][key].get("computed")
         row["sensitivity"] = {name: sets[name][key].get("computed") if key in sets[name] else None
                               for name in SENSITIVITY}
     parameter_sets = {"report": parameter_table(REPORT)}
     if calibrate:
         parameter_sets["calibrated"] = parameter_table(cal_p)
+    if cont_p is not None:
+        parameter_sets["continuum"] = parameter_table(cont_p)
     return Part(base, GranularFigures(cal, results, cal_results), figures, parameter_sets, notes)
 
 
