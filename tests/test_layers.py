@@ -31,7 +31,7 @@ MAY_IMPORT = {
     "analysis": BASE | {"assembly", "results"},
     "continuum": BASE,
     "photoelastic": BASE | {"analysis", "assembly", "results", "io"},
-    "porous": BASE | {"analysis", "photoelastic", "io"},
+    "porous": BASE | {"analysis", "photoelastic", "io", "elastodynamics"},     # its plates: the FE package's parts
     "transfer": BASE | {"analysis", "assembly", "results", "io", "dem"},      # dem: transfer.calibration only
     "rock": BASE | {"analysis", "assembly", "results", "photoelastic", "io", "dem"},   # dem: rock.marble only
     "io": BASE | {"assembly", "results", "dem"},                 # scenarios build simulations; LAMMPS decks

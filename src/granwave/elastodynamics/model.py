@@ -26,7 +26,7 @@ SAFETY = 0.9        # dt = 0.9 dt_crit by default
 
 
 @BilinearForm
-def _vector_mass(u, v, w):
+def vector_mass(u, v, w):
     return dot(u, v)
 
 
@@ -127,7 +127,7 @@ def assemble(bodies: list[Body]) -> Model:
         basis = Basis(mesh, e)
         ls, ms = plane_stress_lame(b.material.youngs_modulus, b.material.poisson_ratio)
         Ks.append(b.thickness * asm(linear_elasticity(ls, ms), basis))
-        Ms.append(b.thickness * b.material.density * np.asarray(asm(_vector_mass, basis).sum(axis=1)).ravel())
+        Ms.append(b.thickness * b.material.density * np.asarray(asm(vector_mass, basis).sum(axis=1)).ravel())
         dx, dy = strain_operators(mesh)
         Dxs.append(dx)
         Dys.append(dy)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from skfem import MeshTri
 
+from granwave.elastodynamics.bodies import triangles
 from granwave.porous.geometry import Plate
 
 
@@ -86,26 +87,13 @@ def build(plate: Plate, size: float = 2e-3, hole_size: float | None = None) -> P
         gmsh.option.setNumber("Mesh.MeshSizeMin", hs)
         gmsh.option.setNumber("Mesh.Algorithm", 5)
         gmsh.model.mesh.generate(2)
-        tags, xyz, _ = gmsh.model.mesh.getNodes()
-        _, _, conn = gmsh.model.mesh.getElements(2)
-        if len(conn) != 1:
-            raise RuntimeError("gmsh: expected linear triangles only")
-        index = np.zeros(int(tags.max()) + 1, np.int64)
-        index[tags.astype(np.int64)] = np.arange(tags.size)
-        t = index[np.asarray(conn[0], np.int64).reshape(-1, 3)]
-        p = xyz.reshape(-1, 3)[:, :2]
+        p, t = triangles(gmsh)
     finally:
         gmsh.model.remove()
         if not started:
             gmsh.finalize()
-    used = np.unique(t)                     # drop the geometry's stray points
-    renum = np.full(p.shape[0], -1)
-    renum[used] = np.arange(used.size)
-    p, t = p[used], renum[t]
+    p, t = p.T, t.T
     a = p[t]
-    e1, e2 = a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]
-    orient = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
-    t[orient] = t[orient][:, [0, 2, 1]]     # counter-clockwise triangles
     mesh = MeshTri(p.T.copy(), t.T.copy())
     c = a.mean(axis=1)
     fluid = np.zeros(t.shape[0], bool)

@@ -24,28 +24,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
-from scipy.sparse.linalg import eigsh
-from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, FacetBasis, LinearForm, asm
-from skfem.helpers import dot
-from skfem.models.elasticity import lame_parameters, linear_elasticity
+from skfem import Basis, ElementTriP1, ElementVector, FacetBasis, LinearForm, asm
+from skfem.models.elasticity import linear_elasticity
 
+from granwave.elastodynamics.model import vector_mass, max_frequency, plane_stress_lame, strain_operators
 from granwave.errors import GranwaveError
 from granwave.photoelastic import optics
 from granwave.porous.geometry import WATER_BULK_MODULUS, WATER_DENSITY, Plate
 from granwave.porous.mesh import PlateMesh
 
 SAFETY = 0.9        # dt = 0.9 dt_crit by default
-
-
-@BilinearForm
-def _vector_mass(u, v, w):
-    return dot(u, v)
-
-
-def plane_stress_lame(youngs: float, poisson: float) -> tuple[float, float]:
-    """(lambda*, mu) of plane stress: the 3D Lame pair with lambda* = 2 lambda mu / (lambda + 2 mu)."""
-    lam, mu = lame_parameters(youngs, poisson)
-    return 2 * lam * mu / (lam + 2 * mu), mu
 
 
 @dataclass
@@ -103,13 +91,13 @@ def assemble(pm: PlateMesh, plate: Plate, fixed: np.ndarray | None = None, symme
     lam_s, mu_s = plane_stress_lame(plate.material.youngs_modulus, plate.material.poisson_ratio)
     solid = np.flatnonzero(~pm.fluid)
     K = asm(linear_elasticity(lam_s, mu_s), Basis(m, e, elements=solid))
-    M = plate.material.density * asm(_vector_mass, Basis(m, e, elements=solid))
+    M = plate.material.density * asm(vector_mass, Basis(m, e, elements=solid))
     lam = np.full(m.t.shape[1], lam_s)
     mu = np.full(m.t.shape[1], mu_s)
     if pm.fluid.any():
         water = np.flatnonzero(pm.fluid)
         K = K + asm(linear_elasticity(WATER_BULK_MODULUS, 0.0), Basis(m, e, elements=water))
-        M = M + WATER_DENSITY * asm(_vector_mass, Basis(m, e, elements=water))
+        M = M + WATER_DENSITY * asm(vector_mass, Basis(m, e, elements=water))
         lam[water], mu[water] = WATER_BULK_MODULUS, 0.0
     mass = np.asarray(M.sum(axis=1)).ravel()
     xdofs, ydofs = basis.nodal_dofs
@@ -118,26 +106,10 @@ def assemble(pm: PlateMesh, plate: Plate, fixed: np.ndarray | None = None, symme
         free[xdofs[np.abs(m.p[0]) < 1e-9]] = False
     if fixed is not None:
         free[np.asarray(fixed, int)] = False
-    scalar = Basis(m, ElementTriP1(), intorder=1)
-    rows = np.repeat(np.arange(m.t.shape[1]), 3)
-    grad = np.stack([scalar.basis[j][0].grad[:, :, 0] for j in range(3)], axis=2)   # (2, nel, 3)
-    Dx = sp.csr_matrix((grad[0].ravel(), (rows, m.t.T.ravel())), shape=(m.t.shape[1], m.p.shape[1]))
-    Dy = sp.csr_matrix((grad[1].ravel(), (rows, m.t.T.ravel())), shape=(m.t.shape[1], m.p.shape[1]))
+    Dx, Dy = strain_operators(m)
     model = Model(pm, plate, K.tocsr(), mass, free, xdofs, ydofs, Dx, Dy, lam, mu, basis)
-    model.omega_max = max_frequency(model)
+    model.omega_max = max_frequency(model.K, model.mass, model.free)
     return model
-
-
-def max_frequency(model: Model) -> float:
-    """omega_max: the largest eigenvalue of M^-1/2 K M^-1/2 on the free dofs (Lanczos, scipy eigsh), + 1 %."""
-    f = np.flatnonzero(model.free)
-    s = sp.diags(1.0 / np.sqrt(model.mass[f]))
-    a = s @ model.K[f][:, f] @ s
-    # a seeded start: ARPACK's own random start advances per call, so the step (tol 1e-4) would depend on
-    # how many plates a process had solved before
-    v0 = np.random.default_rng(0).standard_normal(a.shape[0])
-    lam = eigsh(a, k=1, which="LA", tol=1e-4, v0=v0, return_eigenvectors=False, maxiter=5000)[0]
-    return float(1.01 * np.sqrt(lam))
 
 
 def _diverged(charge, t: float, dt: float, crit: float) -> GranwaveError:
