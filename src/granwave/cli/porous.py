@@ -85,9 +85,13 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [ho
     r, frames = run.result, run.frames
     for th, msg in run.errors.items():
         typer.echo(f"warning: theta = {th:g} deg: {msg}", err=True)
+    if run.attenuation_error:
+        typer.echo(f"warning: {run.attenuation_error}", err=True)
     result = dict(porosity=pl.porosity, nodes=run.nodes, dt_s=r.dt, dt_critical_s=run.dt_critical,
                   front_speed_m_per_s={f"{th:g}": v for th, v in run.speeds.items()},
                   frame_times_s=[float(t) for t in r.frame_times])
+    if run.attenuation_error:
+        result["attenuation_error"] = run.attenuation_error
     if run.attenuation is not None:
         a = run.attenuation
         result["attenuation_k_per_mm"] = a.k * 1e-3

@@ -29,6 +29,7 @@ class PlateRun:
     speeds: dict[float, float | None]   # m/s by ray angle (degrees); None where the front never crossed the zone
     errors: dict[float, str]            # why, for those rays
     attenuation: Me.Attenuation | None  # plates with holes
+    attenuation_error: str | None = None   # why a plate with holes has none (fewer than two holes down theta = 0)
 
 
 def run_plate(plate: Plate, charge: S.Charge, frame_times, angles=(0.0, 15.0, 30.0), mesh_size: float = 2e-3,
@@ -52,5 +53,10 @@ def run_plate(plate: Plate, charge: S.Charge, frame_times, angles=(0.0, 15.0, 30
             speeds[th] = Me.front_speed(r, frames, th)
         except ValueError as exc:          # the front never crossed the zone along this ray
             speeds[th], errors[th] = None, str(exc)
-    att = Me.hole_attenuation(r) if plate.holes is not None else None
-    return PlateRun(plate, int(pm.mesh.p.shape[1]), model.dt_critical, r, frames, speeds, errors, att)
+    att, why = None, None
+    if plate.holes is not None:
+        try:
+            att = Me.hole_attenuation(r)
+        except ValueError as exc:          # one hole down the column: no k to fit, the rest still stands
+            why = str(exc)
+    return PlateRun(plate, int(pm.mesh.p.shape[1]), model.dt_critical, r, frames, speeds, errors, att, why)

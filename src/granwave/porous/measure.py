@@ -145,7 +145,8 @@ def fit_attenuation(y, n_max) -> tuple[float, float]:
     y, n = np.asarray(y, float), np.asarray(n_max, float)
     ok = (n > 0) & (y > 0)
     if ok.sum() < 2:
-        raise ValueError("fit_attenuation: need peak fringe orders > 0 at two or more distances")
+        raise ValueError(f"attenuation: k needs peak fringe orders > 0 at two or more holes down theta = 0; this "
+                         f"plate has {int(ok.sum())}: widen zone_depth or shorten holes.pitch for a k")
     slope, c = np.polyfit(y[ok], np.log(n[ok] * np.sqrt(y[ok])), 1)
     return float(-slope), float(np.exp(c))
 
