@@ -31,3 +31,18 @@ def test_a_point_outside_every_body_is_refused():
     assert probes.inside(m, [[0, 4.99e-3], [0, 5.2e-3]]).tolist() == [True, False]
     with pytest.raises(ValueError, match="outside every body"):
         probes.locate(m, [[6e-3, 0.0]])
+
+
+def test_dashpots_absorb_a_plane_p_wave_at_normal_incidence():
+    """A column on rollers (a plane wave), loaded on its top, with Lysmer-Kuhlemeyer dashpots at its foot: the
+    pulse leaves through them (they are exact at normal incidence); without them it would stay."""
+    from granwave.elastodynamics import integrate
+
+    k = bodies.block("col", (0, -60e-3), 4e-3, 60e-3, H, 6.35e-3, 1e-3)
+    m = model.assemble([k])
+    sup = boundaries.supports(m, rollers=[("col", "left"), ("col", "right")], dashpots=[("col", "bottom")])
+    ld = loads.edge_traction(m, "col", "top", (0.0, -1e6), loads.Pulse("sin2", 5e-6))
+    run = integrate.march(m, sup, [ld], 60e-3 / H.plate_wave_speeds()[0] + 15e-6, every=10)
+    e = run.energy
+    assert e["total"][-1] < 0.01 * e["work"][-1]
+    assert e["dashpots"][-1] == pytest.approx(e["work"][-1], rel=0.01)
