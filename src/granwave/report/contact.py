@@ -308,49 +308,40 @@ def continuum_note() -> str:
             f"duration {c['duration'] * 1e6:.1f} us")
 
 
-def figures(figs: dict, folder) -> list[Path]:
-    """Paper H's a(t) bounds; each simulated experiment's contact length and its 20 camera frames (PNG, GIF)."""
+def _curves(name: str, series, xlabel: str, ylabel: str, title: str) -> tuple:
+    """(file name, a figure of the (x, y, label) ``series``)."""
     from matplotlib.figure import Figure
 
+    fig = Figure(figsize=(5, 3.4), dpi=110)
+    ax = fig.subplots()
+    for x, y, label in series:
+        ax.plot(x, y, label=label)
+    ax.set(xlabel=xlabel, ylabel=ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return name, fig
+
+
+def figures(figs: dict, folder) -> list[Path]:
+    """Paper H's a(t) bounds; each simulated experiment's contact length and its 20 camera frames (PNG, GIF)."""
     from granwave.elastodynamics import render
     from granwave.io.figures import save as save_all
     from granwave.photoelastic.camera import save_sequence
 
-    if not figs:
-        return []
-    drawn = {}
-
-    def new(*grid):
-        fig = Figure(figsize=(9, 3.4) if grid else (5, 3.4), dpi=110)
-        return fig, fig.subplots(*grid)
-
-    def save(fig, name):
-        fig.tight_layout()
-        drawn[name] = fig
-
-
+    drawn, written = {}, []
     if "bounds" in figs:
         t, curves = figs["bounds"]
-        fig, ax = new()
-        for label, a in curves.items():
-            ax.plot(1e6 * t, a, label=label)
-        ax.set_xlabel("time after the pulse reaches the contact (us)")
-        ax.set_ylabel("a(t) / R, upper bound")
-        ax.set_title("Paper H eqs. 1-2, the stated inputs", fontsize=9)
-        ax.legend(fontsize=7)
-        save(fig, "contact_size.png")
-    written = []
+        drawn.update([_curves("contact_size.png", [(1e6 * t, a, label) for label, a in curves.items()],
+                              "time after the pulse reaches the contact (us)", "a(t) / R, upper bound",
+                              "Paper H eqs. 1-2, the stated inputs")])
+    for e, run in (figs.get("simulated") or {}).items():
+        fr = render.frames(run, run.frame_times, extent=(-1.2 * H_RADIUS, 1.2 * H_RADIUS, -0.6 * H_RADIUS,
+                                                          2 * H_RADIUS), px_per_m=1000.0, mirror=True)
+        written += save_sequence(fr, Path(folder) / f"contact_exp{e}_frames")
     if figs.get("simulated"):
-        fig, ax = new()
-        for e, run in figs["simulated"].items():
-            ax.plot(1e6 * run.time, 2e3 * run.contact["disc/base"]["length"], label=f"experiment {e}")
-        ax.set_xlabel("time from the charge (us)")
-        ax.set_ylabel("contact length (mm)")
-        ax.set_title("Paper H's experiments simulated (coarse mesh)", fontsize=9)
-        ax.legend(fontsize=7)
-        save(fig, "contact_length_simulated.png")
-        for e, run in figs["simulated"].items():
-            fr = render.frames(run, run.frame_times, extent=(-1.2 * H_RADIUS, 1.2 * H_RADIUS, -0.6 * H_RADIUS,
-                                                              2 * H_RADIUS), px_per_m=1000.0, mirror=True)
-            written += save_sequence(fr, Path(folder) / f"contact_exp{e}_frames")
-    return save_all(drawn, folder) + written
+        drawn.update([_curves("contact_length_simulated.png",
+                              [(1e6 * r.time, 2e3 * r.contact["disc/base"]["length"], f"experiment {e}")
+                               for e, r in figs["simulated"].items()], "time from the charge (us)",
+                              "contact length (mm)", "Paper H's experiments simulated (coarse mesh)")])
+    return (save_all(drawn, folder) if drawn else []) + written
