@@ -191,7 +191,11 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
                         measure_value={"contact length over time, (us, mm)":
                                        [(round(float(tt) * 1e6, 1), round(float(2 * a) * 1e3, 3)) for tt, a in
                                         zip(run.time[::25], run.contact["disc/base"]["length"][::25])]},
-                        reason=f"Paper H read its length off a pseudocaustic. {inconsistent}")
+                        reason=f"Paper H read its length off a pseudocaustic. {inconsistent}",
+                        if_disagrees=("set-up", "the charge is the paper's analysis input (N_max = 30, itself "
+                                      "inconsistent), not the experiment's, whose holder and load the text does "
+                                      "not give; the photograph's length is a pseudocaustic's, not the span of "
+                                      "the touching nodes"))
     if 1 in runs:
         length_row(1, 56e-6, "contact.length_exp1_56us")
     if 3 in runs:
@@ -211,7 +215,11 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
                             measure_value={"contact length at 205, 215, 225, 232 us (mm)":
                                            [_length_at(run, x) * 1e3 for x in (205e-6, 215e-6, 225e-6, 232e-6)]},
                             reason="without gravity or a preload the disc rests on the base with no force: once a "
-                                   "wave separates them, only a later compression brings the contact back")
+                                   "wave separates them, only a later compression brings the contact back",
+                            if_disagrees=("set-up", "the charge (the analysis input N_max = 30), the time origin "
+                                          "of the frames and any preload on the disc are not in the text; the "
+                                          "simulated contact is open at 232 us and closed at 215 us, the "
+                                          "photographs' order reversed"))
     for e, key in ((1, "contact.disc_halfplane_a_over_R"), (2, "contact.disc_disc_a_over_R")):
         if e in runs and key in out:
             run, _ = runs[e]
@@ -223,8 +231,9 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
 def _rows_without_simulation(out: dict) -> None:
     c_r = contact_size.rayleigh_speed(HOMALITE_100)
     out["contact.rayleigh_speed"] = dict(
-        computed=c_r, status="computed", kind="disagrees: report inconsistent",
-        why=f"the printed 110 m/s is a tenth of the Rayleigh equation's {c_r:.0f} m/s: a digit lost in the scan",
+        computed=c_r, status="computed",
+        if_disagrees=("report inconsistent", f"the printed 110 m/s is a tenth of the Rayleigh equation's {c_r:.0f} "
+                      "m/s with the paper's own Homalite: a digit lost in the scan"),
         measure="the Rayleigh equation with the plate's plane-stress c1, c2 (tests/elastodynamics: the finite "
                 "elements' surface wave on a half-plane runs at it within 2 %)",
         reason="the printed 110 m/s is garbled (a digit lost); Homalite's Rayleigh speed is about 1120 m/s")
