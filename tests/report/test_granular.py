@@ -145,7 +145,9 @@ def test_reproduce_has_every_granular_id(tmp_path):
         if x["status"] in ("not_reproduced", "input"):
             assert x["reason"] and x["computed"] is None
         else:
-            assert set(x["variants"]) == {"report", "calibrated"}
+            # the chain's figures also run under the continuum set (K_n fitted on two elastic disks, report.contact)
+            assert set(x["variants"]) == {"report", "calibrated"} | ({"continuum"} if x["id"].startswith("chain.")
+                                                                      else set())
             # a row is the report set's, unless it can be tested only on a variant, and says so
             scored = "tangential on" if "'tangential on' variant" in x["measure"] else "report"
             assert x["computed"] == (x["sensitivity"] if scored != "report" else x["variants"])[scored], x["id"]

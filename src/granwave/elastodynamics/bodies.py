@@ -9,6 +9,7 @@ sees elements of b/10 or less while the body stays coarse elsewhere.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,8 +58,9 @@ def boundary_pairs(t: np.ndarray) -> np.ndarray:
     return e[:, count[inv.ravel()] == 1]
 
 
-def _mesh(build, size: float, fine: float, refine_at, reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``build(geo)`` (which returns the point tags to refine at) and mesh with the size field."""
+@contextmanager
+def gmsh_model(name: str):
+    """gmsh, quiet, with a fresh model ``name``; removed after (and gmsh finalised if this opened it)."""
     import gmsh
 
     started = gmsh.isInitialized()
@@ -66,7 +68,17 @@ def _mesh(build, size: float, fine: float, refine_at, reach: float) -> tuple[np.
         gmsh.initialize(readConfigFiles=False)
     gmsh.option.setNumber("General.Terminal", 0)
     try:
-        gmsh.model.add("body")
+        gmsh.model.add(name)
+        yield gmsh
+    finally:
+        gmsh.model.remove()
+        if not started:
+            gmsh.finalize()
+
+
+def _mesh(build, size: float, fine: float, refine_at, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``build(geo)`` (which returns the point tags to refine at) and mesh with the size field."""
+    with gmsh_model("body") as gmsh:
         tags = build(gmsh.model.geo, refine_at)
         gmsh.model.geo.synchronize()
         if tags and fine < size:
@@ -87,10 +99,6 @@ def _mesh(build, size: float, fine: float, refine_at, reach: float) -> tuple[np.
         gmsh.option.setNumber("Mesh.Algorithm", 6)
         gmsh.model.mesh.generate(2)
         return triangles(gmsh)
-    finally:
-        gmsh.model.remove()
-        if not started:
-            gmsh.finalize()
 
 
 def triangles(gmsh) -> tuple[np.ndarray, np.ndarray]:

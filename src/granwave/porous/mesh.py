@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from skfem import MeshTri
 
-from granwave.elastodynamics.bodies import triangles
+from granwave.elastodynamics.bodies import gmsh_model, triangles
 from granwave.porous.geometry import Plate
 
 
@@ -40,20 +40,13 @@ def hole_element_size(plate: Plate, size: float) -> float:
 
 def build(plate: Plate, size: float = 2e-3, hole_size: float | None = None) -> PlateMesh:
     """Mesh the half plate [0, W/2] x [-H, 0] with ``size`` elements (linear triangles)."""
-    import gmsh
-
     if not (np.isfinite(size) and size > 0):
         raise ValueError(f"mesh size = {size!r}: give a positive element size in m, e.g. 2e-3")
     hs = hole_element_size(plate, size) if hole_size is None else float(hole_size)
     centres = plate.hole_centres()
     centres = centres[centres[:, 0] >= -1e-12]
     r = plate.holes.diameter / 2 if plate.holes is not None else 0.0
-    started = gmsh.isInitialized()
-    if not started:
-        gmsh.initialize(readConfigFiles=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    try:
-        gmsh.model.add("plate")
+    with gmsh_model("plate") as gmsh:
         occ = gmsh.model.occ
         box = occ.addRectangle(0.0, -plate.height, 0.0, plate.width / 2, plate.height)
         cut = occ.addRectangle(-plate.width, -2 * plate.height, 0.0, plate.width, 3 * plate.height)
@@ -88,10 +81,6 @@ def build(plate: Plate, size: float = 2e-3, hole_size: float | None = None) -> P
         gmsh.option.setNumber("Mesh.Algorithm", 5)
         gmsh.model.mesh.generate(2)
         p, t = triangles(gmsh)
-    finally:
-        gmsh.model.remove()
-        if not started:
-            gmsh.finalize()
     p, t = p.T, t.T
     a = p[t]
     mesh = MeshTri(p.T.copy(), t.T.copy())
