@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from granwave.cli.main import app
 from granwave.dem.simulation import Simulation
-from granwave.report import granular, porous, rock, transfer
+from granwave.report import contact, granular, porous, rock, transfer
 from granwave.report import reproduce as rp
 
 
@@ -60,6 +60,7 @@ def fake_granular(monkeypatch):
         calls["calibrated"].append((speed, drop))
         return granular.REPORT, "the fit"
     monkeypatch.setattr(granular, "calibrated", calibrated)
+    monkeypatch.setattr(contact, "continuum", lambda: granular.REPORT)     # its fit runs the finite elements
     for name in ("geometry_1b_measures", "square_column", "square_centre", "hhcp_measures", "branch_measures",
                  "defect_measures", "random_measures"):
         monkeypatch.setattr(granular, name, _refuse(name))
@@ -83,10 +84,10 @@ def test_a_granular_id_runs_its_experiment_and_calibrates_only_when_asked(fake_g
     rep = rp.run(["chain.wave_speed_steady"])
     rows = rep.rows
     assert [r.id for r in rows] == ["chain.wave_speed_steady"] and len(fake_granular["calibrated"]) == 1
-    assert set(rows[0].variants) == {"report", "calibrated"}
+    assert set(rows[0].variants) == {"report", "calibrated", "continuum"}
     assert any("ran its calibration" in n for n in rep.notes)
-    assert rep.parts["granular"].figures.calibration == "the fit" and set(rep.parameter_sets) == {"report",
-                                                                                                   "calibrated"}
+    assert rep.parts["granular"].figures.calibration == "the fit" and set(rep.parameter_sets) == {
+        "report", "calibrated", "continuum"}
 
     # the terminal and reproduce.md say what was left out
     r = CliRunner().invoke(app, ["reproduce", "--only", "hcp.wave_speed_vertical", "--out", str(tmp_path),
