@@ -31,13 +31,14 @@ MAY_IMPORT = {
     "analysis": BASE | {"assembly", "results"},
     "continuum": BASE,
     "photoelastic": BASE | {"analysis", "assembly", "results", "io"},
-    "porous": BASE | {"analysis", "photoelastic", "io"},
+    "porous": BASE | {"analysis", "photoelastic", "io", "elastodynamics"},     # its plates: the FE package's parts
     "transfer": BASE | {"analysis", "assembly", "results", "io", "dem"},      # dem: transfer.calibration only
     "rock": BASE | {"analysis", "assembly", "results", "photoelastic", "io", "dem"},   # dem: rock.marble only
     "io": BASE | {"assembly", "results", "dem"},                 # scenarios build simulations; LAMMPS decks
     "pipeline": BASE | {"assembly", "results", "dem", "io", "analysis"},
     "sweep": BASE | {"assembly", "results", "io", "analysis", "pipeline"},
     "bench": BASE | {"dem", "io"},                               # times the engine beside LAMMPS
+    "elastodynamics": BASE | {"photoelastic"},                   # finite elements; photoelastic: optics, frames
 }
 TOP = {"report", "cli"}
 MAY_IMPORT["report"] = set(UNITS) - {"report", "cli"}

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from granwave.cli.main import app
 from granwave.dem.simulation import Simulation
-from granwave.report import granular, porous, rock, transfer
+from granwave.report import contact, granular, porous, rock, transfer
 from granwave.report import reproduce as rp
 
 
@@ -60,6 +60,7 @@ def fake_granular(monkeypatch):
         calls["calibrated"].append((speed, drop))
         return granular.REPORT, "the fit"
     monkeypatch.setattr(granular, "calibrated", calibrated)
+    monkeypatch.setattr(contact, "continuum", lambda: granular.REPORT)     # its fit runs the finite elements
     for name in ("geometry_1b_measures", "square_column", "square_centre", "hhcp_measures", "branch_measures",
                  "defect_measures", "random_measures"):
         monkeypatch.setattr(granular, name, _refuse(name))
@@ -83,10 +84,10 @@ def test_a_granular_id_runs_its_experiment_and_calibrates_only_when_asked(fake_g
     rep = rp.run(["chain.wave_speed_steady"])
     rows = rep.rows
     assert [r.id for r in rows] == ["chain.wave_speed_steady"] and len(fake_granular["calibrated"]) == 1
-    assert set(rows[0].variants) == {"report", "calibrated"}
+    assert set(rows[0].variants) == {"report", "calibrated", "continuum"}
     assert any("ran its calibration" in n for n in rep.notes)
-    assert rep.parts["granular"].figures.calibration == "the fit" and set(rep.parameter_sets) == {"report",
-                                                                                                   "calibrated"}
+    assert rep.parts["granular"].figures.calibration == "the fit" and set(rep.parameter_sets) == {
+        "report", "calibrated", "continuum"}
 
     # the terminal and reproduce.md say what was left out
     r = CliRunner().invoke(app, ["reproduce", "--only", "hcp.wave_speed_vertical", "--out", str(tmp_path),
@@ -114,14 +115,16 @@ def test_rows_are_exactly_the_ids_asked_and_only_their_parts_run(no_dem, monkeyp
     rows = rep.rows
     want = [v["id"] for v in rp.reference_values() if v["id"].startswith("contact.") or v["id"] in (
         "rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles")]
-    # Paper H's photographed observations (contact.length_*, ...) wait for a simulation of its experiments
+    # Paper H's photographed observations are simulated (report.contact); two are not read off the simulation yet
     computed = {"rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles",
-                "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R"}
+                "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R", "contact.length_exp1_56us",
+                "contact.length_exp3_84us", "contact.lost_exp4_215us"}
     assert [r.id for r in rows] == want and computed < set(want)
     assert all(r.status != "not_reproduced" for r in rows if r.id in computed)
     assert not rep.parts["transfer"].figures                    # no packing ran: no transfer figures
-    assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock"}
-    assert set(rep.parts["rock"].figures) == {"contact", "brazil"}
+    assert {k for k, p in rep.parts.items() if p.figures} == {"dbt", "rock", "contact"}
+    assert set(rep.parts["rock"].figures) == {"brazil"}
+    assert set(rep.parts["contact"].figures) == {"bounds", "simulated"}
 
 
 def test_rock_figures_draw_only_the_parts_that_ran(tmp_path):

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from skfem import MeshTri
 
+from granwave.elastodynamics.bodies import gmsh_model, triangles
 from granwave.porous.geometry import Plate
 
 
@@ -39,20 +40,13 @@ def hole_element_size(plate: Plate, size: float) -> float:
 
 def build(plate: Plate, size: float = 2e-3, hole_size: float | None = None) -> PlateMesh:
     """Mesh the half plate [0, W/2] x [-H, 0] with ``size`` elements (linear triangles)."""
-    import gmsh
-
     if not (np.isfinite(size) and size > 0):
         raise ValueError(f"mesh size = {size!r}: give a positive element size in m, e.g. 2e-3")
     hs = hole_element_size(plate, size) if hole_size is None else float(hole_size)
     centres = plate.hole_centres()
     centres = centres[centres[:, 0] >= -1e-12]
     r = plate.holes.diameter / 2 if plate.holes is not None else 0.0
-    started = gmsh.isInitialized()
-    if not started:
-        gmsh.initialize(readConfigFiles=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    try:
-        gmsh.model.add("plate")
+    with gmsh_model("plate") as gmsh:
         occ = gmsh.model.occ
         box = occ.addRectangle(0.0, -plate.height, 0.0, plate.width / 2, plate.height)
         cut = occ.addRectangle(-plate.width, -2 * plate.height, 0.0, plate.width, 3 * plate.height)
@@ -86,26 +80,9 @@ def build(plate: Plate, size: float = 2e-3, hole_size: float | None = None) -> P
         gmsh.option.setNumber("Mesh.MeshSizeMin", hs)
         gmsh.option.setNumber("Mesh.Algorithm", 5)
         gmsh.model.mesh.generate(2)
-        tags, xyz, _ = gmsh.model.mesh.getNodes()
-        _, _, conn = gmsh.model.mesh.getElements(2)
-        if len(conn) != 1:
-            raise RuntimeError("gmsh: expected linear triangles only")
-        index = np.zeros(int(tags.max()) + 1, np.int64)
-        index[tags.astype(np.int64)] = np.arange(tags.size)
-        t = index[np.asarray(conn[0], np.int64).reshape(-1, 3)]
-        p = xyz.reshape(-1, 3)[:, :2]
-    finally:
-        gmsh.model.remove()
-        if not started:
-            gmsh.finalize()
-    used = np.unique(t)                     # drop the geometry's stray points
-    renum = np.full(p.shape[0], -1)
-    renum[used] = np.arange(used.size)
-    p, t = p[used], renum[t]
+        p, t = triangles(gmsh)
+    p, t = p.T, t.T
     a = p[t]
-    e1, e2 = a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]
-    orient = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
-    t[orient] = t[orient][:, [0, 2, 1]]     # counter-clockwise triangles
     mesh = MeshTri(p.T.copy(), t.T.copy())
     c = a.mean(axis=1)
     fluid = np.zeros(t.shape[0], bool)
