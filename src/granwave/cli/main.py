@@ -687,6 +687,7 @@ from granwave.cli.image import solve_image  # noqa: E402  (their options only; h
 from granwave.cli.lammps import export_lammps, import_lammps  # noqa: E402
 from granwave.cli.porous import porous  # noqa: E402
 from granwave.cli.rock import brazil, gauges  # noqa: E402
+from granwave.cli.sequence import calibrate_frames  # noqa: E402
 from granwave.cli.sweep import sweep  # noqa: E402
 
 app.command("solve-image")(solve_image)
@@ -696,6 +697,7 @@ app.command("brazil")(brazil)
 app.command("sweep")(sweep)
 app.command("export-lammps")(export_lammps)
 app.command("import-lammps")(import_lammps)
+app.command("calibrate-frames")(calibrate_frames)
 
 
 def main():  # pragma: no cover
