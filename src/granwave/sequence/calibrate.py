@@ -63,7 +63,10 @@ def calibrate(seq: Sequence, assembly: Assembly, view: View, spec: Spec, opt: ne
     from the best force fit; ``samples`` skips the inversion (frames already inverted)."""
     forcefit.check_count(seq.n, spec.free)
     shapes = tuple(shapes or (spec.shape,))
-    models = {s: Model(assembly, replace(spec, shape=s), seq.times, walls, fixed) for s in shapes}
+    # a half-sine has no rise: its fit frees the rest
+    models = {s: Model(assembly, replace(spec, shape=s, free=tuple(n for n in spec.free if s == "triangular"
+                                                                    or n != "rise")), seq.times, walls, fixed)
+              for s in shapes}
     first = models[shapes[0]]
     if samples is None:
         samples = forcefit.invert(seq, disks_in_frame(assembly, view.place), first.contacts, opt, limits,

@@ -247,7 +247,8 @@ PULSE_SHAPE = ("rise", "duration")
 
 def shape_verdict(params: dict, families: dict | None = None) -> dict:
     """Whether the frames pin the pulse's shape: its free shape parameters all identified, and, where both shape
-    families were fitted, the worse one's chi^2 above the better one's by more than 9 s^2 (three sigma)."""
+    families were fitted, the worse one's chi^2 above the better one's by more than 9 s^2 (three sigma; s^2 the
+    better one's reduced chi^2, at least 1, as in :func:`covariance`)."""
     free = [n for n in PULSE_SHAPE if n in params]
     lost = [n for n in free if not params[n]["identified"]]
     out = {"free": free, "identified": bool(free) and not lost}
