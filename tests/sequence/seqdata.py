@@ -53,3 +53,43 @@ def hertz_chain(n_disks: int = 5, n_frames: int = 12) -> Drawn:
     from granwave.sequence.layout import disks_in_frame
     samples = forcefit.invert(seq, disks_in_frame(a, view.place), m.contacts, optics_for(a))
     return Drawn(a, truth, m, view, optics_for(a), seq, samples, m.forces(truth.values, result=(res, start)))
+
+
+def write_frames(d: Drawn, folder, frames=None, fmt: str = "png"):
+    """The sequence's frames as colour image files (red: particles, green: fringes) and times.csv."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    k = np.arange(d.seq.n) if frames is None else np.asarray(frames)
+    paths = []
+    for i in k:
+        rgb = np.zeros(d.seq.shape + (3,), np.uint8)
+        rgb[..., 0] = np.round(255 * d.seq.particles[i])
+        rgb[..., 1] = np.round(255 * d.seq.fringes[i])
+        paths.append(folder / f"frame_{i + 1:02d}.{fmt}")
+        Image.fromarray(rgb).save(paths[-1])
+    times = folder / "times.csv"
+    times.write_text("frame,time_s\n" + "".join(f"{i + 1},{float(d.seq.times[i])!r}\n" for i in k))
+    return paths, times
+
+
+def scenario(folder, n_disks: int = 5, shift=None) -> "Path":
+    """The scenario TOML of the drawn chain; ``shift`` = (disk id, dx m) moves one disk (as a CSV assembly), for
+    the mismatch test."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    toml = folder / "chain.toml"
+    if shift is None:
+        toml.write_text(f'[assembly]\nkind = "chain"\nn = {n_disks}\n')
+        return toml
+    a = asm.lattices.chain(n_disks)
+    pos = a.positions.copy()
+    pos[shift[0], 0] += shift[1]
+    (folder / "disks.csv").write_text("id,x_m,y_m,radius_m\n" + "".join(
+        f"{i},{float(x)!r},{float(y)!r},{float(r)!r}\n" for i, ((x, y), r) in enumerate(zip(pos, a.radii))))
+    toml.write_text('[assembly]\nkind = "csv"\nfile = "disks.csv"\n')
+    return toml

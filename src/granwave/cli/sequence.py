@@ -13,7 +13,8 @@ import typer
 
 
 def _values(text: str) -> dict:
-    """``name=quantity,...`` (each quantity in its parameter's unit, through pint) as SI values."""
+    """``name=quantity,...`` (each quantity in its parameter's unit, through pint; a bare number is SI) as SI
+    values."""
     from granwave.sequence.model import PARAMETERS
     from granwave.units import to_si
 
@@ -24,7 +25,10 @@ def _values(text: str) -> dict:
         if not eq or name not in PARAMETERS:
             raise ValueError(f"--start {part!r}: give name=value pairs, names among {', '.join(PARAMETERS)}, e.g. "
                              "'kn=6.4e6 N/m,peak=1 kN'")
-        out[name] = to_si(q.strip(), PARAMETERS[name].unit, f"--start {name}")
+        try:
+            out[name] = float(q)
+        except ValueError:
+            out[name] = to_si(q.strip(), PARAMETERS[name].unit, f"--start {name}")
     return out
 
 
@@ -79,6 +83,7 @@ def calibrate_frames(
     from granwave.cli.image import _radius_range
     from granwave.photoelastic import detect, network
     from granwave.sequence import frames as F
+    from granwave.sequence.forcefit import check_count
     from granwave.sequence import layout
     from granwave.sequence.model import FAMILIES, Spec
     from granwave.sequence.render import View
@@ -130,6 +135,7 @@ def calibrate_frames(
         auto = shape == "auto"
         spec = Spec(law, tuple(s.strip() for s in free.split(",") if s.strip()), _values(start),
                     "triangular" if auto else shape, on, u)
+        check_count(seq.n, spec.free)
         opt = network.Optics(1.0 / pixel, float(assembly.thickness[0]), m.fringe_value, m.youngs_modulus,
                              m.poisson_ratio, m.density, field, float(blur))
         view = View(place, *seq.shape)

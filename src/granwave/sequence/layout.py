@@ -84,9 +84,9 @@ def match(assembly: Assembly, disks: Disks, px_per_m: float, tol: float = MATCH)
                          "the scenario of the assembly photographed (or check --radius)")
     flip = np.column_stack([assembly.positions[:, 0], -assembly.positions[:, 1]]) * px_per_m
     shift = np.median(disks.centres, axis=0) - np.median(flip, axis=0)
-    for _ in range(3):           # the shift, then the pairs, then the shift again
-        dist, near = cKDTree(disks.centres).query(flip + shift)
-        shift = np.mean(disks.centres[near] - flip, axis=0)
+    for _ in range(3):           # the shift, then the pairs, then the shift again (median: one disk astray
+        dist, near = cKDTree(disks.centres).query(flip + shift)          # does not drag the others)
+        shift = np.median(disks.centres[near] - flip, axis=0)
     dist, near = cKDTree(disks.centres).query(flip + shift)
     r_px = assembly.radii * px_per_m
     worst = int(np.argmax(dist / r_px))
