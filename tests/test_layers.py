@@ -38,6 +38,8 @@ MAY_IMPORT = {
     "pipeline": BASE | {"assembly", "results", "dem", "io", "analysis"},
     "sweep": BASE | {"assembly", "results", "io", "analysis", "pipeline"},
     "bench": BASE | {"dem", "io"},                               # times the engine beside LAMMPS
+    # calibrates the DEM on photographs: runs the engine (inside functions) and inverts frames
+    "sequence": BASE | {"assembly", "dem", "photoelastic"},
 }
 TOP = {"report", "cli"}
 MAY_IMPORT["report"] = set(UNITS) - {"report", "cli"}
@@ -140,7 +142,8 @@ def test_the_rule_checker_sees_a_break():
 
 LAB_DATA = ["granwave.results", "granwave.analysis.waves", "granwave.analysis.fringes", "granwave.analysis.fabric",
             "granwave.analysis.calibration", "granwave.analysis.figures", "granwave.rock.gauges",
-            "granwave.rock.brazil", "granwave.continuum.dbt", "granwave.transfer"]
+            "granwave.rock.brazil", "granwave.continuum.dbt", "granwave.transfer", "granwave.sequence.frames",
+            "granwave.sequence.layout"]
 
 
 def test_reading_results_and_lab_data_loads_no_numba():
