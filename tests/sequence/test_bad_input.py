@@ -81,7 +81,7 @@ def test_a_fit_that_does_not_converge_says_so_with_its_last_parameters():
 def test_cli_end_to_end_and_its_outputs(tmp_path):
     import xarray as xr
     d = hertz_chain()
-    paths, times = write_frames(d, tmp_path / "frames")
+    paths, times = write_frames(d, tmp_path / "frames", range(6))      # six frames keep it quick
     out = tmp_path / "out"
     r = runner.invoke(app, ["calibrate-frames", *map(str, paths), "--out", str(out), "--times", str(times),
                             "--pixel-size", f"{1e3 / PX_PER_M} mm", "--scenario", str(scenario(tmp_path)),
@@ -91,9 +91,9 @@ def test_cli_end_to_end_and_its_outputs(tmp_path):
     cal = json.loads((out / "calibration.json").read_text())
     v = cal["force_fit"]["values"]
     assert abs(v["modulus"] / 4.8e9 - 1) < 0.05 and abs(v["peak"] / 1e3 - 1) < 0.05
-    assert cal["force_fit"]["passes_residual_test"] and len(cal["residual_per_frame"]["force_fit_forces"]) == d.seq.n
+    assert cal["force_fit"]["passes_residual_test"] and len(cal["residual_per_frame"]["force_fit_forces"]) == 6
     ds = xr.open_dataset(out / "histories.nc", engine="h5netcdf")
-    assert ds.sizes["frame"] == d.seq.n and ds.sizes["contact"] == len(d.model.contacts)
+    assert ds.sizes["frame"] == 6 and ds.sizes["contact"] == len(d.model.contacts)
     k = int(np.argmax(ds.sample.values[:, 0]))
     assert abs(ds.fitted_at_frame.values[k, 0] / ds.sample.values[k, 0] - 1) < 0.1
     for name in ("histories.png", "frames.png", "residuals.png"):

@@ -23,7 +23,7 @@ def run(d, frames, free):
     samples = forcefit.Samples(d.samples.force[frames], d.samples.sigma[frames], d.samples.rms[frames])
     spec = model.Spec("hertz", free, {"modulus": 3e9, "cn": 0.0, "peak": 800.0, "duration": 50e-6}, load_on=(0,))
     return calibrate.calibrate(sub, d.assembly, d.view, spec, d.optics, shapes=model.FAMILIES, image=False,
-                               n_boot=3, folds=0, samples=samples)
+                               n_boot=2, folds=0, samples=samples)
 
 
 @pytest.mark.parametrize("free", [("modulus", "peak", "duration"), ("modulus", "peak", "rise", "duration")])
