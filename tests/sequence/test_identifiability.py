@@ -18,20 +18,23 @@ def late_frames(d) -> np.ndarray:
     return np.flatnonzero(np.all(past & (f < 0.01 * d.truth.values["peak"]), axis=1))
 
 
-def run(d, frames, free):
+def run(d, frames, free, shapes=model.FAMILIES):
     sub = d.seq.subset(frames)
     samples = forcefit.Samples(d.samples.force[frames], d.samples.sigma[frames], d.samples.rms[frames])
     spec = model.Spec("hertz", free, {"modulus": 3e9, "cn": 0.0, "peak": 800.0, "duration": 50e-6}, load_on=(0,))
-    return calibrate.calibrate(sub, d.assembly, d.view, spec, d.optics, shapes=model.FAMILIES, image=False,
+    return calibrate.calibrate(sub, d.assembly, d.view, spec, d.optics, shapes=shapes, image=False,
                                n_boot=2, folds=0, samples=samples)
 
 
-@pytest.mark.parametrize("free", [("modulus", "peak", "duration"), ("modulus", "peak", "rise", "duration")])
-def test_late_frames_say_the_pulse_shape_is_not_identified(free):
+# both families fitted: the family is not told apart; one family with its rise free: the rise and duration are
+# not pinned (the Jacobian's and the bootstrap's spread)
+@pytest.mark.parametrize("free, shapes", [(("modulus", "peak", "duration"), model.FAMILIES),
+                                          (("modulus", "peak", "rise", "duration"), ("triangular",))])
+def test_late_frames_say_the_pulse_shape_is_not_identified(free, shapes):
     d = hertz_chain()
     late = late_frames(d)
     assert late.size >= len(free) and late[0] > 0
-    cal = run(d, late, free)
+    cal = run(d, late, free, shapes)
     assert cal.shape["identified"] is False
     assert "not" not in cal.shape["why"] and cal.shape["why"]         # a reason, not a verdict word
     if "rise" in cal.stats["parameters"]:          # the triangular family won: its rise is not pinned either
