@@ -40,6 +40,7 @@ MAY_IMPORT = {
     "bench": BASE | {"dem", "io"},                               # times the engine beside LAMMPS
     # calibrates the DEM on photographs: runs the engine (inside functions) and inverts frames
     "sequence": BASE | {"assembly", "dem", "photoelastic"},
+    "elastodynamics": BASE | {"photoelastic"},                   # finite elements; photoelastic: optics, frames
 }
 TOP = {"report", "cli"}
 MAY_IMPORT["report"] = set(UNITS) - {"report", "cli"}
