@@ -70,12 +70,25 @@ def invert(seq: Sequence, disks: Disks, contacts: list[ContactRef], optics: netw
         net = network.solve(img, disks, nc, optics, dynamic=True, tangential=tangential, threads=threads,
                             max_force=max_force, limits=limits)
         force.append(net.normal)
-        sigma.append(net.sigma_normal)
+        sigma.append(one_sided(net))
         rms.append(float(np.nanmedian(net.rms)))
         nets.append(net)
         if progress:
             progress(k + 1, seq.n)
     return Samples(np.array(force), np.array(sigma), np.array(rms), nets)
+
+
+def one_sided(net: network.Network) -> np.ndarray:
+    """The inversion's sigmas, those of contacts seen from one disk only (the pulse's point, a wall) widened by
+    the frame's typical disagreement of the two sides of its disk-disk contacts (the median of half their
+    mismatch): the term the inversion's sigma of a two-sided contact holds and a one-sided one cannot (a disk
+    whose own waves the quasi-static model draws as a load at its one-sided contact shows it there)."""
+    sig = np.array(net.sigma_normal, float)
+    two = np.isfinite(net.mismatch_before)
+    if two.any():
+        extra = 0.5 * float(np.median(net.mismatch_before[two]))
+        sig[~two] = np.hypot(sig[~two], extra)
+    return sig
 
 
 @dataclass
