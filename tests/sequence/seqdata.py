@@ -93,3 +93,41 @@ def scenario(folder, n_disks: int = 5, shift=None) -> "Path":
         f"{i},{float(x)!r},{float(y)!r},{float(r)!r}\n" for i, ((x, y), r) in enumerate(zip(pos, a.radii))))
     toml.write_text('[assembly]\nkind = "csv"\nfile = "disks.csv"\n')
     return toml
+
+
+@dataclass
+class FiniteElement:
+    assembly: object
+    view: render.View
+    optics: network.Optics
+    seq: frames.Sequence
+    samples: forcefit.Samples
+    contacts: list
+    run: object                   # the finite element run (issue 25's chain)
+
+
+@lru_cache(maxsize=None)
+def fe_chain(n_disks: int = 5, n_frames: int = 20) -> FiniteElement:
+    """Sequence 1: issue 25's finite element chain of elastic Homalite disks under the report's 60 us, 1 kN
+    triangular pulse (a small mesh: 4 mm elements, 0.5 mm at the contacts), drawn to frames from its own stress
+    field (``render.stress_frame``), photographed with blur, 2 % noise and 20 % uneven light; then inverted."""
+    from granwave.elastodynamics.chain import run_chain
+    from granwave.sequence.layout import disks_in_frame
+
+    times = np.linspace(10e-6, 200e-6, n_frames)
+    run = run_chain(n=n_disks, t_end=times[-1] + 1e-6, frame_times=times, size=4e-3, fine=0.5e-3)
+    a = asm.lattices.chain(n_disks)
+    assert np.allclose([b.centre for b in run.model.bodies], a.positions)
+    view = render.View.around(a, PX_PER_M)
+    orders = []
+    for t in times:
+        def stress(points, owner, t=t):
+            s = run.stress_at(points, [t])[0]
+            return s[:, 0], s[:, 1], s[:, 2]
+        orders.append(render.stress_frame(view, stress, a.positions, a.radii, float(a.thickness[0]), H.fringe_value,
+                                          t).fringe_order)
+    fr, pa = render.photographs(orders, times, view, noise=0.02, blur_px=BLUR, illumination=0.2, seed=7)
+    seq = frames.from_arrays(fr, pa, times)
+    m = model.Model(a, model.Spec(load_on=(0,)), times)
+    samples = forcefit.invert(seq, disks_in_frame(a, view.place), m.contacts, optics_for(a))
+    return FiniteElement(a, view, optics_for(a), seq, samples, m.contacts, run)

@@ -16,7 +16,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import stats as sps
@@ -27,10 +27,12 @@ from granwave.photoelastic.detect import Disks
 from granwave.sequence.frames import Sequence
 from granwave.sequence.model import PARAMETERS, ContactRef, Model
 
+INVERT_RADIUS = 25    # frames are inverted at no more than about this many pixels a disk radius (see invert)
 FLOOR = 0.02          # a sample's sigma is at least this share of the largest force the frames show
 CAP = 0.1             # and at most this share: the inversion's sigma of an unloaded disk is its aliasing ambiguity
 IDENTIFIED = 0.25     # a standard uncertainty above this share of the value: not identified
 SIGNIFICANCE = 0.01   # the residual test: chi^2 above its 99th percentile fails
+STIFFNESS_STARTS = (0.25, 4.0)
 OUTLIER = 6.0         # a sample this many sigma off the fit is an outlier (a frame whose fringes aliased) ...
 OUTLIERS = 0.03       # ... at most this share of the samples, the worst first; the rest is the test's chi^2
 
@@ -62,11 +64,25 @@ def network_contacts(contacts: list[ContactRef]) -> network.Contacts:
 def invert(seq: Sequence, disks: Disks, contacts: list[ContactRef], optics: network.Optics,
            limits: inversion.Limits | None = None, tangential: bool = False, threads: int = 2,
            max_force: float = 5000.0, progress=None) -> Samples:
-    """Every frame's contact forces and their uncertainties, the disks free to accelerate (dynamic mode)."""
+    """Every frame's contact forces and their uncertainties, the disks free to accelerate (dynamic mode).
+
+    Frames whose disks span more than :data:`INVERT_RADIUS` pixels are inverted reduced by an integer factor
+    (local means): a disk's forces are told by its whole field, and the fit's cost goes with its pixels."""
+    from skimage.transform import downscale_local_mean
+
     nc = network_contacts(contacts)
+    f = max(1, int(float(np.median(disks.radii)) // INVERT_RADIUS))
+    if f > 1:
+        rows, cols = seq.shape[0] // f * f, seq.shape[1] // f * f
+        disks = Disks((disks.centres - 0.5 * (f - 1)) / f, disks.radii / f, disks.score)
+        optics = replace(optics, px_per_m=optics.px_per_m / f, blur_px=optics.blur_px / f)
     force, sigma, rms, nets = [], [], [], []
     for k in range(seq.n):
-        img = network.flatten(seq.fringes[k], seq.particles[k], disks)
+        fr, pa = seq.fringes[k], seq.particles[k]
+        if f > 1:
+            fr = downscale_local_mean(fr[:rows, :cols], (f, f))
+            pa = downscale_local_mean(pa[:rows, :cols], (f, f))
+        img = network.flatten(fr, pa, disks)
         net = network.solve(img, disks, nc, optics, dynamic=True, tangential=tangential, threads=threads,
                             max_force=max_force, limits=limits)
         force.append(net.normal)
@@ -141,12 +157,24 @@ def fit(model: Model, samples: Samples, frames=None, x0=None, max_nfev: int | No
 
     def fun(x):
         return ((model.forces(spec.at(x), times) - obs) / w).ravel()
-    start = spec.x0() if x0 is None else np.clip(np.asarray(x0, float), lo + 1e-9, hi - 1e-9)
     nfev = max_nfev or 100 * (len(spec.free) + 1)
+    if x0 is None:
+        # from the spec's start, and with the contact stiffness a factor STIFFNESS_STARTS either side: a wave that
+        # arrives a frame late is matched as well by a stiffer chain as by a weaker pulse, a local minimum
+        starts = [spec.x0()]
+        for name in ("kn", "modulus"):
+            if name in spec.free:
+                i = spec.free.index(name)
+                for fac in STIFFNESS_STARTS:
+                    x = spec.x0()
+                    x[i] += np.log(fac)
+                    starts.append(np.clip(x, lo + 1e-9, hi - 1e-9))
+    else:
+        starts = [np.clip(np.asarray(x0, float), lo + 1e-9, hi - 1e-9)]
     # soft_l1: a sample far off (a frame whose fringes aliased at a loaded contact) pulls the fit linearly, not
     # quadratically
-    r = least_squares(fun, start, bounds=(lo, hi), diff_step=1e-4, x_scale=1.0, max_nfev=nfev, loss="soft_l1",
-                      f_scale=2.0)
+    r = min((least_squares(fun, x, bounds=(lo, hi), diff_step=1e-4, x_scale=1.0, max_nfev=nfev, loss="soft_l1",
+                           f_scale=2.0) for x in starts), key=lambda q: q.cost)
     conv = bool(r.success and r.status > 0)
     vals = spec.at(r.x)
     res = fun(r.x)

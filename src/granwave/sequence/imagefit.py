@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 from scipy.optimize import least_squares
+from skimage.transform import downscale_local_mean
 
 from granwave.photoelastic import network, optics as popt
 from granwave.sequence.forcefit import Fit, check_count
@@ -42,14 +43,52 @@ class ImageModel:
         self.noise = np.maximum(self.noise, 1e-3)
         self.radius_px = float(np.median(a.radii)) * view.place.px_per_m
         self.evaluations = 0
+        self._weights: dict = {}
+        self._obs: dict = {}
 
     def smooth(self, img: np.ndarray, sigma: float) -> np.ndarray:
         """Gaussian smoothing within the disks (normalised by the smoothed disk area: the gap around them does not
-        darken their rims)."""
+        darken their rims); a smoothing of several pixels is done on the image reduced by local means to about
+        half its sigma per pixel (what it smooths away needs no pixels)."""
         if sigma <= 0:
             return img
-        w = ndimage.gaussian_filter(self.inside.astype(float), sigma)
-        return ndimage.gaussian_filter(np.where(self.inside, img, 0.0), sigma) / np.maximum(w, 1e-9)
+        f = self._factor(sigma)
+        w = self._weight(sigma)
+        x = np.where(self.inside, img, 0.0)
+        if f > 1:
+            x = downscale_local_mean(x[:self._rows(f), :self._cols(f)], (f, f))
+        return ndimage.gaussian_filter(x, sigma / f) / np.maximum(w, 1e-9)
+
+    def _factor(self, sigma: float) -> int:
+        return max(1, int(sigma / 2))
+
+    def _rows(self, f: int) -> int:
+        return self.inside.shape[0] // f * f
+
+    def _cols(self, f: int) -> int:
+        return self.inside.shape[1] // f * f
+
+    def _weight(self, sigma: float) -> np.ndarray:
+        if sigma not in self._weights:
+            f = self._factor(sigma)
+            x = self.inside.astype(float)
+            if f > 1:
+                x = downscale_local_mean(x[:self._rows(f), :self._cols(f)], (f, f))
+            self._weights[sigma] = ndimage.gaussian_filter(x, sigma / f)
+        return self._weights[sigma]
+
+    def _mask(self, sigma: float) -> np.ndarray:
+        """The compared pixels at this smoothing: those wholly inside the fitted disk area."""
+        f = self._factor(sigma) if sigma > 0 else 1
+        if f == 1:
+            return self.mask
+        return downscale_local_mean(self.mask[:self._rows(f), :self._cols(f)].astype(float), (f, f)) > 0.999
+
+    def _observed(self, k: int, sigma: float) -> np.ndarray:
+        key = (k, sigma)
+        if key not in self._obs:
+            self._obs[key] = self.smooth(self.observed[k], sigma)[self._mask(sigma)]
+        return self._obs[key]
 
     def draw(self, values: dict, frames=None) -> np.ndarray:
         """(frame, row, col) model intensities (before photometry), blurred by the lens."""
@@ -61,21 +100,17 @@ class ImageModel:
         self.evaluations += 1
         return np.stack([self.smooth(s, self.optics.blur_px) for s in shade])
 
-    def residual(self, values: dict, level: float = 0.0, frames=None, stride: int = 1) -> np.ndarray:
+    def residual(self, values: dict, level: float = 0.0, frames=None) -> np.ndarray:
         """(frame, pixel) residuals in noise units at smoothing ``level`` (disk radii), after each frame's best
         light and background."""
         k = np.arange(self.model.times.size) if frames is None else np.asarray(frames, int)
         sigma = level * self.radius_px
         model = self.draw(values, k)
-        pick = self.mask.copy()
-        if stride > 1:
-            sub = np.zeros_like(pick)
-            sub[::stride, ::stride] = True
-            pick &= sub
+        pick = self._mask(sigma)
         out = []
         for i, kk in enumerate(k):
             m = self.smooth(model[i], sigma)[pick]
-            o = self.smooth(self.observed[kk], sigma)[pick]
+            o = self._observed(int(kk), sigma)
             a = np.column_stack([m, np.ones_like(m)])
             coef = np.linalg.lstsq(a, o, rcond=None)[0]
             out.append((a @ coef - o) / (self.noise[kk] / max(1.0, sigma)))
@@ -94,10 +129,8 @@ def fit(im: ImageModel, start: dict, frames=None, levels=LEVELS, max_nfev: int |
     nfev = max_nfev or 30 * (len(spec.free) + 1)
     total = 0
     for level in levels:
-        stride = max(1, int(level * im.radius_px / 2))
-
-        def fun(xx, level=level, stride=stride):
-            return im.residual(spec.at(xx), level, k, stride).ravel()
+        def fun(xx, level=level):
+            return im.residual(spec.at(xx), level, k).ravel()
         r = least_squares(fun, x, bounds=(lo, hi), diff_step=1e-4, max_nfev=nfev)
         x = r.x
         total += r.nfev
