@@ -61,3 +61,12 @@ def test_point_force_field_draws_what_the_camera_draws():
     both = np.isfinite(mine) & np.isfinite(cam)
     assert both.sum() > 0.9 * np.isfinite(cam).sum()
     assert np.allclose(mine[both], cam[both], rtol=1e-9, atol=1e-9)
+
+
+def test_the_report_frames_set_fires_the_camera_at_its_printed_times():
+    from granwave.report import frames as report_frames
+    from granwave.report.photoelastic import PRINTED_FRAMES
+    t = report_frames.camera_times()
+    assert t.size == 20 and np.all(np.diff(t) > 0)
+    for frame, printed in PRINTED_FRAMES[report_frames.CAMERA]:
+        assert abs(t[frame - 1] - printed) < 1.5e-6          # the printed times lie on the camera's line

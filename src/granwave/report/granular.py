@@ -853,6 +853,8 @@ def _within(families, affects):
 
 # the figures granwave's calibration on the chain is fitted to: asking one asks for the calibrated set
 FITTED_TO = ("chain.wave_speed_steady", "chain.peak_drop_5D")
+# asking for the DEM's calibration asks for the frames set too: K_n and C_n from the chain's frames (report.frames)
+FRAMES_FOR = ("chain.dem_calibration_speed",)
 
 
 @dataclass
@@ -933,6 +935,12 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
     parameter_sets = {"report": parameter_table(REPORT)}
     if calibrate:
         parameter_sets["calibrated"] = parameter_table(cal_p)
+    if ids is not None and ids & set(FRAMES_FOR):       # issue 27: only when asked (about a minute)
+        from granwave.report import frames as frames_set
+        parameter_sets["frames"], note = frames_set.parameter_set(
+            lambda kn, cn: parameter_table(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn,
+                                                   normal_damping=cn)))
+        notes.append(note)
     return Part(base, GranularFigures(cal, results, cal_results), figures, parameter_sets, notes)
 
 
