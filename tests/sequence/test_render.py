@@ -69,4 +69,6 @@ def test_the_report_frames_set_fires_the_camera_at_its_printed_times():
     t = report_frames.camera_times()
     assert t.size == 20 and np.all(np.diff(t) > 0)
     for frame, printed in PRINTED_FRAMES[report_frames.CAMERA]:
-        assert abs(t[frame - 1] - printed) < 1.5e-6          # the printed times lie on the camera's line
+        # the printed times scatter about the camera's line by less than half a frame (a spark-gap camera's gaps
+        # are not even); a frame number off by one would be a whole interval away
+        assert abs(t[frame - 1] - printed) < 0.5 * np.mean(np.diff(t))
