@@ -46,7 +46,10 @@ def _load_on(text: str, assembly, walls) -> tuple[tuple[int, ...], tuple[float, 
     except ValueError:
         raise ValueError(f"--load-on {text!r}: give a tag ({', '.join(assembly.tags) or 'none here'}), disk ids "
                          "such as 0,1, or wall:K") from None
-    assembly.index_of(ids)
+    try:
+        assembly.index_of(ids)
+    except ValueError as exc:
+        raise ValueError(f"--load-on {text}: {exc}") from None
     return ids, None
 
 

@@ -101,7 +101,7 @@ class Spec:
             if p is None:
                 raise ValueError(f"parameter {name!r} is not known; known: {', '.join(PARAMETERS)}")
             if not (np.isfinite(v) and p.lo <= v <= p.hi) or (p.log and not v > 0):
-                raise ValueError(f"--{name.replace('_', '-')} {v!r}: give a value in [{p.lo:g}, {p.hi:g}] {p.unit}")
+                raise ValueError(f"--start {name}={v!r}: give a value in [{p.lo:g}, {p.hi:g}] {p.unit}")
         if "rise" in self.free and self.shape != "triangular":
             raise ValueError("--free rise: only the triangular pulse has a rise; drop rise or use --shape triangular")
         object.__setattr__(self, "values", vals)
@@ -163,6 +163,8 @@ def contacts_of(assembly: Assembly, loading: Loading) -> list[ContactRef]:
 def wall_named(assembly: Assembly, walls: list[Wall], name: str) -> tuple[list[int], tuple[float, float]]:
     """The disks touching wall ``name`` (its index in the scenario's [[wall]] list) and its inward normal: where
     a pulse on that wall enters the assembly."""
+    if not walls:
+        raise ValueError(f"--load-on wall:{name}: the scenario has no walls; load a disk (a tag or ids) instead")
     try:
         w = walls[int(name)]
     except (ValueError, IndexError):
