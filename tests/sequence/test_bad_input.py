@@ -103,3 +103,18 @@ def test_cli_end_to_end_and_its_outputs(tmp_path):
                             "--pixel-size", f"{1e3 / PX_PER_M} mm", "--scenario", str(scenario(tmp_path)),
                             "--free", "kn,cn,peak"])
     assert "2 frames for 3 free parameters" in one_line(r)
+
+
+def test_the_assembly_detected_in_the_first_frame_is_the_drawn_one_with_its_contacts_closed():
+    d = hertz_chain()
+    found = detect.detect_disks(d.seq.particles[0], (10, 14))
+    a, place = layout.from_disks(found, PX_PER_M, 6.35e-3, d.assembly.materials[0])
+    drawn = layout.disks_in_frame(d.assembly, d.view.place).centres
+    assert np.allclose(place.to_px(a.positions), drawn, atol=0.5)          # within half a pixel
+    pairs = layout.touching(a.positions, a.radii)
+    assert len(pairs) == 4
+    gap = np.hypot(*(a.positions[pairs[:, 1]] - a.positions[pairs[:, 0]]).T) - a.radii[pairs].sum(axis=1)
+    assert np.all(np.abs(gap) < 1e-6 * a.radii[0])          # touching: 1e-8 m, 0.1 N of prestress at 6.4e6 N/m
+    assert a.tags["charge"] == [int(a.ids[np.argmax(a.positions[:, 1])])]   # the top disk
+    # the radius from the touching disks' spacing, not from their blurred rims (a pixel short at 12 px)
+    assert abs(a.radii[0] / d.assembly.radii[0] - 1) < 0.02 and abs(found.radii.mean() / 12 - 1) > 0.05

@@ -18,6 +18,7 @@ from granwave.materials import Material
 from granwave.photoelastic.detect import Disks
 
 TOUCH = 0.15          # rims closer than this share of the radius are a contact
+DETECTED_GAP = 0.3    # ... and, between detected rims (a pixel or two inside the true ones), this share
 MATCH = 0.25          # a scenario's disk farther than this share of its radius from a detected one does not match
 
 
@@ -52,23 +53,34 @@ def from_disks(disks: Disks, px_per_m: float, thickness: float, material: Materi
                equal: float = 0.05) -> tuple[Assembly, Placement]:
     """The assembly seen in a frame: the detected disks, in metres, each touching pair made to touch exactly.
 
-    Detected centres and radii err by a fraction of a pixel; an overlap of 0.1 px of a Homalite disk at
-    K_n = 6.4e6 N/m would be a prestress of hundreds of newtons, and a gap of as much a contact that opens.  So
-    radii within ``equal`` of their median are taken as the median (a monodisperse packing), and the
-    centres moved, least squares, the least they must for touching pairs to touch.  ``charge``: the index of the
-    disk the charge sits on (default: the top one), tagged ``"charge"``.
+    Detected centres and radii err by a fraction of a pixel, the radii of a blurred photograph by a pixel or
+    more; an overlap of 0.1 px of a Homalite disk at K_n = 6.4e6 N/m would be a prestress of hundreds of
+    newtons, and a gap of as much a contact that opens.  So radii within ``equal`` of their median are taken as
+    one radius (a monodisperse packing): half the median centre distance of the pairs whose detected rims come
+    within :data:`DETECTED_GAP` of a radius, or the median radius where none do; then the centres are moved,
+    least squares, the least they must for touching pairs to touch.  Disk ids run in reading
+    order (top row first, left to right).  ``charge``: the id of the disk the charge sits on (default: the top
+    one), tagged ``"charge"``.
     """
     place = Placement(float(px_per_m))
-    pos = place.to_m(disks.centres)
-    r = np.asarray(disks.radii, float) / px_per_m
+    # ids in reading order, row by row from the top (rows a radius apart), left to right: not the detector's
+    order = np.lexsort((disks.centres[:, 0], np.round(disks.centres[:, 1] / np.median(disks.radii))))
+    pos = place.to_m(disks.centres[order])
+    r = np.asarray(disks.radii, float)[order] / px_per_m
     med = float(np.median(r))
-    r = np.where(np.abs(r / med - 1) <= equal, med, r)
-    pairs = touching(pos, r)
+    same = np.abs(r / med - 1) <= equal
+    pairs = touching(pos, r, DETECTED_GAP)
+    both = same[pairs[:, 0]] & same[pairs[:, 1]] if pairs.size else np.zeros(0, bool)
+    if both.any():
+        # touching equal disks: half their centres' distance is the radius, truer than the rims' edges (which a
+        # blurred photograph draws a pixel inside)
+        med = 0.5 * float(np.median(np.hypot(*(pos[pairs[both, 1]] - pos[pairs[both, 0]]).T)))
+    r = np.where(same, med, r)
     if pairs.size:
         def fun(x):
             p = x.reshape(-1, 2)
             d = np.hypot(*(p[pairs[:, 1]] - p[pairs[:, 0]]).T) - r[pairs[:, 0]] - r[pairs[:, 1]]
-            return np.concatenate([1e3 * d / med, (p - pos).ravel() / med])
+            return np.concatenate([1e6 * d / med, (p - pos).ravel() / med])      # touching: a hard penalty
         pos = least_squares(fun, pos.ravel(), xtol=1e-14, ftol=1e-14, gtol=1e-14).x.reshape(-1, 2)
     a = Assembly.from_arrays(pos, r, thickness, materials=[material])
     a.tags["charge"] = [int(a.ids[int(np.argmax(pos[:, 1])) if charge is None else int(charge)])]
