@@ -37,3 +37,18 @@ def test_calibration_reports_both_fits_and_which_the_data_support():
     assert cal.support["fit"] in ("images", "contact forces") and cal.support["why"]
     lo = cal.stats["leave_out"]
     assert lo["folds"] == 3 and lo["relative_rms"] < 0.05      # frames left out predicted within 5 % of the peak
+
+
+def test_the_multiscale_image_distance_is_not_trapped_where_fringes_alias():
+    """From 2.5 times the pulse and a third of the modulus the frames' fringes are aliased against the model's:
+    the image fit on the pixels alone is trapped; the multi-scale one, coarse first, reaches the drawing run."""
+    from granwave.sequence import imagefit
+    d = hertz_chain()
+    spec = model.Spec("hertz", ("modulus", "peak"), {"modulus": 3e9, "cn": 0.0, "peak": 800.0}, load_on=(0,))
+    im = imagefit.ImageModel(model.Model(d.assembly, spec, d.seq.times), d.seq, d.view, d.optics)
+    far = {"modulus": 1.5e9, "peak": 2500.0}
+    multi = imagefit.fit(im, far)
+    assert abs(multi.values["peak"] / 1000.0 - 1) < 0.03 and abs(multi.values["modulus"] / 4.8e9 - 1) < 0.03
+    single = imagefit.fit(im, far, levels=(0.0,))
+    assert abs(single.values["peak"] / 1000.0 - 1) > 0.5          # the control: one scale is trapped
+    assert multi.chi2 < single.chi2
