@@ -119,13 +119,8 @@ def fe_chain(n_disks: int = 5, n_frames: int = 20) -> FiniteElement:
     a = asm.lattices.chain(n_disks)
     assert np.allclose([b.centre for b in run.model.bodies], a.positions)
     view = render.View.around(a, PX_PER_M)
-    orders = []
-    for t in times:
-        def stress(points, owner, t=t):
-            s = run.stress_at(points, [t])[0]
-            return s[:, 0], s[:, 1], s[:, 2]
-        orders.append(render.stress_frame(view, stress, a.positions, a.radii, float(a.thickness[0]), H.fringe_value,
-                                          t).fringe_order)
+    orders = render.field_frames(view, lambda p, t: run.stress_at(p, [t])[0], times, a.positions, a.radii,
+                                 float(a.thickness[0]), H.fringe_value)
     fr, pa = render.photographs(orders, times, view, noise=0.02, blur_px=BLUR, illumination=0.2, seed=7)
     seq = frames.from_arrays(fr, pa, times)
     m = model.Model(a, model.Spec(load_on=(0,)), times)

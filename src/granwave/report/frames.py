@@ -44,13 +44,8 @@ def chain_frames(n_disks: int = DISKS, radius_px: float = RADIUS_PX, seed: int =
     h = HOMALITE_100
     ppm = radius_px / float(a.radii[0])
     view = render.View.around(a, ppm)
-    orders = []
-    for t in times:
-        def stress(points, owner, t=t):
-            s = run.stress_at(points, [t])[0]
-            return s[:, 0], s[:, 1], s[:, 2]
-        orders.append(render.stress_frame(view, stress, a.positions, a.radii, float(a.thickness[0]), h.fringe_value,
-                                          t).fringe_order)
+    orders = render.field_frames(view, lambda p, t: run.stress_at(p, [t])[0], times, a.positions, a.radii,
+                                 float(a.thickness[0]), h.fringe_value)
     fr, pa = render.photographs(orders, times, view, noise=0.02, blur_px=0.7, illumination=0.2, seed=seed)
     opt = network.Optics(ppm, float(a.thickness[0]), h.fringe_value, h.youngs_modulus, h.poisson_ratio, h.density,
                          "dark", 0.7)

@@ -70,6 +70,17 @@ def stress_frame(view: View, stress, centres, radii, thickness: float, fringe_va
     return camera.Frame(float(t), n.reshape(view.rows, view.cols), (x0, x0 + view.cols / ppm, y0 - view.rows / ppm, y0))
 
 
+def field_frames(view: View, stress_at, times, centres, radii, thickness: float, fringe_value: float) -> list:
+    """Fringe-order frames of a time-dependent field: ``stress_at(points (n, 2) m, t) -> (n, 3)`` (sxx, syy, sxy
+    Pa) -- a finite element run's recovered stress, for one (:func:`stress_frame` at each of ``times``)."""
+    def at(t):
+        def stress(points, owner):
+            s = np.asarray(stress_at(points, t))
+            return s[:, 0], s[:, 1], s[:, 2]
+        return stress
+    return [stress_frame(view, at(t), centres, radii, thickness, fringe_value, t).fringe_order for t in times]
+
+
 def point_force_stress(centres, radii, thickness: float, loads, youngs: float, poisson: float):
     """A stress callable (for :func:`stress_frame`) of disks under boundary point forces: per disk, the points and
     force vectors ``loads[d] = (pos (k, 2), fvec (k, 2))``, through ``disk.stress`` (Flamant sums), each disk
