@@ -153,7 +153,7 @@ def fit(model: Model, samples: Samples, frames=None, x0=None, max_nfev: int | No
     obs = np.nan_to_num(samples.force[k])
     w = samples.weights()[k]
     times = model.times[k]
-    lo, hi = spec.bounds()
+    lo, hi = model.bounds()
 
     def fun(x):
         return ((model.forces(spec.at(x), times) - obs) / w).ravel()

@@ -123,7 +123,7 @@ def fit(im: ImageModel, start: dict, frames=None, levels=LEVELS, max_nfev: int |
     spec = im.model.spec
     k = np.arange(im.model.times.size) if frames is None else np.asarray(frames, int)
     check_count(np.unique(k).size, spec.free)
-    lo, hi = spec.bounds()
+    lo, hi = im.model.bounds()
     x = np.clip(np.array([spec.with_values(start).x0()]).ravel(), lo + 1e-9, hi - 1e-9)
     r = None
     nfev = max_nfev or 30 * (len(spec.free) + 1)

@@ -198,6 +198,15 @@ class Model:
         self.runs = 0
         self.dt = dt if dt is not None else self._dt(spec.values)
 
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The spec's bounds, a pulse kept at least ten of this model's steps long (the engine refuses a pulse
+        it would step over)."""
+        lo, hi = self.spec.bounds()
+        if "duration" in self.spec.free:
+            i = self.spec.free.index("duration")
+            lo[i] = max(lo[i], PARAMETERS["duration"].to_x(10 * self.dt))
+        return lo, hi
+
     def law(self, v: dict):
         from granwave.dem import ContactLaw
 
