@@ -235,10 +235,14 @@ class Model:
     def run(self, v: dict):
         """The DEM run of these values from the earlier of the pulse's start and the first frame to the last
         frame; returns (result, the clock offset: frame time = run time + offset)."""
-        from granwave.dem import Simulation
+        from granwave.dem import Simulation, UnstableTimeStep
 
         start = min(v["t0"], 0.0, float(self.times[0]))
-        sim = Simulation(self.assembly, self.law(v), self.loading(v, start), dt=self.dt)
+        try:
+            sim = Simulation(self.assembly, self.law(v), self.loading(v, start), dt=self.dt)
+        except UnstableTimeStep:          # a fit went ten times stiffer than its start: a step for these values
+            self.dt = self._dt(v)
+            sim = Simulation(self.assembly, self.law(v), self.loading(v, start), dt=self.dt)
         sim.record_contacts(stride=1)
         sim.record_disks(stride=max(1, int(round(1e-6 / self.dt))))
         sim.run(duration=float(self.times[-1] - start) + 2 * self.dt)
