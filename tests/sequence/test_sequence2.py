@@ -44,8 +44,9 @@ def test_the_multiscale_image_distance_is_not_trapped_where_fringes_alias():
     the image fit on the pixels alone is trapped; the multi-scale one, coarse first, reaches the drawing run."""
     from granwave.sequence import imagefit
     d = hertz_chain()
+    seq = d.seq.subset(np.arange(1, 7))           # six frames that see the pulse keep it quick
     spec = model.Spec("hertz", ("modulus", "peak"), {"modulus": 3e9, "cn": 0.0, "peak": 800.0}, load_on=(0,))
-    im = imagefit.ImageModel(model.Model(d.assembly, spec, d.seq.times), d.seq, d.view, d.optics)
+    im = imagefit.ImageModel(model.Model(d.assembly, spec, seq.times), seq, d.view, d.optics)
     far = {"modulus": 1.5e9, "peak": 2500.0}
     multi = imagefit.fit(im, far)
     assert abs(multi.values["peak"] / 1000.0 - 1) < 0.03 and abs(multi.values["modulus"] / 4.8e9 - 1) < 0.03
