@@ -7,7 +7,9 @@
    (``scipy.optimize.least_squares``), each contact's sigma the inversion's, at least :data:`FLOOR` of the largest
    force (the inversion's own model error: a few per cent, as PeGS reports) and at most :data:`CAP` (the
    inversion's sigma of an unloaded disk is the spread of the loads whose aliased fringes look alike, which the
-   joint solve of the frame has already told apart).
+   joint solve of the frame has already told apart); started from the spec's values and from the contact
+   stiffness :data:`STIFFNESS_STARTS` times them, the best kept; a soft-L1 loss, and outliers (:data:`OUTLIER`)
+   reported and left out of the residual test.
 3. :func:`statistics`: uncertainties from the Jacobian (s^2 (J^T J)^-1, s^2 the reduced chi^2, at least 1) and
    from a bootstrap over frames, the correlation matrix, the prediction error of frames left out of the fit, and
    the identifiability verdict per parameter: a parameter whose standard uncertainty exceeds
