@@ -167,3 +167,24 @@ def test_every_reference_id_belongs_to_exactly_one_family():
         assert len(owners) == 1, (v["id"], owners)
     assert set(granular.AFFECTS["supports off"]) | set(granular.AFFECTS["large blocks"]) == {
         p.rstrip(".") for p in rp.GRANULAR_PREFIXES}
+
+
+def test_the_frames_set_runs_only_when_asked(fake_granular, monkeypatch, tmp_path):
+    """``--frames`` adds the parameter set calibrated from photographs (issue 27); without it, no id, prefix or
+    full run calibrates on frames (half a minute of finite elements and inversions)."""
+    from granwave.report import frames as report_frames
+
+    asked = []
+
+    def parameter_set(table):
+        asked.append(1)
+        return table(7e6, 1.0), "the frames set: a stand-in"
+    monkeypatch.setattr(report_frames, "parameter_set", parameter_set)
+    assert set(rp.run(["chain.wave_speed_steady"]).parameter_sets) == {"report", "calibrated", "continuum"}
+    assert asked == []
+    r = CliRunner().invoke(app, ["reproduce", "--only", "chain.wave_speed_steady", "--frames", "--out",
+                                 str(tmp_path), "--no-figures"])
+    assert r.exit_code == 0, r.output
+    assert asked == [1]
+    md = (tmp_path / "reproduce.md").read_text()
+    assert "the frames set: a stand-in" in md and "| frames | " in md

@@ -354,7 +354,9 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
               only: Optional[list[str]] = typer.Option(None, "--only",
                                                        help="an id or id prefix (repeatable): run only what these need"),
               figures: bool = typer.Option(True, help="draw the report's figures into OUT/figures"),
-              timings: bool = typer.Option(False, "--timings", help="print the wall and CPU time of each pillar")):
+              timings: bool = typer.Option(False, "--timings", help="print the wall and CPU time of each pillar"),
+              frames: bool = typer.Option(False, "--frames", help="also the 'frames' parameter set: K_n and C_n "
+                                          "calibrated from 20 frames of the finite element chain (about 30 s)")):
     """Compute every figure the report states and set it beside the measured value (with --only: only what those
     ids need)."""
     from granwave.report import reproduce as rp
@@ -363,7 +365,7 @@ def reproduce(out: Path = typer.Option(Path("granwave-reproduce"), "--out", help
     prog, update = _progress("reproduce")
     try:
         with prog:
-            rep = rp.run(only, progress=update)
+            rep = rp.run(only, progress=update, frames=frames)
     except ValueError as exc:
         _fail(str(exc))
     rows = rep.rows

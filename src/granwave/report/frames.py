@@ -8,8 +8,8 @@ disks under the report's 60 us triangular pulse, drawn from its own stress field
 ``granwave.sequence`` -- the linear law, K_n, C_n and the pulse's peak free -- from the frames alone.
 
 The finite elements are elastic: nothing in them dissipates, so C_n from their frames is near zero where the
-report's 32 N s/m stood for the real Homalite's loss.  Run only when asked for (:data:`granular.FRAMES_FOR`):
-the finite element chain and the inversion of its 20 frames take about a minute.
+report's 32 N s/m stood for the real Homalite's loss.  Run only when asked for (``granwave reproduce --frames``):
+the finite element chain and the inversion of its 20 frames take about half a minute.
 """
 
 from __future__ import annotations

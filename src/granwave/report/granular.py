@@ -854,9 +854,6 @@ def _within(families, affects):
 # the figures granwave's calibration on the chain is fitted to: asking one asks for the calibrated set
 FITTED_TO = ("chain.wave_speed_steady", "chain.peak_drop_5D")
 # asking for the DEM's calibration asks for the frames set too: K_n and C_n from the chain's frames (report.frames)
-FRAMES_FOR = ("chain.dem_calibration_speed",)
-
-
 @dataclass
 class GranularFigures:
     """What the granular figures draw: the chain calibration (None when it did not run) and, per parameter set,
@@ -867,7 +864,7 @@ class GranularFigures:
     calibrated: dict
 
 
-def reproduce(progress=None, reference=None, ids=None) -> Part:
+def reproduce(progress=None, reference=None, ids=None, frames: bool = False) -> Part:
     """Every granular figure under the report's set (``computed``), granwave's calibrated set and each
     modelling choice flipped from the report's (``variants``, ``sensitivity``).
 
@@ -944,7 +941,7 @@ def reproduce(progress=None, reference=None, ids=None) -> Part:
         parameter_sets["calibrated"] = parameter_table(cal_p)
     if cont_p is not None:
         parameter_sets["continuum"] = parameter_table(cont_p)
-    if ids is not None and ids & set(FRAMES_FOR):       # issue 27: only when asked (about a minute)
+    if frames:                  # issue 27's frames set: only when asked (about half a minute)
         from granwave.report import frames as frames_set
         parameter_sets["frames"], note = frames_set.parameter_set(
             lambda kn, cn: parameter_table(replace(REPORT, normal_stiffness=kn, tangential_stiffness=kn,

@@ -142,13 +142,14 @@ def asked(ids, *names) -> bool:
     return ids is None or any(i == n or i.startswith(n + ".") for i in ids for n in names)
 
 
-def _handlers(plates=None):
+def _handlers(plates=None, frames: bool = False):
     """The families: name -> (the id prefixes they compute, their handler), in the order their figures appear.
 
     Each handler is called with the progress callback, the report's figures and the ids asked (None: every id)
     and returns a :class:`Part`.  ``plates``: the porous plates already queued (``porous.start``)."""
     from granwave.report import contact, continuum, granular, porous, rock, transfer
-    return {"granular": (GRANULAR, granular.reproduce),
+    return {"granular": (GRANULAR, lambda progress, reference, ids: granular.reproduce(progress, reference, ids,
+                                                                                     frames=frames)),
             "transfer": (("transfer.",), lambda progress, reference, ids: transfer.reproduce(progress, ids)),
             "porous": (("porous.", "homalite.plate"),
                        lambda progress, reference, ids: porous.reproduce(progress, ids, plates)),
@@ -214,9 +215,10 @@ def _select(values, only):
     return [v for v in values if any(v["id"] == o or v["id"].startswith(o) for o in only)]
 
 
-def run(only: list[str] | None = None, progress=None) -> Reproduction:
+def run(only: list[str] | None = None, progress=None, frames: bool = False) -> Reproduction:
     """The rows of the ids ``only`` names (ids or prefixes; None: every id), each family computing only what
-    they need, and the parts that computed them (their figure data and notes)."""
+    they need, and the parts that computed them (their figure data and notes).  ``frames``: the granular
+    part also runs the ``frames`` parameter set (K_n and C_n calibrated from a photograph sequence)."""
     values = _select(reference_values(), only)
     ids = {v["id"] for v in values} if only else None
     measured = measured_values()
@@ -227,7 +229,7 @@ def run(only: list[str] | None = None, progress=None) -> Reproduction:
     if "porous" in wanted:          # its plates run in worker processes, beside the families computed here
         from granwave.report import porous
         plates = porous.start(ids=ids)
-    for name, (pre, fn) in _handlers(plates).items():
+    for name, (pre, fn) in _handlers(plates, frames).items():
         if name in wanted:
             wall, cpu = time.perf_counter(), time.process_time()
             parts[name] = fn(progress=progress, reference=measured, ids=ids)
