@@ -112,7 +112,7 @@ def one_size(base: Path, disks: int, steps: int, ranks: list[int]) -> dict:
 def extrapolate(res: dict, steps: int) -> dict:
     """EXTRAPOLATION to the report's 400 us (200 steps of 2 us) and to 64 ranks, from LAMMPS's own compute time
     (Loop time less Output) at 1 and 2 ranks here: each doubling of ranks assumed to keep the efficiency
-    measured from 1 to 2; the dumps, written by rank 0, taken as they cost here."""
+    measured from 1 to 2 (no better than ideal); the dumps, written by rank 0, taken as they cost here."""
     c1, c2 = res["lammps"][1]["compute_s"], res["lammps"][2]["compute_s"]
     eff = c1 / (2 * c2)
     full = 400 / 2 / steps
@@ -120,7 +120,7 @@ def extrapolate(res: dict, steps: int) -> dict:
     return {"label": "EXTRAPOLATION, not a measurement", "efficiency_1_to_2_ranks": eff,
             "run_400us_2_ranks_s": res["lammps"][2]["loop_s"] * full,
             "compute_400us_64_ranks_s_ideal": c1 * full / 64,
-            "compute_400us_64_ranks_s_at_measured_efficiency": c1 * full / 64 / eff ** 5,
+            "compute_400us_64_ranks_s_at_measured_efficiency": c1 * full / 64 / min(eff, 1.0) ** 5,
             "output_400us_s": output,
             "dumps_400us_MB": {k: v * full for k, v in res["files_MB"].items() if "restart" not in k}}
 
