@@ -69,10 +69,12 @@ def sizes(folder: Path, patterns) -> dict:
 
 
 def import_child(folder: Path, out: Path) -> dict:
-    """The streaming import in a child process: its wall time and its own peak resident memory."""
-    code = ("import resource, sys, time; from granwave.io import lammps as L; t = time.perf_counter(); "
+    """The streaming import in a child process: its wall time and its own peak resident memory (VmHWM: the
+    child's ru_maxrss would start from this process's size at the fork)."""
+    code = ("import re, sys, time; from granwave.io import lammps as L; t = time.perf_counter(); "
             "L.import_run(sys.argv[1], sys.argv[2]); "
-            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "hwm = re.search(r'VmHWM:\\s*(\\d+)', open('/proc/self/status').read()).group(1); "
+            "print(time.perf_counter() - t, hwm)")
     p = subprocess.run([sys.executable, "-c", code, str(folder), str(out)], capture_output=True, text=True)
     if p.returncode:
         raise SystemExit(p.stderr)
@@ -158,7 +160,11 @@ def main():
     ap.add_argument("--compare", type=int, default=100_000, help="disks of the comparison with granwave (0: none)")
     ap.add_argument("--work", type=Path, default=Path("lammps_million_work"))
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--import-only", type=Path, default=None, help="only the import of a deck folder already run")
     args = ap.parse_args()
+    if args.import_only:
+        print(json.dumps(import_child(args.import_only, args.import_only.parent / "reimported")))
+        return
     out = {"date": time.strftime("%Y-%m-%d %H:%M %Z"), "machine": platform.processor() or platform.machine()}
     out["million"] = one_size(args.work / "million", args.disks, args.steps, [1, 2])
     out["million"]["extrapolation"] = extrapolate(out["million"], args.steps)
