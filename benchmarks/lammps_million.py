@@ -69,10 +69,12 @@ def sizes(folder: Path, patterns) -> dict:
 
 
 def import_child(folder: Path, out: Path) -> dict:
-    """The streaming import in a child process: its wall time and its own peak resident memory."""
-    code = ("import resource, sys, time; from granwave.io import lammps as L; t = time.perf_counter(); "
+    """The streaming import in a child process: its wall time and its own peak resident memory (VmHWM: the
+    child's ru_maxrss would start from this process's size at the fork)."""
+    code = ("import re, sys, time; from granwave.io import lammps as L; t = time.perf_counter(); "
             "L.import_run(sys.argv[1], sys.argv[2]); "
-            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "hwm = re.search(r'VmHWM:\\s*(\\d+)', open('/proc/self/status').read()).group(1); "
+            "print(time.perf_counter() - t, hwm)")
     p = subprocess.run([sys.executable, "-c", code, str(folder), str(out)], capture_output=True, text=True)
     if p.returncode:
         raise SystemExit(p.stderr)
@@ -112,7 +114,7 @@ def one_size(base: Path, disks: int, steps: int, ranks: list[int]) -> dict:
 def extrapolate(res: dict, steps: int) -> dict:
     """EXTRAPOLATION to the report's 400 us (200 steps of 2 us) and to 64 ranks, from LAMMPS's own compute time
     (Loop time less Output) at 1 and 2 ranks here: each doubling of ranks assumed to keep the efficiency
-    measured from 1 to 2; the dumps, written by rank 0, taken as they cost here."""
+    measured from 1 to 2 (no better than ideal); the dumps, written by rank 0, taken as they cost here."""
     c1, c2 = res["lammps"][1]["compute_s"], res["lammps"][2]["compute_s"]
     eff = c1 / (2 * c2)
     full = 400 / 2 / steps
@@ -120,7 +122,7 @@ def extrapolate(res: dict, steps: int) -> dict:
     return {"label": "EXTRAPOLATION, not a measurement", "efficiency_1_to_2_ranks": eff,
             "run_400us_2_ranks_s": res["lammps"][2]["loop_s"] * full,
             "compute_400us_64_ranks_s_ideal": c1 * full / 64,
-            "compute_400us_64_ranks_s_at_measured_efficiency": c1 * full / 64 / eff ** 5,
+            "compute_400us_64_ranks_s_at_measured_efficiency": c1 * full / 64 / min(eff, 1.0) ** 5,
             "output_400us_s": output,
             "dumps_400us_MB": {k: v * full for k, v in res["files_MB"].items() if "restart" not in k}}
 
@@ -158,7 +160,11 @@ def main():
     ap.add_argument("--compare", type=int, default=100_000, help="disks of the comparison with granwave (0: none)")
     ap.add_argument("--work", type=Path, default=Path("lammps_million_work"))
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--import-only", type=Path, default=None, help="only the import of a deck folder already run")
     args = ap.parse_args()
+    if args.import_only:
+        print(json.dumps(import_child(args.import_only, args.import_only.parent / "reimported")))
+        return
     out = {"date": time.strftime("%Y-%m-%d %H:%M %Z"), "machine": platform.processor() or platform.machine()}
     out["million"] = one_size(args.work / "million", args.disks, args.steps, [1, 2])
     out["million"]["extrapolation"] = extrapolate(out["million"], args.steps)
