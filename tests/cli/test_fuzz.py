@@ -175,7 +175,7 @@ def test_dbt_options_are_answered_or_refused_in_one_line(kind, v_a, v_b, l, b, a
 # Each command gets its own valid file cut short, emptied, replaced by binary or with one number made extreme,
 # and extreme numeric options.  An input slower than DEADLINE_S fails as "slow input", with the input shown,
 # rather than stalling the run.  porous and sweep stop at the simulation (a plate runs minutes, a sweep starts a
-# cluster): what is fuzzed there is the reading and the checks, which come before.
+# cluster), as contact does (a finite element run): what is fuzzed there is the reading, the checks and the mesh.
 
 DEADLINE_S = float(os.environ.get("GRANWAVE_FUZZ_DEADLINE_S", "60"))
 ROOT = Path(__file__).parents[2]
@@ -191,6 +191,7 @@ SEEDS = {   # command -> its valid input file's bytes
     "fit-image": (EX / "disk_four_contacts.png").read_bytes(),
     "solve-image": (EX / "disk_four_contacts.png").read_bytes(),
     "porous": (EX / "porous_plate_A_12_7.toml").read_bytes(),
+    "contact": (EX / "contact_disc_halfplane.toml").read_bytes(),
     "sweep": (EX / "branch_sweep.toml").read_bytes(),
     "export-lammps": CHAIN6.encode(),
     "transfer": b"j,theta1_deg,theta2_deg,theta3_deg,C\n2,90,0,90,0.9\n",
@@ -209,6 +210,7 @@ def _argv(command, path: Path, d: Path, option: str) -> list[str]:
         "solve-image": ["solve-image", str(path), "--pixel-size", f"{option} mm",
                         "--radius", "45,55"] + out,
         "porous": ["porous", str(path)] + out,
+        "contact": ["contact", str(path)] + out,
         "sweep": ["sweep", str(path)] + out,
         "export-lammps": ["export-lammps", str(path)] + out,
         "transfer": ["transfer", "predict", str(d / "chain.toml"), "--table", str(path), "--speed",
@@ -274,7 +276,8 @@ def invoke_within_deadline(argv):
 
 @pytest.fixture(scope="module")
 def no_simulation():
-    """porous and sweep stop where their simulation would start; what came before is what is fuzzed."""
+    """porous, contact and sweep stop where their simulation would start; what came before is what is fuzzed."""
+    import granwave.elastodynamics.scenario as C
     import granwave.porous.experiment as E
     import granwave.sweep as S
 
@@ -282,6 +285,7 @@ def no_simulation():
         raise SystemExit(0)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(E, "run_plate", stop)
+        mp.setattr(C, "run", stop)
         mp.setattr(S, "run", stop)
         yield
 
@@ -300,7 +304,7 @@ def test_every_command_answers_any_file_and_number_in_one_line(command, data, op
         seed = a_run if command == "render" else SEEDS[command]
         content = data.draw(mangled(seed), label="file")
         suffix = {"render": ".nc", "fit-image": ".png", "solve-image": ".png", "porous": ".toml", "sweep": ".toml",
-                  "export-lammps": ".toml"}.get(command, ".csv")
+                  "export-lammps": ".toml", "contact": ".toml"}.get(command, ".csv")
         path = d / f"input{suffix}"
         path.write_bytes(content)
         r = invoke_within_deadline(_argv(command, path, d, option))

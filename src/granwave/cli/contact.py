@@ -10,7 +10,6 @@ PNG per frame and sequence.gif).
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -30,16 +29,11 @@ def contact(scenario_file: Path = typer.Argument(..., help="scenario TOML: [[bod
 
     from granwave.cli.main import _out_folder
     from granwave.elastodynamics import render, scenario
-    from granwave.files import atomic_write
+    from granwave.files import atomic_write, read_toml
     from granwave.photoelastic.camera import save_sequence
 
     try:
-        spec = tomllib.loads(Path(scenario_file).read_text(encoding="utf-8"))
-    except OSError as exc:
-        _fail(f"{scenario_file}: cannot read it ({exc.strerror}); give a scenario TOML file")
-    except tomllib.TOMLDecodeError as exc:
-        _fail(f"{scenario_file}: not valid TOML ({exc})")
-    try:
+        spec = read_toml(scenario_file, "contact scenario", error=ValueError)
         sc = scenario.build(spec)
     except (ValueError, RuntimeError) as exc:          # RuntimeError: gmsh
         _fail(str(exc))
