@@ -30,6 +30,18 @@ _EMPTY = {
 }
 
 
+def parabola_vertex(before, at, after):
+    """The vertex of the parabola through three equally spaced samples around a maximum: its offset from the
+    middle sample, in steps (within half a step), and its height; (0, ``at``) where the samples do not curve
+    down (a flat top, a missing neighbour given as NaN).  Vectorised over arrays of samples."""
+    before, at, after = (np.asarray(v, float) for v in (before, at, after))
+    den = before - 2 * at + after
+    ok = np.isfinite(den) & (den < 0)
+    safe = np.where(ok, den, -1.0)
+    shift = np.where(ok, 0.5 * (before - after) / safe, 0.0)
+    return shift, at - np.where(ok, 0.125 * (before - after) ** 2 / safe, 0.0)
+
+
 def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
     """Time of the maximum of sampled f, refined by a parabola through the three samples around it.
 
@@ -40,9 +52,8 @@ def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
     f = np.asarray(f, float)
     k = int(np.argmax(f))
     if 0 < k < f.size - 1:
-        den = f[k - 1] - 2 * f[k] + f[k + 1]
-        if den < 0:
-            return float(t[k] + 0.5 * (f[k - 1] - f[k + 1]) / den * (t[k + 1] - t[k]))
+        shift, _ = parabola_vertex(f[k - 1], f[k], f[k + 1])
+        return float(t[k] + shift * (t[k + 1] - t[k]))
     return float(t[k])
 
 

@@ -60,6 +60,7 @@ import numpy as np
 from granwave.dem import kernels as K
 from granwave.io import scenario as scn
 from granwave.files import atomic_write
+from granwave.results import parabola_vertex
 
 DECK, CONTINUE, DATA, META, ASSEMBLY = "in.granwave", "in.continue", "data.granwave", "granwave.json", "assembly.npz"
 DONE, RESTART = "granwave.done", "restart.*.granwave"
@@ -570,12 +571,10 @@ class _Peaks:
         c = np.nonzero(self.best > 0)[0]
         f, fb, fa = self.best[c], self.before[c], self.after[c]
         t = self.best_step[c] * dt
-        den = fb - 2 * f + fa
-        ok = np.isfinite(den) & (den < 0)
-        shift = np.where(ok, 0.5 * (fb - fa) / np.where(ok, den, -1.0), 0.0)
+        shift, top = parabola_vertex(fb, f, fa)
         t = t + shift * stride * dt
         if stride > 1:        # the samples skip the maximum: the parabola's vertex estimates it
-            f = f - np.where(ok, 0.125 * (fb - fa) ** 2 / np.where(ok, den, -1.0), 0.0)
+            f = top
         ia, ib = gid[self.keys[c] // n], gid[self.keys[c] % n]
         pairs = np.stack([np.minimum(ia, ib), np.maximum(ia, ib)], 1)
         order = np.lexsort((pairs[:, 1], pairs[:, 0]))
