@@ -138,6 +138,18 @@ class ContactRef:
     angle_j: float = np.nan
 
 
+def _to_wall(pos: np.ndarray, wall: Wall) -> np.ndarray:
+    """(n, 2) vectors from the disk centres ``pos`` to their nearest points of the wall segment."""
+    a, b = np.asarray(wall.a, float), np.asarray(wall.b, float)
+    t = np.clip(((pos - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
+    return a + t[:, None] * (b - a) - pos
+
+
+def _on_wall(d: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The disks whose rim is at the wall, within 15 % of their radius."""
+    return np.flatnonzero(np.abs(np.hypot(*d.T) - r) <= 0.15 * r)
+
+
 def contacts_of(assembly: Assembly, loading: Loading) -> list[ContactRef]:
     """The assembly's touching pairs, its disks against the walls, and every pulse's point of action."""
     pos, r = assembly.positions, assembly.radii
@@ -146,12 +158,8 @@ def contacts_of(assembly: Assembly, loading: Loading) -> list[ContactRef]:
         d = pos[j] - pos[i]
         out.append(ContactRef("disk", int(i), int(j), float(np.arctan2(d[1], d[0])), float(np.arctan2(-d[1], -d[0]))))
     for w, wall in enumerate(loading.walls):
-        a, b = np.asarray(wall.a, float), np.asarray(wall.b, float)
-        t = np.clip(((pos - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
-        foot = a + t[:, None] * (b - a)
-        d = foot - pos
-        dist = np.hypot(*d.T)
-        for i in np.flatnonzero(np.abs(dist - r) <= 0.15 * r):
+        d = _to_wall(pos, wall)
+        for i in _on_wall(d, r):
             out.append(ContactRef("wall", int(i), -1 - w, float(np.arctan2(d[i, 1], d[i, 0]))))
     for p in loading.pulses:
         u = np.asarray(p.direction, float)
@@ -170,12 +178,8 @@ def wall_named(assembly: Assembly, walls: list[Wall], name: str) -> tuple[list[i
     except (ValueError, IndexError):
         raise ValueError(f"--load-on wall:{name}: the scenario has {len(walls)} walls; name one by its index "
                          f"0..{len(walls) - 1}") from None
-    a, b = np.asarray(w.a, float), np.asarray(w.b, float)
-    pos, r = assembly.positions, assembly.radii
-    t = np.clip(((pos - a) @ (b - a)) / ((b - a) @ (b - a)), 0, 1)
-    d = pos - (a + t[:, None] * (b - a))
-    dist = np.hypot(*d.T)
-    on = np.flatnonzero(np.abs(dist - r) <= 0.15 * r)
+    d = -_to_wall(assembly.positions, w)          # from the wall to the centres: inward
+    on = _on_wall(d, assembly.radii)
     if not on.size:
         raise ValueError(f"--load-on wall:{name}: no disk touches wall {name}; name the wall the charge acts through")
     n = d[on].mean(axis=0)
