@@ -131,3 +131,17 @@ def test_several_readings_of_one_set_draw_each_frame_once(monkeypatch):
                                                                                                 order=order).speed
     assert 0 < len(draws) < len(times)
     assert len(draws) == len(shots._drawn)
+
+
+def test_one_pass_at_several_orders_reads_each_order_as_alone():
+    """The orders share the frames' geometry but not their fronts: each ends where its own front leaves."""
+    c = 800.0
+    res = front_result(c)
+    times = np.linspace(0.3 * D / c, (N_DISKS + 6) * D / c, 15)
+    every = camera.frames(res, times, px_per_m=4000.0)
+    orders = (0.5, 5.0, 2.0)
+    together = fringes.fringe_front_speeds(every, orders)
+    alone = [fringes.fringe_front_speed(every, order=q) for q in orders]
+    assert [f.speed for f in together] == [f.speed for f in alone]
+    assert [f.n for f in together] == [f.n for f in alone]
+    assert len({f.n for f in alone}) > 1            # the orders' fronts leave at different frames

@@ -54,6 +54,42 @@ def _in_band(x, y, origin, u, band):
     return np.abs((x - origin[0]) * u[1] - (y - origin[1]) * u[0]) <= band
 
 
+class _Path:
+    """A frame grid's travel along ``u`` from ``origin`` and its band mask, made once for frames that share the
+    grid (a camera's do), not once a frame and an order."""
+
+    def __init__(self, origin, u, band):
+        self.origin, self.u, self.band = origin, u, band
+        self._key = None
+
+    def of(self, frame):
+        (x, y), ppm = _pixel_centres(frame)
+        if self._key is not x:
+            self._key = x
+            self.ppm = ppm
+            self.travel = (x - self.origin[0]) * self.u[0] + (y - self.origin[1]) * self.u[1]
+            self.strip = None if self.band is None else _in_band(x, y, self.origin, self.u, self.band)
+        return self
+
+
+def _front(fo, path, order, min_pixels) -> float:
+    """:func:`front_position` on a frame's fringe orders ``fo``, over the lit pixels' bounding box only."""
+    lit = fo >= order                                # nan (off the material) compares False
+    if path.strip is not None:
+        lit &= path.strip
+    rows = np.flatnonzero(lit.any(axis=1))
+    if rows.size == 0:
+        return float("nan")
+    cols = np.flatnonzero(lit.any(axis=0))
+    box = np.s_[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+    labels, n = ndimage.label(lit[box], structure=_EIGHT)
+    big = np.bincount(labels.ravel(), minlength=n + 1) >= min_pixels
+    big[0] = False                                   # label 0 is the background
+    if not big.any():
+        return float("nan")
+    return float(np.max(path.travel[box], where=big[labels], initial=-np.inf))
+
+
 def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float = 0.5,
                    min_pixels: int = 9, band: float | None = None) -> float:
     """Distance (m) along ``direction`` from ``origin`` of the front of the first visible fringe; nan if none.
@@ -66,19 +102,7 @@ def front_position(frame, direction=(0.0, -1.0), origin=(0.0, 0.0), order: float
     only pixels within that distance (m) of the line through ``origin`` along
     ``direction`` count, to follow the front along one path (a chain, a row).
     """
-    u = _unit(direction)
-    (x, y), _ = _pixel_centres(frame)
-    lit = frame.fringe_order >= order                # nan (off the material) compares False
-    if band is not None:
-        lit &= _in_band(x, y, origin, u, band)
-    labels, _ = ndimage.label(lit, structure=_EIGHT)
-    big = np.bincount(labels.ravel()) >= min_pixels
-    big[0] = False                                   # label 0 is the background
-    keep = big[labels]
-    if not keep.any():
-        return float("nan")
-    s = (x[keep] - origin[0]) * u[0] + (y[keep] - origin[1]) * u[1]
-    return float(s.max())
+    return _front(frame.fringe_order, _Path(origin, _unit(direction), band).of(frame), order, min_pixels)
 
 
 def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float = 0.5, min_pixels: int = 9,
@@ -99,38 +123,54 @@ def fringe_front_speed(frames, direction=(0.0, -1.0), origin=None, order: float 
     line ends at the first front past ``far``.  ``band``: follow the front along
     one path only (see :func:`front_position`).
     """
+    return fringe_front_speeds(frames, [order], direction, origin, min_pixels, edge, window, band)[0]
+
+
+def fringe_front_speeds(frames, orders, direction=(0.0, -1.0), origin=None, min_pixels: int = 9,
+                        edge: float | None = None, window: tuple[float, float] | None = None,
+                        band: float | None = None) -> list[SpeedFit]:
+    """:func:`fringe_front_speed` at each of ``orders``, from one pass over the frames: the path, the material's
+    far edge and its inscribed radius are found once a frame for all of them, and the frames are read until the
+    last order's front has left."""
     frames = iter(frames)             # drawn lazily: the frames after the front has left are never made
     first = next(frames, None)
     if first is None:
         raise ValueError("fringe_front_speed: no frames")
+    orders = [float(q) for q in orders]
     u = _unit(direction)
     if origin is None:
         (x, y), _ = _pixel_centres(first)
         s = np.where(np.isfinite(first.fringe_order), x * u[0] + y * u[1], np.inf)
         k = np.unravel_index(np.argmin(s), s.shape)
         origin = (x[k], y[k])
+    path = _Path(origin, u, band)
     lo, hi = (-np.inf, np.inf) if window is None else window
-    times, dist = [], []
+    times, dist = [[] for _ in orders], [[] for _ in orders]
+    live = list(range(len(orders)))
     seen, inscribed = None, 0.0
     for fr in itertools.chain([first], frames):
-        (x, y), ppm = _pixel_centres(fr)
+        p = path.of(fr)
         material = np.isfinite(fr.fringe_order)
-        if band is not None:               # the path ends where its strip leaves the material
-            material &= _in_band(x, y, origin, u, band)
-        end = ((x[material] - origin[0]) * u[0] + (y[material] - origin[1]) * u[1]).max()
+        if p.strip is not None:            # the path ends where its strip leaves the material
+            material &= p.strip
+        end = np.max(p.travel, where=material, initial=-np.inf)
         if edge is None and (seen is None or not np.array_equal(material, seen)):
             # padded, so material cut by the image border counts as ending there
             seen, inscribed = material, ndimage.distance_transform_edt(np.pad(material, 1)).max()
-        margin = inscribed / ppm if edge is None else edge
-        d = front_position(fr, u, origin, order, min_pixels, band)
-        if not np.isfinite(d):
-            continue
-        if d >= end - margin or d > hi:
+        margin = inscribed / p.ppm if edge is None else edge
+        for q in list(live):
+            d = _front(fr.fringe_order, p, orders[q], min_pixels)
+            if not np.isfinite(d):
+                continue
+            if d >= end - margin or d > hi:
+                live.remove(q)
+            elif d >= lo:
+                times[q].append(fr.time)
+                dist[q].append(d)
+        if not live:
             break
-        if d >= lo:
-            times.append(fr.time)
-            dist.append(d)
-    if len(dist) < 2:
-        raise ValueError(f"fringe_front_speed: the front was seen in {len(dist)} frame(s) before it left the window "
-                         "or the material; take frames closer together or widen the window")
-    return wave_speed(np.array(dist), np.array(times))
+    for d in dist:
+        if len(d) < 2:
+            raise ValueError(f"fringe_front_speed: the front was seen in {len(d)} frame(s) before it left the "
+                             "window or the material; take frames closer together or widen the window")
+    return [wave_speed(np.array(d), np.array(t)) for d, t in zip(dist, times)]

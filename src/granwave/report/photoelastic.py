@@ -76,5 +76,6 @@ def fringe_speeds(res: SimulationResult, loads, direction=(0.0, -1.0), origin=No
         origin = a.positions[k] + np.array([0.0, a.radii[k]])
     shots = frames(res, increment)
     own = max(p.max_force for p in res.loading.pulses)
-    return {load: fringes.fringe_front_speed(shots, direction, origin, order=0.5 * (1 if load is None else own / load),
-                                             window=window, band=band).speed for load in loads}
+    orders = [0.5 * (1 if load is None else own / load) for load in loads]
+    fits = fringes.fringe_front_speeds(shots, orders, direction, origin, window=window, band=band)
+    return {load: fit.speed for load, fit in zip(loads, fits)}
