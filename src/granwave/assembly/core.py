@@ -60,13 +60,13 @@ class Assembly:
 
     def index_of(self, disk_ids) -> np.ndarray:
         """Positions in the arrays of the given disk ids (clear error if one is unknown)."""
-        lookup = {int(d): k for k, d in enumerate(self.ids)}
-        out = []
-        for d in np.atleast_1d(disk_ids):
-            if int(d) not in lookup:
-                raise ValueError(f"disk id {int(d)} is not in the assembly (ids run {self.ids.min()}..{self.ids.max()})")
-            out.append(lookup[int(d)])
-        return np.array(out, np.int64)
+        want = np.atleast_1d(np.asarray(disk_ids)).astype(np.int64).ravel()
+        order = np.argsort(self.ids, kind="stable")
+        k = order[np.minimum(np.searchsorted(self.ids, want, sorter=order), self.n - 1)]
+        unknown = self.ids[k] != want
+        if unknown.any():
+            raise ValueError(f"disk id {want[unknown][0]} is not in the assembly (ids run {self.ids.min()}..{self.ids.max()})")
+        return k.astype(np.int64)
 
     def masses(self) -> np.ndarray:
         dens = np.array([m.density for m in self.materials])[self.material]

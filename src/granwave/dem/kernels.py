@@ -124,13 +124,16 @@ def _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, sta
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def build_pairs(pos, radius, skin, cell_size):
-    """Half neighbour list (partners j > i) of pairs closer than ``skin`` (gap), rows sorted by j."""
+    """Half neighbour list (partners j > i) of pairs closer than ``skin`` (gap), rows sorted by j.
+
+    ``pos``: x, y in its first two columns (the engine hands its packed state, C-ordered at any size, so one
+    compile serves every assembly)."""
     n = pos.shape[0]
     xmin, ymin, ncx, ncy, nbucket, cell_x, cell_y, start, members = bin_disks(pos, cell_size)
     counts = np.zeros(n + 1, np.int64)
     dummy = np.empty(0, np.int32)
     for i in prange(n):
-        counts[i + 1] = _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members,
+        counts[i + 1] = _row_candidates(np.int64(i), pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members,
                                         dummy, False)
     for i in range(n):
         counts[i + 1] += counts[i]
@@ -139,7 +142,7 @@ def build_pairs(pos, radius, skin, cell_size):
     for i in prange(n):
         a = counts[i]
         row = cj[a:counts[i + 1]]
-        _row_candidates(i, pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members, row, True)
+        _row_candidates(np.int64(i), pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members, row, True)
         # insertion sort: rows are short and must be ordered for the history merge
         for p in range(1, row.shape[0]):
             v = row[p]
@@ -157,8 +160,8 @@ def build_pairs(pos, radius, skin, cell_size):
 def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matched):
     """Carry per-contact state (tangential spring, peaks) from the old list to the new one.
 
-    ``old_state``/``new_state`` are (M, k) arrays; ``matched[k_old]`` is set where the
-    old pair survives, so the caller can retire the others.
+    ``old_state``/``new_state`` are (k, M) arrays, C-ordered whatever M (one compile for every list);
+    ``matched[k_old]`` is set where the old pair survives, so the caller can retire the others.
     """
     n = new_ptr.shape[0] - 1
     for i in prange(n):
@@ -169,8 +172,8 @@ def merge_history(old_ptr, old_cj, old_state, new_ptr, new_cj, new_state, matche
             while p < pe and old_cj[p] < j:
                 p += 1
             if p < pe and old_cj[p] == j:
-                for c in range(old_state.shape[1]):
-                    new_state[q, c] = old_state[p, c]
+                for c in range(old_state.shape[0]):
+                    new_state[c, q] = old_state[c, p]
                 matched[p] = True
                 p += 1
 
@@ -339,10 +342,11 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
     damping and to friction goes to ``dda`` and ``dfa``: no sum in the loop, so it vectorises without
     fast-math reassociation.
     """
-    kn, kt, cn, ct, mu, coh, estar, gstar = (pair_params[0, 0, P_KN], pair_params[0, 0, P_KT],
-                                             pair_params[0, 0, P_CN], pair_params[0, 0, P_CT],
-                                             pair_params[0, 0, P_MU], pair_params[0, 0, P_COH],
-                                             pair_params[0, 0, P_ESTAR], pair_params[0, 0, P_GSTAR])
+    m0 = material[0]            # ``single``: every disk is of this material (walls may be of others)
+    kn, kt, cn, ct, mu, coh, estar, gstar = (pair_params[m0, m0, P_KN], pair_params[m0, m0, P_KT],
+                                             pair_params[m0, m0, P_CN], pair_params[m0, m0, P_CT],
+                                             pair_params[m0, m0, P_MU], pair_params[m0, m0, P_COH],
+                                             pair_params[m0, m0, P_ESTAR], pair_params[m0, m0, P_GSTAR])
     for q in range(m):
         k = np.uint64(k0 + q)
         i = np.uint64(ci[k])
@@ -474,8 +478,13 @@ def _force_kernel(law, single):
 _FORCE_KERNELS: dict = {}
 
 
+def one_material(material) -> bool:
+    """Whether every disk is of one material: the pair loop then reads that pair's constants once, not a pair
+    at a time (the walls' materials do not count: their contacts have a loop of their own)."""
+    return bool((material == material[0]).all())
+
 def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t, time_now,
-                out):
+                out, single: bool):
     """Contact force and torque on every disk from the half list (Paper B eqs. 1-8).
 
     ``state`` is the packed state (x, y, vx, vy, omega, R, 1/m, 1/I a disk, one
@@ -489,11 +498,11 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     its disks in pair order.  The order in which any disk's forces are summed is
     fixed by the pair order, not by the threads, so results do not depend on the
     thread count.  Returns the energy lost in this step to local damping and to
-    friction slip.  Compiled with fastmath: every value stays finite (the "no friction limit" is
+    friction slip.  ``single``: every disk is of one material (:func:`one_material`).  Compiled with fastmath: every value stays finite (the "no friction limit" is
     1e250, not inf), and reassociation is fixed at compile time, so results stay
     bit-identical whatever the thread count.
     """
-    key = (tuple(law), pair_params.shape[0] == 1)
+    key = (tuple(law), bool(single))
     if key not in _FORCE_KERNELS:
         _FORCE_KERNELS[key] = _force_kernel(*key)
     return _FORCE_KERNELS[key](state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,

@@ -17,7 +17,6 @@ from granwave.dem.contact import ContactLaw
 from granwave.dem.loads import Loading
 from granwave.errors import GranwaveError
 from granwave.materials import get as get_material
-from granwave.errors import GranwaveError
 from granwave.results import SimulationResult
 
 
@@ -91,6 +90,7 @@ class Simulation:
             wall_mat.append(names.index(w.material))
         self.materials = materials
         self.material = np.ascontiguousarray(a.material[o])
+        self.one_material = K.one_material(self.material)
         thick = np.array([a.thickness[a.material == m].min() if np.any(a.material == m) else a.thickness.min()
                           for m in range(len(materials))])
         self.pair_params = contact.pair_table(materials, thick)
@@ -168,14 +168,14 @@ class Simulation:
         self.peak = _peak_table(0)
 
     def _rebuild(self):
-        row_ptr, ci, cj = K.build_pairs(self.pos, self.radius, self.skin, self.cell_size)
+        row_ptr, ci, cj = K.build_pairs(self.state, self.radius, self.skin, self.cell_size)
         m = ci.shape[0]
-        ft = np.zeros((m, 1))
+        ft = np.zeros((1, m))
         peak = _peak_table(m)
         matched = np.zeros(self.ci.shape[0], np.bool_)
-        K.merge_history(self.row_ptr, self.cj, self.ft_spring.reshape(-1, 1), row_ptr, cj, ft, matched)
+        K.merge_history(self.row_ptr, self.cj, self.ft_spring.reshape(1, -1), row_ptr, cj, ft, matched)
         matched[:] = False
-        K.merge_history(self.row_ptr, self.cj, self.peak, row_ptr, cj, peak, matched)
+        K.merge_history(self.row_ptr, self.cj, self.peak.T, row_ptr, cj, peak.T, matched)
         if self.ci.size:
             for k in np.nonzero(~matched & (self.peak[:, 0] > 0))[0]:
                 self.peak_rec.retire(self.pair_key(self.ci[k], self.cj[k]), self.peak[k])
@@ -186,7 +186,7 @@ class Simulation:
         self.pair_keys = ci.astype(np.int64) * self.pos.shape[0] + cj
         self.stripe = int((cj - ci).max()) + 1 if m else max(1, self.pos.shape[0])
         self.travel = 0.0          # bound on any disk's displacement since this rebuild
-        cand_d, cand_w = K.wall_candidates(self.pos, self.radius, self.wall_a, self.wall_b, self.skin)
+        cand_d, cand_w = K.wall_candidates(self.state, self.radius, self.wall_a, self.wall_b, self.skin)
         old = getattr(self, "wall_state", None)
         hist = np.zeros(cand_d.size)
         wpeak = np.zeros((cand_d.size, 2))
@@ -301,7 +301,7 @@ class Simulation:
         used = self._pair_mask()
         omega = np.sqrt(max(2 * kn_all[used].max(), 6 * kt_all[used].max()) / m_min)
         if self.ci.size:
-            omega = max(omega, K.gershgorin_omega_max(self.pos, self.radius, self.inv_mass, self.inv_inertia,
+            omega = max(omega, K.gershgorin_omega_max(self.state, self.radius, self.inv_mass, self.inv_inertia,
                                                       self.ci, self.cj, self.material,
                                                       np.ascontiguousarray(kn_all, float),
                                                       np.ascontiguousarray(kt_all, float)))
@@ -327,7 +327,7 @@ class Simulation:
 
     # ------------------------------------------------------------- stepping
     def max_overlap(self) -> float:
-        return float(K.max_overlap(self.pos, self.radius, self.ci, self.cj))
+        return float(K.max_overlap(self.state, self.radius, self.ci, self.cj))
 
     def set_velocity(self, disks, velocity, spin=None):
         """Give disks (ids) an initial velocity (m/s, shape (2,) or (n, 2)) and spin (rad/s)."""
@@ -404,12 +404,12 @@ class Simulation:
         sc = self._sc
         if not threads.parallel_path(self.pos.shape[0]):
             args, _ = self._loop_args(0)
-            L.loop_kernel(self.law, self.pair_params.shape[0] == 1)(1, True, True, dt, self.global_damping, self.skin,
+            L.loop_kernel(self.law, self.one_material)(1, True, True, dt, self.global_damping, self.skin,
                                                                    sc, self._ic, *args)
             return
         dd, df = K.disk_forces(self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe,
                                self.pair_params, self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1],
-                               self.time, self.force.reshape(-1))
+                               self.time, self.force.reshape(-1), self.one_material)
         if self.wall_state[0].size:
             wd, wf = K.wall_forces(self.pos, self.vel, self.omega, self.radius, self.material, self.wall_a,
                                    self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1],
@@ -488,7 +488,7 @@ class Simulation:
                 self._tuner.record(count, k, time.perf_counter() - t0)
                 left -= k
             return
-        kernel = L.loop_kernel(self.law, self.pair_params.shape[0] == 1)
+        kernel = L.loop_kernel(self.law, self.one_material)
         left = steps
         while left > 0:
             m = left
