@@ -103,21 +103,64 @@ def _fringe(sxx, syy, sxy, thickness, fringe_value):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _disk_pixels(n_out, x0, y0, px_per_m, cx, cy, r, thickness, fringe_value, fpos, fvec, breg, k0, k1):
+    """The pixels strictly inside one disk, a row at a time: the forces' sums run over the row's chord in the
+    innermost loop, which vectorises, with the same operations in the same order as :func:`_disk_stress`."""
     rows, cols = n_out.shape
     inner = r - 0.5 / px_per_m
     c0 = max(0, int((cx - r - x0) * px_per_m))
     c1 = min(cols, int((cx + r - x0) * px_per_m) + 2)
     r0 = max(0, int((y0 - (cy + r)) * px_per_m))
     r1 = min(rows, int((y0 - (cy - r)) * px_per_m) + 2)
-    load = _disk_load(cx, cy, r, thickness, fpos, fvec, k0, k1)
+    w = c1 - c0
+    if w <= 0:
+        return
+    iso, fx, fy, m = _disk_load(cx, cy, r, thickness, fpos, fvec, k0, k1)
+    coef = -2.0 / (np.pi * thickness)
+    q = 1.0 / (2.0 * np.pi * r * r * thickness)
+    px = np.empty(w)
+    for j in range(w):
+        px[j] = x0 + (c0 + j + 0.5) / px_per_m
+    inside = np.empty(w, np.bool_)
+    sxx = np.empty(w)
+    syy = np.empty(w)
+    sxy = np.empty(w)
     for i in range(r0, r1):
         py = y0 - (i + 0.5) / px_per_m
-        for j in range(c0, c1):
-            px = x0 + (j + 0.5) / px_per_m
-            if (px - cx) ** 2 + (py - cy) ** 2 >= inner * inner:
-                continue
-            sxx, syy, sxy = _disk_stress(px, py, cx, cy, r, thickness, fpos, fvec, breg, k0, k1, load)
-            n_out[i, j] = _fringe(sxx, syy, sxy, thickness, fringe_value)
+        for j in range(w):
+            inside[j] = (px[j] - cx) ** 2 + (py - cy) ** 2 < inner * inner
+        lo = 0
+        while lo < w and not inside[lo]:
+            lo += 1
+        if lo == w:
+            continue
+        hi = w
+        while not inside[hi - 1]:
+            hi -= 1
+        sxx[lo:hi] = 0.0
+        syy[lo:hi] = 0.0
+        sxy[lo:hi] = 0.0
+        for k in range(k0, k1):
+            ax = fpos[k, 0]
+            ry = py - fpos[k, 1]
+            b2 = breg[k] * breg[k]
+            gx = fvec[k, 0]
+            gy = fvec[k, 1]
+            for j in range(lo, hi):
+                rx = px[j] - ax
+                r2 = rx * rx + ry * ry + b2
+                c = coef * (gx * rx + gy * ry) / (r2 * r2)
+                sxx[j] += c * rx * rx
+                syy[j] += c * ry * ry
+                sxy[j] += c * rx * ry
+        y = py - cy
+        for j in range(lo, hi):
+            if inside[j]:
+                x = px[j] - cx
+                # d'Alembert term of the net force and moment of exactly these forces (module docstring)
+                dre = q * (fx * x - fy * y - 2.0 * m * x * y)
+                dim = q * (fx * y + fy * x + m * (x * x - y * y))
+                n_out[i, c0 + j] = _fringe(sxx[j] + iso + dre, syy[j] + iso - dre, sxy[j] + dim, thickness,
+                                           fringe_value)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

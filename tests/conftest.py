@@ -1,0 +1,100 @@
+"""The suite's numba kernels compiled once between the pytest-xdist workers, not once a worker.
+
+Every worker process compiles what its tests call unless numba's disk cache
+already holds it.  The workers start together and soon need the same loops, so
+on a cold cache each compiled every one of them (about 12 s a loop).  Here each
+worker first runs the jobs of :data:`WARM`, a tiny run of each compiled
+variant, holding a file lock a job: it begins with its own share and then takes
+the others' from their far end, so a job is compiled once, by whichever worker
+reaches it first, and the other loads it from the cache.  Nothing changes what
+a test runs or asserts.  Only a whole-suite run on several workers warms
+(a few tests, or one process, compile what they use as before).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+WHOLE_SUITE = 300          # tests collected: below this, a selection, which compiles only what it uses
+
+
+def _dem(contact: dict, inclusions=(), parallel: bool = False) -> None:
+    """Run a 3 x 3 HCP block in its frame a few steps with every recorder: the compiled loop of this law (or,
+    ``parallel``, the threaded kernels), with one disk material or, given ``inclusions``, two."""
+    from granwave.dem import threads
+    from granwave.io import scenario as scn
+
+    sc = scn.parse({"assembly": {"kind": "hcp", "rows": 3, "cols": 3, "inclusions": list(inclusions)},
+                    "contact": contact, "load": [{"disks": ["charge"], "peak": "1 kN"}],
+                    "supports": {"frame": True}, "run": {"duration": "1 us", "dt": "0.1 us"}})
+    before = (threads.PARALLEL_MIN_DISKS, threads.chosen())
+    if parallel:
+        threads.PARALLEL_MIN_DISKS = 1
+        threads.set_threads(min(2, threads.available()))
+    try:
+        sim = scn.build_simulation(sc)
+        scn.attach_recorders(sim, sc)
+        sim.run(steps=5)
+        sim.result()
+    finally:
+        threads.PARALLEL_MIN_DISKS = before[0]
+        threads.set_threads(before[1])
+
+
+def _photoelastic() -> None:
+    """The camera's fringe field, drawn from a short chain run."""
+    import numpy as np
+
+    from granwave.io import scenario as scn
+    from granwave.photoelastic import camera
+
+    sc = scn.parse({"assembly": {"kind": "chain", "n": 3}, "load": [{"disks": [0], "peak": "1 kN"}],
+                    "run": {"duration": "2 us", "dt": "0.1 us"}})
+    sim = scn.build_simulation(sc)
+    scn.attach_recorders(sim, sc)
+    res = sim.run(steps=20).result()
+    camera.frames(res, np.array([1e-6]), px_per_m=500.0)
+
+
+LINEAR = {"kind": "linear", "normal_stiffness": "6.4e6 N/m", "normal_damping": "32 N*s/m"}
+HERTZ = {"kind": "hertz"}
+WARM = {
+    "linear": lambda: _dem(LINEAR),
+    "hertz": lambda: _dem(HERTZ),
+    "hertz+tsuji": lambda: _dem({"kind": "hertz", "damping": "tsuji", "damping_coefficient": 0.5}),
+    "law read at run time": lambda: _dem({"kind": "linear", "damping": "tsuji", "damping_coefficient": 0.5}),
+    "linear, two materials": lambda: _dem(LINEAR, inclusions=[4]),
+    "hertz, two materials": lambda: _dem(HERTZ, inclusions=[4]),
+    "linear, threaded": lambda: _dem(LINEAR, parallel=True),
+    "photoelastic": _photoelastic,
+}
+
+
+@contextmanager
+def _locked(name: str):
+    folder = Path(tempfile.gettempdir()) / f"granwave-warm-{os.getuid()}"
+    folder.mkdir(exist_ok=True)
+    with open(folder / f"{name.replace(' ', '_').replace(',', '')}.lock", "w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def pytest_collection_finish(session):
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if worker is None or count < 2 or len(session.items) < WHOLE_SUITE:
+        return
+    w = int(worker.removeprefix("gw"))
+    names = list(WARM)
+    mine = names[w::count]
+    theirs = [n for n in reversed(names) if n not in mine]
+    for name in mine + theirs:
+        with _locked(name):
+            WARM[name]()
