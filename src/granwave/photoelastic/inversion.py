@@ -212,6 +212,7 @@ class _Model:
         self.blur = float(blur_px)
         if self.blur > 0:
             self.weight = ndimage.gaussian_filter(self.inside.astype(float), self.blur)[self.mask]
+            self.lit = np.zeros((self.rows, self.cols))      # the disk's light, dark outside it
         self.buf = np.full((self.rows, self.cols), np.nan)
         self.eqn = balance_rows(self.angles)
         self.rhs = np.zeros(3)
@@ -230,12 +231,13 @@ class _Model:
                 return v
         self.orders(fn, ft)
         self.calls += 1
-        s = np.sin(np.pi * self.buf) ** 2
-        s = s if self.dark else 1.0 - s
         if self.blur > 0:                 # normalised: the blur of the disk's own light, not of the gap around it
-            s = ndimage.gaussian_filter(np.where(self.inside, s, 0.0), self.blur)[self.mask] / self.weight
+            lit = np.sin(np.pi * self.buf[self.inside]) ** 2
+            self.lit[self.inside] = lit if self.dark else 1.0 - lit
+            s = ndimage.gaussian_filter(self.lit, self.blur)[self.mask] / self.weight
         else:
-            s = s[self.mask]
+            s = np.sin(np.pi * self.buf[self.mask]) ** 2
+            s = s if self.dark else 1.0 - s
         self._memo = (self._memo + [(key, s)])[-2:]
         return s
 
@@ -250,8 +252,14 @@ class _Model:
     def photometry(self, shade, least: float = LIGHT_BOUNDS[0]) -> tuple[float, float]:
         """The light intensity (at least ``least``) and background that best match ``shade`` to the data, within
         their bounds."""
-        a = np.column_stack([shade, np.ones_like(shade)])
-        light, bg = np.linalg.lstsq(a, self.data, rcond=None)[0]
+        # the least-squares line of the data on the shade, in closed form (a fit calls this thousands of times)
+        ds = shade - shade.mean()
+        var = float(ds @ ds)
+        if var > 1e-20 * float(shade @ shade):       # not flat to round-off
+            light = float(ds @ self.data) / var
+        else:                            # a flat shade: the minimum-norm solution of c light + bg = mean(data)
+            c = float(shade[0]) if shade.size else 0.0
+            light = c * float(self.data.mean()) / (c * c + 1.0)
         light = float(np.clip(light, least, max(least, LIGHT_BOUNDS[1])))
         bg = float(np.clip(np.mean(self.data - light * shade), *BACKGROUND_BOUNDS))
         return light, bg
