@@ -13,9 +13,9 @@ a test runs or asserts.  Only a whole-suite run on several workers warms
 
 from __future__ import annotations
 
-import fcntl
 import os
 import tempfile
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -76,6 +76,8 @@ WARM = {
 
 @contextmanager
 def _locked(name: str):
+    import fcntl
+
     folder = Path(tempfile.gettempdir()) / f"granwave-warm-{os.getuid()}"
     folder.mkdir(exist_ok=True)
     with open(folder / f"{name.replace(' ', '_').replace(',', '')}.lock", "w") as f:
@@ -89,7 +91,7 @@ def _locked(name: str):
 def pytest_collection_finish(session):
     worker = os.environ.get("PYTEST_XDIST_WORKER")
     count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
-    if worker is None or count < 2 or len(session.items) < WHOLE_SUITE:
+    if worker is None or count < 2 or len(session.items) < WHOLE_SUITE or os.name != "posix":
         return
     w = int(worker.removeprefix("gw"))
     names = list(WARM)
@@ -97,4 +99,7 @@ def pytest_collection_finish(session):
     theirs = [n for n in reversed(names) if n not in mine]
     for name in mine + theirs:
         with _locked(name):
-            WARM[name]()
+            try:
+                WARM[name]()
+            except Exception as exc:     # the tests that use it will fail on their own, with their own message
+                warnings.warn(f"warming {name!r} failed: {exc!r}")
