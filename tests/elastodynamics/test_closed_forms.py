@@ -1,9 +1,10 @@
-"""The finite elements against closed forms: Hertz's static contact width, Lamb's arrivals on a half-plane."""
+"""The finite elements against closed forms: Hertz's static contact width, Lamb's arrivals and head wave on a
+half-plane."""
 
 import numpy as np
 import pytest
 
-from granwave.elastodynamics import bodies, boundaries, contact, integrate, loads, model
+from granwave.elastodynamics import bodies, boundaries, contact, fronts, integrate, loads, model
 from granwave.materials import HOMALITE_100 as H
 from granwave.photoelastic import contact as hertz
 from granwave.rock.contact_size import rayleigh_speed
@@ -41,14 +42,15 @@ def test_static_hertz_half_width_within_2_percent_at_two_meshes_and_converging()
 
 @pytest.fixture(scope="module")
 def lamb():
-    """A surface line load (sin^2, 3 us) on a half-plane: a block with dashpots below and beside, mirrored at x = 0."""
+    """A surface line load (sin^2, 3 us) on a half-plane: a block with dashpots below and beside, mirrored at x = 0;
+    frames every 0.2 us for the head wave."""
     k = bodies.block("plane", (0, -40e-3), 55e-3, 40e-3, H, THICK, 0.6e-3)
     m = model.assemble([k])
     sup = boundaries.supports(m, mirror=[("plane", "left")], dashpots=[("plane", "right"), ("plane", "bottom")])
     ld = loads.edge_patch(m, "plane", (0, 0), 1.2e-3, 500.0, loads.Pulse("sin2", 3e-6), edge="top")
     th = np.radians(40)
     pts = [[20e-3, 0], [35e-3, 0]] + [[r * np.sin(th), -r * np.cos(th)] for r in (15e-3, 30e-3)]
-    return integrate.march(m, sup, [ld], 36e-6, probe_points=pts), th
+    return integrate.march(m, sup, [ld], 36e-6, probe_points=pts, frame_times=np.arange(8e-6, 34e-6, 0.2e-6)), th
 
 
 def _peak(t, sig, t0, t1):
@@ -58,21 +60,13 @@ def _peak(t, sig, t0, t1):
     return t[i] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (t[1] - t[0])
 
 
-def _onset(t, sig, t0, t1, frac=0.1):
-    """When |sig| first reaches ``frac`` of its largest value in [t0, t1]."""
-    w = (t >= t0) & (t <= t1)
-    a, tt = np.abs(sig[w]), t[w]
-    k = np.flatnonzero(a >= frac * a.max())[0]
-    return np.interp(frac * a.max(), a[k - 1:k + 1], tt[k - 1:k + 1])
-
-
 def test_lamb_arrivals_p_s_rayleigh_within_2_percent(lamb):
     run, th = lamb
     t, S, U = run.time, run.probe_stress, run.probe_displacement
     cp, cs = H.plate_wave_speeds()
     cr = rayleigh_speed(H)
     # P: the onset of sigma_xx at two surface stations 15 mm apart
-    tp = [_onset(t, S[:, j, 0], r / cp - 2e-6, r / cp + 4e-6) for j, r in ((0, 20e-3), (1, 35e-3))]
+    tp = [fronts.onset(t, S[:, j, 0], r / cp - 2e-6, r / cp + 4e-6) for j, r in ((0, 20e-3), (1, 35e-3))]
     assert 15e-3 / (tp[1] - tp[0]) == pytest.approx(cp, rel=0.02)
     # Rayleigh: the peak of the vertical surface displacement
     tr = [_peak(t, U[:, j, 1], r / cr - 1e-6, r / cr + 5e-6) for j, r in ((0, 20e-3), (1, 35e-3))]
@@ -82,3 +76,16 @@ def test_lamb_arrivals_p_s_rayleigh_within_2_percent(lamb):
     srt = (S[:, 2:, 1] - S[:, 2:, 0]) * e[0] * e[1] + S[:, 2:, 2] * (e[0] ** 2 - e[1] ** 2)
     ts = [_peak(t, srt[:, j], r / cs - 1e-6, r / cs + 5e-6) for j, r in ((0, 15e-3), (1, 30e-3))]
     assert 15e-3 / (ts[1] - ts[0]) == pytest.approx(cs, rel=0.02)
+
+
+def test_head_wave_angle_sin_theta_is_cs_over_cp(lamb):
+    """The von Schmidt wave: rotation (a P wave has none) first arrives between the direct P and S at 16 points
+    beside and below the source; the straight front through those picks meets the surface at theta with
+    sin theta = c_s / c_p (+1.6 % measured at 0.6 mm elements, six per S pulse length)."""
+    run, _ = lamb
+    cp, cs = H.plate_wave_speeds()
+    pts = [(x * 1e-3, -z * 1e-3) for x in (27, 30, 33, 36) for z in (4, 6, 8, 10)]
+    hw = fronts.head_wave(run.model, run.frame_times, run.frame_u, pts, (0, 0), cp, cs)
+    assert hw["rms"] < 0.1e-6                                  # the picks lie on one straight front
+    assert np.sin(hw["angle"]) == pytest.approx(cs / cp, rel=0.03)
+    assert hw["speed"] == pytest.approx(cp, rel=0.03)          # it runs along the surface with the P wave

@@ -34,6 +34,9 @@ from scipy.spatial import cKDTree
 from granwave.elastodynamics.model import Model
 
 MAX_SWEEPS = 30
+# bodies meshed to touch at a point meet there to ~1e-18 m: without a floor that node would count as in
+# contact with a ~1e-70 N force before any wave arrives (and add its tributary length to a(t))
+ROUND_OFF = 1e-12
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,7 @@ class Surface:
     thickness: float
     seg: np.ndarray              # (2, ns) local node pairs of master segments (master body on the left)
     seg_of_node: np.ndarray      # (n_master, 2) the (up to two) segments at each master node, -1 when none
+    touch: float = 0.0           # m, a gap above -touch is round-off of the meshed geometry, not a penetration
 
     @property
     def dofs(self) -> np.ndarray:
@@ -110,7 +114,8 @@ def surface(model: Model, pair: Pair) -> Surface:
     for j, (a, b) in enumerate(seg.T):
         seg_of_node[a - nodes.size, 1] = j          # the segment leaving a
         seg_of_node[b - nodes.size, 0] = j          # the segment arriving at b
-    return Surface(pair, np.concatenate([nodes, master]), nodes.size, trib[nodes], body.thickness, seg, seg_of_node)
+    return Surface(pair, np.concatenate([nodes, master]), nodes.size, trib[nodes], body.thickness, seg, seg_of_node,
+                   ROUND_OFF * max(body.size))
 
 
 @dataclass
@@ -183,7 +188,7 @@ def correct(s: Surface, x_pred: np.ndarray, du_pred: np.ndarray, minv: np.ndarra
     inverse masses there.  Returns the state and the correction dt^2 M^-1 (G^T lambda_n + T^T lambda_t) on
     ``s.dofs``."""
     gp = gaps(s, x_pred)
-    active = np.flatnonzero(gp.gap < 0)
+    active = np.flatnonzero(gp.gap < -s.touch)
     if active.size == 0:
         return NONE, None
     mu = s.pair.friction

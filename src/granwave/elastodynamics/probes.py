@@ -82,21 +82,33 @@ def displacement_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_m
     return tuple(sp.csr_matrix((P.data, (P.row, 2 * P.col + k)), shape=(P.shape[0], nd)) for k in (0, 1))
 
 
-def stress_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-    """(Sxx, Syy, Sxy): sparse (n_points, n_dofs) maps from displacements to the recovered stress at ``points``."""
-    P = interpolation(model, points) @ nodal_average(model)       # (n, nel)
+def _gradient_maps(model: Model) -> tuple[sp.csr_matrix, ...]:
+    """(dux/dx, duy/dy, dux/dy, duy/dx): sparse (n_elements, n_dofs) maps from the interleaved dofs."""
     nd = model.n_dofs
     ex = sp.csr_matrix(model.Dx)
     ey = sp.csr_matrix(model.Dy)
-    # element strains as maps from the interleaved dofs
     to_x = sp.csr_matrix((np.ones(nd // 2), (np.arange(0, nd, 2), np.arange(nd // 2))), shape=(nd, nd // 2)).T
     to_y = sp.csr_matrix((np.ones(nd // 2), (np.arange(1, nd, 2), np.arange(nd // 2))), shape=(nd, nd // 2)).T
-    exx, eyy = ex @ to_x, ey @ to_y
-    gxy = ey @ to_x + ex @ to_y
+    return ex @ to_x, ey @ to_y, ey @ to_x, ex @ to_y
+
+
+def stress_operator(model: Model, points) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+    """(Sxx, Syy, Sxy): sparse (n_points, n_dofs) maps from displacements to the recovered stress at ``points``."""
+    P = interpolation(model, points) @ nodal_average(model)       # (n, nel)
+    exx, eyy, uxy, uyx = _gradient_maps(model)
+    gxy = uxy + uyx
     lam, mu = sp.diags(model.lam), sp.diags(model.mu)
     sxx = lam @ (exx + eyy) + 2 * mu @ exx
     syy = lam @ (exx + eyy) + 2 * mu @ eyy
     return (P @ sxx).tocsr(), (P @ syy).tocsr(), (P @ (mu @ gxy)).tocsr()
+
+
+def rotation_operator(model: Model, points) -> sp.csr_matrix:
+    """Sparse (n_points, n_dofs) map from displacements to the recovered rotation duy/dx - dux/dy at ``points``:
+    zero in a P wave, so it shows where shear (S, head) waves have arrived."""
+    P = interpolation(model, points) @ nodal_average(model)
+    _, _, uxy, uyx = _gradient_maps(model)
+    return (P @ (uyx - uxy)).tocsr()
 
 
 def element_stress_at(model: Model, u: np.ndarray, points) -> np.ndarray:
