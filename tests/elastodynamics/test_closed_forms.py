@@ -89,3 +89,13 @@ def test_head_wave_angle_sin_theta_is_cs_over_cp(lamb):
     assert hw["rms"] < 0.1e-6                                  # the picks lie on one straight front
     assert np.sin(hw["angle"]) == pytest.approx(cs / cp, rel=0.03)
     assert hw["speed"] == pytest.approx(cp, rel=0.03)          # it runs along the surface with the P wave
+
+
+def test_the_s_front_from_a_surface_source_runs_at_c_s(lamb):
+    """The farthest rotation along rays inside the critical angle is the S circle: radius c_s t (within 2 %)."""
+    run, _ = lamb
+    cs = H.plate_wave_speeds()[1]
+    for t in (16e-6, 24e-6):
+        u = run.frame_u[run.frame_index(t)[0]]
+        f = fronts.shear_front(run.model, u, (0, 0), np.radians([10, 20, 30]), 0.1, 0.25e-3)
+        assert f["mean"] == pytest.approx(cs * t, rel=0.02)

@@ -8,7 +8,7 @@ probes, run.  Quantities are numbers in SI or strings with units (``granwave.uni
     [charge]     body, kind ("borehole" | "patch"), pulse ("half-sine" | "sin2" | "triangular"), duration;
                  borehole: pressure; patch: at [x, y], width, force
     [[contact]]  slave, master, friction (0), reach
-    [frames]     start, rate (frames/s), count, px_per_m
+    [frames]     start, rate (frames/s), count, px_per_m; at (more frame times, e.g. a photograph's)
     [[probes]]   at [x, y]
     [run]        t_end, mirror (true: the half x >= 0, a mirror plane on x = 0), min_elements_per_wavelength (8)
 
@@ -217,7 +217,11 @@ def build(spec: dict) -> Scenario:
         count = int(_get(fr, "count", "frames", "", 20))
         if count < 1:
             raise ValueError(f"frames.count = {fr.get('count')!r}: give at least 1 frame")
-        frame_times = start + np.arange(count) / rate
+        raw = fr.get("at", [])
+        at = [to_si(x, "s", "frames.at") for x in (raw if isinstance(raw, (list, tuple)) else [raw])]
+        if any(not x >= 0 for x in at):
+            raise ValueError(f"frames.at = {raw!r}: give frame times >= 0, e.g. ['113 us']")
+        frame_times = np.union1d(start + np.arange(count) / rate, at)
         if frame_times[-1] > t_end * (1 + 1e-9):
             raise ValueError(f"frames: the last frame at {frame_times[-1] * 1e6:.4g} us is after run.t_end = "
                              f"{t_end * 1e6:.4g} us; run longer or take fewer frames")

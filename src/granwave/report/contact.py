@@ -41,6 +41,8 @@ MESH = {"size": 1.5e-3, "fine": 0.5e-3}     # reproduce's mesh: 4.8 elements per
 BOREHOLE = 3e-3
 PATCH = 6.35e-3
 HALF_PLANE = (200e-3, 100e-3)               # the half-plane's finite block (dashpots on its sides and bottom)
+S2S1_TIME = 113e-6                          # frame 18 of experiment 1
+S2S1_RAYS = np.radians([10.0, 20.0, 30.0])  # inside the critical angle (34.8 deg): the S circle, no head wave
 
 
 def _bounds(out: dict) -> None:
@@ -126,7 +128,8 @@ def spec(experiment: int, amplitude: float = 1.0, size: float = MESH["size"], fi
            "run": dict(t_end=T_END[experiment] if t_end is None else t_end, mirror=True,
                        min_elements_per_wavelength=4)}
     if frames:
-        out["frames"] = dict(start=FRAME_DELAY, rate=FRAME_RATE, count=FRAME_COUNT, px_per_m=1000.0)
+        out["frames"] = dict(start=FRAME_DELAY, rate=FRAME_RATE, count=FRAME_COUNT, px_per_m=1000.0,
+                             at=[S2S1_TIME] if experiment == 1 else [])
     return out
 
 
@@ -158,73 +161,244 @@ def simulate(experiment: int, size: float = MESH["size"], fine: float = MESH["fi
     return scenario.run(scenario.build(spec(experiment, amplitude, size, fine))), amplitude
 
 
+def disc_weight() -> float:
+    """The disc's weight (N): the least a disc resting on the base presses with, and so the least total contact
+    force that counts the contact as closed (the numerical precursor of the P front touches with far less)."""
+    return HOMALITE_100.density * np.pi * (H_RADIUS ** 2 - BOREHOLE ** 2) * H_THICKNESS * 9.81
+
+
+def lengths(run) -> np.ndarray:
+    """The full contact length (m) over ``run.time`` (the half model's doubled), zero while the contact presses
+    with less than the disc's weight (:func:`disc_weight`)."""
+    c = run.contact["disc/base"]
+    return np.where(2 * c["normal"] >= disc_weight(), 2 * c["length"], 0.0)
+
+
 def _length_at(run, t: float) -> float:
-    """The full contact length (m) at time t (the half model's, doubled)."""
-    c = run.contact["disc/base"]["length"]
-    return float(2 * c[np.argmin(np.abs(run.time - t))])
+    """The full contact length (m) at time t (:func:`lengths`)."""
+    return float(lengths(run)[np.argmin(np.abs(run.time - t))])
+
+
+def arrivals(experiment: int) -> dict[str, float]:
+    """When the charge's fronts reach the contact (s from the charge's start), at the plate's c_p, c_s and c_R:
+    P and S from the borehole wall (centre charge) or across the disc (top charge), and for a top charge the
+    Rayleigh waves round the rim from the patch's edges."""
+    cp, cs = HOMALITE_100.plate_wave_speeds()
+    if EXPERIMENTS[experiment][1] == "centre":
+        return {"P": (H_RADIUS - BOREHOLE) / cp, "S": (H_RADIUS - BOREHOLE) / cs}
+    return {"P": 2 * H_RADIUS / cp, "S": 2 * H_RADIUS / cs,
+            "R": (np.pi * H_RADIUS - PATCH / 2) / contact_size.rayleigh_speed(HOMALITE_100)}
+
+
+def closed_intervals(run) -> list[tuple[float, float]]:
+    """The spans (first, last sample, s) in which the disc presses on the base (:func:`lengths`)."""
+    on = np.concatenate([[0], (lengths(run) > 0).astype(int), [0]])
+    d = np.diff(on)
+    return [(float(run.time[a]), float(run.time[b - 1])) for a, b in zip(np.flatnonzero(d == 1),
+                                                                         np.flatnonzero(d == -1))]
+
+
+def _us(x) -> float:
+    return round(float(x) * 1e6, 1)
+
+
+def _window(run, t: float, half: float = 0.5 / FRAME_RATE) -> tuple[float, float]:
+    """The smallest and largest contact length (m) within ``half`` of t: half the camera's frame interval."""
+    c = lengths(run)[np.abs(run.time - t) <= half]
+    return float(c.min()), float(c.max())
+
+
+def preloads() -> dict:
+    """What a static load on the disc does (Hertz, plane stress, Paper E eq. 3's Delta): the disc's own weight
+    and the load a 15 mm contact would need before any wave arrives."""
+    from granwave.photoelastic import contact as hertz
+
+    e = HOMALITE_100.youngs_modulus
+    dl = hertz.delta(H_RADIUS, np.inf, e, 0.0, e, 0.0)
+    weight = disc_weight()
+    need = hertz.loads(7.5e-3, 0.0, dl, H_THICKNESS)[0]
+    return {"the disc's weight, N": weight, "its Hertz contact length, mm": 2e3 * hertz.half_length(weight, dl,
+                                                                                                     H_THICKNESS),
+            "static load for a 15 mm contact, N": need,
+            "its peak fringe order below the contact (0.6 p0 h / f)": 0.6 * hertz.max_pressure(7.5e-3, dl)
+            * H_THICKNESS / HOMALITE_100.fringe_value}
+
+
+def s2s1(run) -> dict:
+    """Experiment 1's S front in the half-plane at 113 us: along rays from the contact, the farthest point where
+    the rotation (which P waves lack) reaches 0.2 of its largest value (``elastodynamics.fronts.shear_front``),
+    beside the depths theory gives an S front that left the contact when the P and when the S wave reached it."""
+    from granwave.elastodynamics import fronts
+
+    cs = HOMALITE_100.plate_wave_speeds()[1]
+    u = run.frame_u[run.frame_index(S2S1_TIME)[0]]
+    f = fronts.shear_front(run.model, u, (0.0, 0.0), S2S1_RAYS, reach=sum(HALF_PLANE), step=0.5e-3)
+    a = arrivals(1)
+    return {"depth": f["mean"], "per ray": f["distance"], "S2P1 theory": cs * (S2S1_TIME - a["P"]),
+            "S2S1 theory": cs * (S2S1_TIME - a["S"])}
+
+
+def transfer_split(run, experiment: int) -> dict[str, float]:
+    """The contact impulse (N s, the whole disc's) in the windows of the P, S and (top charge) R arrivals at the
+    contact (:func:`arrivals`), each up to the next arrival or the run's end (fronts after it have none)."""
+    from granwave.elastodynamics import fronts
+
+    end = float(run.time[-1])
+    a = {k: v for k, v in arrivals(experiment).items() if v < end}
+    names = sorted(a, key=a.get)
+    edges = [a[n] for n in names] + [end]
+    j = fronts.impulse_windows(run.time, 2 * run.contact["disc/base"]["normal"], edges)
+    return dict(zip(names, j.tolist()))
 
 
 def _simulated(out: dict, figs: dict, ids, step) -> None:
     mesh = (f"mirror half model, elements {MESH['size'] * 1e3:g} mm in the bodies and {MESH['fine'] * 1e3:g} mm "
             f"at the contact (coarse: 4.8 elements per S wavelength; benchmarks/elastodynamics.py runs 0.1 mm)")
-    need = {1: asked(ids, "contact.length_exp1_56us", "contact.disc_halfplane_a_over_R"),
+    need = {1: asked(ids, "contact.length_exp1_56us", "contact.disc_halfplane_a_over_R",
+                     "contact.s2s1_depth_exp1_113us"),
             3: asked(ids, "contact.length_exp3_84us", "contact.length_exp3_155us"),
-            4: asked(ids, "contact.lost_exp4_215us", "contact.reestablished_exp4_232us"),
+            4: asked(ids, "contact.lost_exp4_215us", "contact.reestablished_exp4_232us",
+                     "contact.little_transfer_s_wave"),
             2: asked(ids, "contact.disc_disc_a_over_R")}
     runs = {}
     for e in sorted(EXPERIMENTS):
         if need[e]:
             runs[e] = simulate(e)
             step()
-    inconsistent = ("the inputs conflict: N_max = 30 in a plane wave means sigma_r = N f / (h (1 - nu)) = "
-                    f"{H_FRINGES * HOMALITE_100.fringe_value / (H_THICKNESS * (1 - HOMALITE_100.poisson_ratio)) / 1e6:.0f} "
-                    "MPa, above Homalite 100's strength, and eqs. 1-2 with it give a bound far above the printed "
-                    "a/R (contact.disc_halfplane_a_over_R's reason)")
     charge = {e: f"charge scaled x{a:.4g} (of 1 MPa in the borehole or 1 kN on the patch) to N_max = 30"
               for e, (_, a) in runs.items()}
 
-    def length_row(e, t, key):
+    def history(run):
+        return {"closed (us)": [(_us(a), _us(b)) for a, b in closed_intervals(run)],
+                "contact length over time, (us, mm)": [(_us(tt), round(float(x) * 1e3, 3)) for tt, x in
+                                                       zip(run.time[::25], lengths(run)[::25])]}
+
+    def length_row(e, t, key, reason, cls):
         run, _ = runs[e]
+        lo, hi = _window(run, t)
+        ln = lengths(run)
         out[key] = dict(computed=_length_at(run, t), status="computed",
-                        measure=f"experiment {e} simulated; the contact length at {t * 1e6:g} us (the span of the "
-                                f"nodes in contact); {charge[e]}; {mesh}",
-                        measure_value={"contact length over time, (us, mm)":
-                                       [(round(float(tt) * 1e6, 1), round(float(2 * a) * 1e3, 3)) for tt, a in
-                                        zip(run.time[::25], run.contact["disc/base"]["length"][::25])]},
-                        reason=f"Paper H read its length off a pseudocaustic. {inconsistent}",
-                        if_disagrees=("set-up", "the charge is the paper's analysis input (N_max = 30, itself "
-                                      "inconsistent), not the experiment's, whose holder and load the text does "
-                                      "not give; the photograph's length is a pseudocaustic's, not the span of "
-                                      "the touching nodes"))
+                        measure=f"experiment {e} simulated; the contact length at {t * 1e6:g} us (the tributary "
+                                f"lengths of the slave nodes pressed on the base); {charge[e]}; {mesh}",
+                        measure_value={f"range within +-{0.5e6 / FRAME_RATE:g} us (mm)": (lo * 1e3, hi * 1e3),
+                                       "largest (mm, at us)": (float(ln.max()) * 1e3, _us(run.time[ln.argmax()])),
+                                       "fronts reach the contact (us)": {k: _us(v) for k, v in arrivals(e).items()},
+                                       **history(run)},
+                        reason=reason, if_disagrees=(cls, reason))
     if 1 in runs:
-        length_row(1, 56e-6, "contact.length_exp1_56us")
+        run, _ = runs[1]
+        bound = 2 * H_RADIUS * out["contact.disc_halfplane_a_over_R"]["computed"]
+        first = closed_intervals(run)[0]
+        v = {b: float(np.gradient(run.body_motion[b][:, 1], run.time)[np.argmin(np.abs(run.time - 56e-6))])
+             for b in ("disc", "base")}
+        pre = preloads()
+        length_row(1, 56e-6, "contact.length_exp1_56us",
+                   f"the simulated contact is the photograph's size but earlier: it closes as the P pulse arrives "
+                   f"({_us(arrivals(1)['P'])} us at c_p) and grows to {1e3 * lengths(run).max():.1f} "
+                   f"mm (eqs. 1-2 with the same N_max = 30: {bound * 1e3:.1f} mm; photographed 15 mm), then opens at "
+                   f"{_us(first[1])} us: the pulse's push sends disc and base apart ({v['disc']:+.2f} and "
+                   f"{v['base']:+.2f} m/s at 56 us), and nothing holds them. No preload does: the text has the "
+                   f"contact 'established' by the wave (56 us is 'shortly after initial contact'), names no holder, "
+                   f"and the disc's weight ({pre['the disc' + chr(39) + 's weight, N']:.2f} N) makes a "
+                   f"{pre['its Hertz contact length, mm']:.2f} mm contact; a static 15 mm contact would need "
+                   f"{pre['static load for a 15 mm contact, N'] / 1e3:.1f} kN and show "
+                   f"{pre['its peak fringe order below the contact (0.6 p0 h / f)']:.0f} fringes before the "
+                   f"wave. The photograph's contact at 56 us, 20 us after the P wave's arrival, is what the "
+                   f"simulation does not give: the charge (the analysis input, a 5.9 us half-sine, not the PETN's "
+                   f"pressure history in its containment device) and the frames' time origin are not in the text",
+                   "set-up")
+        out["contact.length_exp1_56us"]["measure_value"].update(
+            {"eqs. 1-2 bound of the full length at N_max = 30 (mm)": bound * 1e3,
+             "centre-of-mass velocities at 56 us (m/s)": v, "static loads (Hertz)": pre})
     if 3 in runs:
-        length_row(3, 84e-6, "contact.length_exp3_84us")
-        length_row(3, 155e-6, "contact.length_exp3_155us")
+        caustic = ("the paper reads the length off a pseudocaustic whose size is proportional to the contact "
+                   "(its ref. 15), not equal to it; the simulated length moves in steps of one node (1 mm at "
+                   "0.5 mm elements, whole model)")
+        length_row(3, 84e-6, "contact.length_exp3_84us",
+                   f"{caustic}; the simulated contact at 84 us is the rebound after the P pulse's first, "
+                   f"{1e3 * lengths(runs[3][0]).max():.1f} mm, closing", "measure")
+        length_row(3, 155e-6, "contact.length_exp3_155us",
+                   f"{caustic}; at 155 us the simulated contact opens and closes within microseconds (the range "
+                   "within half a frame interval holds the photographed 2 mm), so one instant is no robust figure",
+                   "measure")
     if 4 in runs:
         run, _ = runs[4]
-        ln = 2 * run.contact["disc/base"]["length"]
-        t = run.time
-        before = ln[(t > 100e-6) & (t < 205e-6)].max(initial=0.0) > 0
-        lost = before and _length_at(run, 215e-6) == 0
-        again = lost and _length_at(run, 232e-6) > 0
-        for key, val, what in (("contact.lost_exp4_215us", lost, "no node in contact at 215 us after contact before"),
-                               ("contact.reestablished_exp4_232us", again, "nodes in contact again at 232 us")):
+        spans = closed_intervals(run)
+        opens = next((b for a, b in spans if b >= 210e-6), None)            # last closed sample of the span at 210
+        closes = next((a for a, b in spans if a > (opens or np.inf)), None)
+        at = {x: _length_at(run, x * 1e-6) * 1e3 for x in (205, 210, 215, 220, 225, 232, 236)}
+        lost = at[210] > 0 and opens is not None and opens < 215e-6
+        again = lost and closes is not None and closes <= 232e-6
+        seq = (f"simulated: closed at 210 us ({at[210]:.1f} mm), open after {_us(opens) if opens else None} us, "
+               f"closed again at {_us(closes) if closes else None} us (the R fronts reach the contact at "
+               f"{_us(arrivals(4)['R'])} us)")
+        why = ("the sequence is the photographs' (closed as the R waves arrive, lost as their leading parts overlap, "
+               "re-established by their trailing parts) but later: the charge is the analysis input (a 5.9 us "
+               "half-sine scaled to N_max = 30), not the lead azide's own pulse, whose R pulse sets when its parts "
+               "pass, and the text does not give the frames' time origin")
+        for key, val, what in (("contact.lost_exp4_215us", lost,
+                                "the contact is closed at 210 us (frame 13) and opens by 215 us (frame 14)"),
+                               ("contact.reestablished_exp4_232us", again,
+                                "after that opening the contact closes again by 232 us (frame 15)")):
             out[key] = dict(computed=bool(val), status="computed",
                             measure=f"experiment 4 simulated: {what}; {charge[4]}; {mesh}",
-                            measure_value={"contact length at 205, 215, 225, 232 us (mm)":
-                                           [_length_at(run, x) * 1e3 for x in (205e-6, 215e-6, 225e-6, 232e-6)]},
-                            reason="without gravity or a preload the disc rests on the base with no force: once a "
-                                   "wave separates them, only a later compression brings the contact back",
-                            if_disagrees=("set-up", "the charge (the analysis input N_max = 30), the time origin "
-                                          "of the frames and any preload on the disc are not in the text; the "
-                                          "simulated contact is open at 232 us and closed at 215 us, the "
-                                          "photographs' order reversed"))
+                            measure_value={"contact length at (us): mm": at, "sequence": seq, **history(run)},
+                            reason=f"{seq}; {why}", if_disagrees=("set-up", why))
+        split = transfer_split(run, 4)
+        total = sum(split.values())
+        frac = {k: v / total for k, v in split.items()}
+        little = split["S"] < split["P"]
+        variants = {}
+        if 3 in runs:
+            s3 = transfer_split(runs[3][0], 3)
+            variants["experiment 3 (disc/disc, to 160 us): S share of P + S"] = s3["S"] / (s3["P"] + s3["S"])
+        vy = np.gradient(run.body_motion["disc"][:, 1], run.time)
+        out["contact.little_transfer_s_wave"] = dict(
+            computed=bool(little), status="computed", variants=variants,
+            measure="experiment 4 simulated: the contact impulse (the momentum carried across) between the P, S and "
+                    "R fronts' arrivals at the contact (c_p, c_s, c_R over 2R, 2R and the rim); little during S "
+                    f"when the S window's impulse is below the P window's; {charge[4]}; {mesh}",
+            measure_value={"impulse per window (N s)": split, "share per window": frac,
+                           "windows from (us)": {k: _us(v) for k, v in arrivals(4).items()},
+                           "disc's downward centre-of-mass velocity at each window's start and at the end (m/s)":
+                               {k: -float(vy[np.argmin(np.abs(run.time - x))]) for k, x in
+                                (*arrivals(4).items(), ("end", run.time[-1]))}},
+            reason=f"the S window carries {frac['S']:.0%} of the impulse, the P window {frac['P']:.0%}, the R window "
+                   f"{frac['R']:.0%}: the top charge pushes the whole disc down (at {-vy[np.argmin(np.abs(run.time - 60e-6))]:.1f} m/s), and that "
+                   "momentum crosses the contact as the disc is stopped, most of it after the S front's arrival; "
+                   "the paper judged the transfer from the receptor's fringes, which show waves, not the disc's "
+                   "rigid momentum",
+            if_disagrees=("measure", "the paper judged the transfer qualitatively from the receptor's fringes; the "
+                          "contact impulse also carries the disc's rigid momentum from the top charge"))
+    if 1 in runs:
+        run, _ = runs[1]
+        f = s2s1(run)
+        out["contact.s2s1_depth_exp1_113us"] = dict(
+            computed=f["depth"], status="computed",
+            measure="experiment 1 simulated, 113 us: the S front in the half-plane, the farthest point from the "
+                    "contact where the rotation reaches 0.2 of its largest value, along rays 10, 20 and 30 degrees "
+                    f"off the downward normal (elastodynamics.fronts.shear_front); {charge[1]}; {mesh}",
+            measure_value={"per ray (mm)": (f["per ray"] * 1e3).round(1).tolist(),
+                           "theory: S front from the contact at the P wave's arrival, c_s (t - t_P) (mm)":
+                               f["S2P1 theory"] * 1e3,
+                           "theory: S2S1, from the contact at the S wave's arrival, c_s (t - t_S) (mm)":
+                               f["S2S1 theory"] * 1e3},
+            reason=f"the simulated S front is the S2P1 wave (it left the contact as the P pulse pressed it: theory "
+                   f"{f['S2P1 theory'] * 1e3:.0f} mm, simulated {f['depth'] * 1e3:.0f} mm): the borehole pressure is "
+                   "rotationally symmetric and sends no S1 wave, where the paper's S1 came from the borehole's "
+                   "cracking ('a random shear wave'). The paper's S2S1 at 43 mm does not fit its own timing either: "
+                   f"an S1 from the borehole reaches the contact at {_us(arrivals(1)['S'])} us and its S2S1 is "
+                   f"{f['S2S1 theory'] * 1e3:.0f} mm deep at 113 us ('matches well with the theoretical predictions')",
+            if_disagrees=("physics missing", "the model's borehole does not crack, so no S1 wave reaches the "
+                          "contact; the printed 43 mm is also 2/3 of the S2S1 depth its own timing gives"))
     for e, key in ((1, "contact.disc_halfplane_a_over_R"), (2, "contact.disc_disc_a_over_R")):
         if e in runs and key in out:
             run, _ = runs[e]
-            half = float(run.contact["disc/base"]["length"].max())
+            half = 0.5 * float(lengths(run).max())
             out[key]["measure_value"]["simulated largest contact half-length a / R (experiment %d)" % e] = half / H_RADIUS
+    if 1 in runs and "contact.contact_time" in out:
+        a, b = closed_intervals(runs[1][0])[0]
+        out["contact.contact_time"]["variants"]["experiment 1 simulated: the first closing's duration"] = b - a
     figs["simulated"] = {e: r for e, (r, _) in runs.items()}
 
 
@@ -237,14 +411,6 @@ def _rows_without_simulation(out: dict) -> None:
         measure="the Rayleigh equation with the plate's plane-stress c1, c2 (tests/elastodynamics: the finite "
                 "elements' surface wave on a half-plane runs at it within 2 %)",
         reason="the printed 110 m/s is garbled (a digit lost); Homalite's Rayleigh speed is about 1120 m/s")
-    out["contact.s2s1_depth_exp1_113us"] = dict(
-        computed=None, status="not_reproduced",
-        reason="the S2S1 front is a fringe feature of the photograph; reading it off the simulated frames needs a "
-               "front tracker on the fringe field, not written yet")
-    out["contact.little_transfer_s_wave"] = dict(
-        computed=None, status="not_reproduced",
-        reason="the energy and momentum carried across the contact by each wave is not yet split out of the "
-               "simulated contact force history")
 
 
 # the two-disk run the continuum set is fitted on: the report's pulse (60 us triangle, 1000 N), 250 us
@@ -284,9 +450,11 @@ def reproduce(progress=None, ids=None) -> Part:
     """The `contact.` rows of ``ids`` (None: every one): eqs. 1-2 and the simulated experiments."""
     out: dict = {}
     figs: dict = {}
-    total = 1 + sum(asked(ids, *k) for k in (("contact.length_exp1_56us", "contact.disc_halfplane_a_over_R"),
+    total = 1 + sum(asked(ids, *k) for k in (("contact.length_exp1_56us", "contact.disc_halfplane_a_over_R",
+                                              "contact.s2s1_depth_exp1_113us"),
                                              ("contact.length_exp3_84us", "contact.length_exp3_155us"),
-                                             ("contact.lost_exp4_215us", "contact.reestablished_exp4_232us"),
+                                             ("contact.lost_exp4_215us", "contact.reestablished_exp4_232us",
+                                              "contact.little_transfer_s_wave"),
                                              ("contact.disc_disc_a_over_R",)))
     done = [0]
 
@@ -344,13 +512,14 @@ def figures(figs: dict, folder) -> list[Path]:
         drawn.update([_curves("contact_size.png", [(1e6 * t, a, label) for label, a in curves.items()],
                               "time after the pulse reaches the contact (us)", "a(t) / R, upper bound",
                               "Paper H eqs. 1-2, the stated inputs")])
+    camera = FRAME_DELAY + np.arange(FRAME_COUNT) / FRAME_RATE
     for e, run in (figs.get("simulated") or {}).items():
-        fr = render.frames(run, run.frame_times, extent=(-1.2 * H_RADIUS, 1.2 * H_RADIUS, -0.6 * H_RADIUS,
-                                                          2 * H_RADIUS), px_per_m=1000.0, mirror=True)
+        fr = render.frames(run, camera, extent=(-1.2 * H_RADIUS, 1.2 * H_RADIUS, -0.6 * H_RADIUS, 2 * H_RADIUS),
+                           px_per_m=1000.0, mirror=True)
         written += save_sequence(fr, Path(folder) / f"contact_exp{e}_frames")
     if figs.get("simulated"):
         drawn.update([_curves("contact_length_simulated.png",
-                              [(1e6 * r.time, 2e3 * r.contact["disc/base"]["length"], f"experiment {e}")
+                              [(1e6 * r.time, 1e3 * lengths(r), f"experiment {e}")
                                for e, r in figs["simulated"].items()], "time from the charge (us)",
                               "contact length (mm)", "Paper H's experiments simulated (coarse mesh)")])
     return (save_all(drawn, folder) if drawn else []) + written
