@@ -33,14 +33,22 @@ def paper_h(args):
     t2 = time.perf_counter()
     run = scenario.run(sc)
     t3 = time.perf_counter()
-    ln = 2e3 * run.contact["disc/base"]["length"]
+    ln = 1e3 * C.lengths(run)
     print(f"Paper H experiment {args.experiment}: {sc.model.t.shape[1]} triangles, {sc.model.p.shape[1]} nodes "
           f"(half model), dt = {run.dt * 1e9:.1f} ns, {int(round(sc.t_end / run.dt))} steps")
     print(f"charge scale run {t1 - t0:.1f} s, mesh + assembly + dt_crit {t2 - t1:.1f} s, {args.t_end_us:g} us run "
           f"{t3 - t2:.1f} s, total {t3 - t0:.1f} s")
-    for t in (56, 84, 155, 215, 232):
+    print(f"  largest contact length {ln.max():.2f} mm at {run.time[ln.argmax()] * 1e6:.1f} us; closed (us): "
+          f"{[(round(a * 1e6, 1), round(b * 1e6, 1)) for a, b in C.closed_intervals(run)]}")
+    for t in (56, 84, 155, 210, 215, 232):
         if t <= args.t_end_us:
             print(f"  contact length at {t} us: {ln[np.argmin(np.abs(run.time - t * 1e-6))]:.2f} mm")
+    if args.experiment == 1 and args.t_end_us >= C.S2S1_TIME * 1e6:
+        f = C.s2s1(run)
+        print(f"  S front at 113 us: {f['depth'] * 1e3:.1f} mm from the contact (theory c_s (t - t_P) "
+              f"{f['S2P1 theory'] * 1e3:.1f} mm)")
+    if C.EXPERIMENTS[args.experiment][1] == "top":
+        print(f"  contact impulse (N s) from the P, S, R arrivals: {C.transfer_split(run, args.experiment)}")
 
 
 def two_disk_fit(args):

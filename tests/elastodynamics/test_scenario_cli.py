@@ -100,3 +100,11 @@ def test_scenario_refuses_a_charge_on_no_body():
     s["charge"]["body"] = "moon"
     with pytest.raises(ValueError, match="charge.body"):
         scenario.build(s)
+
+
+def test_frames_at_adds_a_photographs_time_and_a_negative_one_is_refused(tmp_path):
+    s = copy.deepcopy(BASE)
+    s["frames"]["at"] = ["7.5 us"]
+    assert 7.5e-6 in scenario.build(s).frame_times.round(12).tolist()
+    s["frames"]["at"] = ["-5 us"]
+    _refused(tmp_path, s, "frames.at")

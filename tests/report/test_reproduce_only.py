@@ -115,10 +115,11 @@ def test_rows_are_exactly_the_ids_asked_and_only_their_parts_run(no_dem, monkeyp
     rows = rep.rows
     want = [v["id"] for v in rp.reference_values() if v["id"].startswith("contact.") or v["id"] in (
         "rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles")]
-    # Paper H's photographed observations are simulated (report.contact); two are not read off the simulation yet
+    # Paper H's photographed observations are simulated (report.contact), the S2 front and the impulse split too
     computed = {"rock.brazilian_average_marble_C", "transfer.lagrange_example", "dbt.periodic.speed_settles",
                 "contact.disc_halfplane_a_over_R", "contact.disc_disc_a_over_R", "contact.length_exp1_56us",
-                "contact.length_exp3_84us", "contact.lost_exp4_215us"}
+                "contact.length_exp3_84us", "contact.length_exp3_155us", "contact.lost_exp4_215us",
+                "contact.reestablished_exp4_232us", "contact.s2s1_depth_exp1_113us", "contact.little_transfer_s_wave"}
     assert [r.id for r in rows] == want and computed < set(want)
     assert all(r.status != "not_reproduced" for r in rows if r.id in computed)
     assert not rep.parts["transfer"].figures                    # no packing ran: no transfer figures

@@ -314,9 +314,13 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
         caustic = ("the paper reads the length off a pseudocaustic whose size is proportional to the contact "
                    "(its ref. 15), not equal to it; the simulated length moves in steps of one node (1 mm at "
                    "0.5 mm elements, whole model)")
+        run3 = runs[3][0]
+        first = closed_intervals(run3)[0]
+        most = lengths(run3)[(run3.time >= first[0]) & (run3.time <= first[1])].max()
         length_row(3, 84e-6, "contact.length_exp3_84us",
-                   f"{caustic}; the simulated contact at 84 us is the rebound after the P pulse's first, "
-                   f"{1e3 * lengths(runs[3][0]).max():.1f} mm, closing", "measure")
+                   f"{caustic}; the P pulse first closes the simulated contact from {_us(first[0])} to "
+                   f"{_us(first[1])} us ({1e3 * most:.1f} mm at most; the later closings are in the measure)",
+                   "measure")
         length_row(3, 155e-6, "contact.length_exp3_155us",
                    f"{caustic}; at 155 us the simulated contact opens and closes within microseconds (the range "
                    "within half a frame interval holds the photographed 2 mm), so one instant is no robust figure",
