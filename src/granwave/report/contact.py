@@ -368,15 +368,17 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
                                {k: -float(vy[np.argmin(np.abs(run.time - x))]) for k, x in
                                 (*arrivals(4).items(), ("end", run.time[-1]))}},
             reason=f"the S window carries {frac['S']:.0%} of the impulse, the P window {frac['P']:.0%}, the R window "
-                   f"{frac['R']:.0%}: the top charge pushes the whole disc down (at {-vy[np.argmin(np.abs(run.time - 60e-6))]:.1f} m/s), and that "
-                   "momentum crosses the contact as the disc is stopped, most of it after the S front's arrival; "
-                   "the paper judged the transfer from the receptor's fringes, which show waves, not the disc's "
-                   "rigid momentum",
+                   f"{frac['R']:.0%}: the top charge pushes the whole disc down (at "
+                   f"{-vy[np.argmin(np.abs(run.time - 60e-6))]:.1f} m/s), and that "
+                   "momentum crosses the contact as the disc is stopped (its speed at each window's start is in "
+                   "the measure); the paper judged the transfer from the receptor's fringes, which show waves, not "
+                   "the disc's rigid momentum",
             if_disagrees=("measure", "the paper judged the transfer qualitatively from the receptor's fringes; the "
                           "contact impulse also carries the disc's rigid momentum from the top charge"))
     if 1 in runs:
         run, _ = runs[1]
         f = s2s1(run)
+        printed = measured_values()["contact.s2s1_depth_exp1_113us"]
         out["contact.s2s1_depth_exp1_113us"] = dict(
             computed=f["depth"], status="computed",
             measure="experiment 1 simulated, 113 us: the S front in the half-plane, the farthest point from the "
@@ -390,16 +392,18 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
             reason=f"the simulated S front is the S2P1 wave (it left the contact as the P pulse pressed it: theory "
                    f"{f['S2P1 theory'] * 1e3:.0f} mm, simulated {f['depth'] * 1e3:.0f} mm): the borehole pressure is "
                    "rotationally symmetric and sends no S1 wave, where the paper's S1 came from the borehole's "
-                   "cracking ('a random shear wave'). The paper's S2S1 at 43 mm does not fit its own timing either: "
-                   f"an S1 from the borehole reaches the contact at {_us(arrivals(1)['S'])} us and its S2S1 is "
+                   f"cracking ('a random shear wave'). The paper's S2S1 at {printed * 1e3:g} mm does not fit its own "
+                   f"timing either: an S1 from the borehole reaches the contact at {_us(arrivals(1)['S'])} us and its S2S1 is "
                    f"{f['S2S1 theory'] * 1e3:.0f} mm deep at 113 us ('matches well with the theoretical predictions')",
             if_disagrees=("physics missing", "the model's borehole does not crack, so no S1 wave reaches the "
-                          "contact; the printed 43 mm is also 2/3 of the S2S1 depth its own timing gives"))
+                          f"contact; the printed {printed * 1e3:g} mm is also {printed / f['S2S1 theory']:.2f} x "
+                          "the S2S1 depth its own timing gives"))
     for e, key in ((1, "contact.disc_halfplane_a_over_R"), (2, "contact.disc_disc_a_over_R")):
         if e in runs and key in out:
             run, _ = runs[e]
             half = 0.5 * float(lengths(run).max())
-            out[key]["measure_value"]["simulated largest contact half-length a / R (experiment %d)" % e] = half / H_RADIUS
+            out[key]["measure_value"][f"simulated largest contact half-length a / R (experiment {e})"] = \
+                half / H_RADIUS
     if 1 in runs and "contact.contact_time" in out:
         a, b = closed_intervals(runs[1][0])[0]
         out["contact.contact_time"]["variants"]["experiment 1 simulated: the first closing's duration"] = b - a
