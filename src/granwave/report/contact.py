@@ -217,8 +217,7 @@ def preloads() -> dict:
     dl = hertz.delta(H_RADIUS, np.inf, e, 0.0, e, 0.0)
     weight = disc_weight()
     need = hertz.loads(7.5e-3, 0.0, dl, H_THICKNESS)[0]
-    return {"the disc's weight, N": weight, "its Hertz contact length, mm": 2e3 * hertz.half_length(weight, dl,
-                                                                                                     H_THICKNESS),
+    return {"weight, N": weight, "weight's Hertz contact length, mm": 2e3 * hertz.half_length(weight, dl, H_THICKNESS),
             "static load for a 15 mm contact, N": need,
             "its peak fringe order below the contact (0.6 p0 h / f)": 0.6 * hertz.max_pressure(7.5e-3, dl)
             * H_THICKNESS / HOMALITE_100.fringe_value}
@@ -265,8 +264,8 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
         if need[e]:
             runs[e] = simulate(e)
             step()
-    charge = {e: f"charge scaled x{a:.4g} (of 1 MPa in the borehole or 1 kN on the patch) to N_max = 30"
-              for e, (_, a) in runs.items()}
+    charge = {e: f"charge scaled x{a:.4g} (of 1 MPa in the borehole or 1 kN on the patch) to N_max = 30, the "
+                 "paper's analysis input (its conflict: contact.disc_halfplane_a_over_R)" for e, (_, a) in runs.items()}
 
     def history(run):
         return {"closed (us)": [(_us(a), _us(b)) for a, b in closed_intervals(run)],
@@ -292,21 +291,23 @@ def _simulated(out: dict, figs: dict, ids, step) -> None:
         v = {b: float(np.gradient(run.body_motion[b][:, 1], run.time)[np.argmin(np.abs(run.time - 56e-6))])
              for b in ("disc", "base")}
         pre = preloads()
+        printed = measured_values()["contact.length_exp1_56us"]
+        weight, b_weight = pre["weight, N"], pre["weight's Hertz contact length, mm"]
+        preload = pre["static load for a 15 mm contact, N"]
+        fringes = pre["its peak fringe order below the contact (0.6 p0 h / f)"]
         length_row(1, 56e-6, "contact.length_exp1_56us",
                    f"the simulated contact is the photograph's size but earlier: it closes as the P pulse arrives "
-                   f"({_us(arrivals(1)['P'])} us at c_p) and grows to {1e3 * lengths(run).max():.1f} "
-                   f"mm (eqs. 1-2 with the same N_max = 30: {bound * 1e3:.1f} mm; photographed 15 mm), then opens at "
-                   f"{_us(first[1])} us: the pulse's push sends disc and base apart ({v['disc']:+.2f} and "
+                   f"({_us(arrivals(1)['P'])} us at c_p) and grows to {1e3 * lengths(run).max():.1f} mm (eqs. 1-2 "
+                   f"with the same N_max = 30: {bound * 1e3:.1f} mm; photographed {printed * 1e3:g} mm), then opens "
+                   f"at {_us(first[1])} us: the pulse's push sends disc and base apart ({v['disc']:+.2f} and "
                    f"{v['base']:+.2f} m/s at 56 us), and nothing holds them. No preload does: the text has the "
                    f"contact 'established' by the wave (56 us is 'shortly after initial contact'), names no holder, "
-                   f"and the disc's weight ({pre['the disc' + chr(39) + 's weight, N']:.2f} N) makes a "
-                   f"{pre['its Hertz contact length, mm']:.2f} mm contact; a static 15 mm contact would need "
-                   f"{pre['static load for a 15 mm contact, N'] / 1e3:.1f} kN and show "
-                   f"{pre['its peak fringe order below the contact (0.6 p0 h / f)']:.0f} fringes before the "
-                   f"wave. The photograph's contact at 56 us, 20 us after the P wave's arrival, is what the "
-                   f"simulation does not give: the charge (the analysis input, a 5.9 us half-sine, not the PETN's "
-                   f"pressure history in its containment device) and the frames' time origin are not in the text",
-                   "set-up")
+                   f"and the disc's weight ({weight:.2f} N) makes a {b_weight:.2f} mm contact; a static 15 mm "
+                   f"contact would need {preload / 1e3:.1f} kN and show {fringes:.0f} fringes before the wave. The "
+                   f"photograph's contact at 56 us, {56 - _us(arrivals(1)['P']):.0f} us after the P wave's arrival, "
+                   "is what the simulation does not give: the charge (the analysis input, a 5.9 us half-sine, not "
+                   "the PETN's pressure history in its containment device) and the frames' time origin are not in "
+                   "the text", "set-up")
         out["contact.length_exp1_56us"]["measure_value"].update(
             {"eqs. 1-2 bound of the full length at N_max = 30 (mm)": bound * 1e3,
              "centre-of-mass velocities at 56 us (m/s)": v, "static loads (Hertz)": pre})
