@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import brentq
 
 from granwave.analysis.waves import arrival_time, wave_speed
+from granwave.elastodynamics import boundaries
 from granwave.errors import GranwaveError
 from granwave.porous import geometry as G
 from granwave.porous import mesh as M
@@ -35,27 +36,23 @@ def test_p_speed_unflawed_plate():
     pm = M.build(plate, 2e-3)
     model = S.assemble(pm, plate)
     depths = np.arange(30e-3, 91e-3, 10e-3)
-    nodes = [nearest(pm.mesh.p, 0.0, -d) for d in depths]
-    r = S.run(model, S.Charge(), 60e-6, probes=model.ydofs[nodes])
-    arrivals = [arrival_time(r.probe_time, -r.probe_u[:, i]) for i in range(len(nodes))]
-    c = wave_speed(-pm.mesh.p[1, nodes], np.array(arrivals)).speed
+    nodes = [nearest(pm.p, 0.0, -d) for d in depths]
+    r = S.run(model, S.Charge(), 60e-6, probes=pm.p[:, nodes].T)
+    arrivals = [arrival_time(r.probe_time, -r.probe_u[:, i, 1]) for i in range(len(nodes))]
+    c = wave_speed(-pm.p[1, nodes], np.array(arrivals)).speed
     assert c == pytest.approx(CP, rel=0.02)
 
 
-def antisymmetric_half(plate, size):
-    """Half plate with u_y = 0 on x = 0: the mirror image of a load that shears the edge along +x."""
-    pm = M.build(plate, size)
-    free = S.assemble(pm, plate, symmetric=False)
-    return pm, S.assemble(pm, plate, symmetric=False, fixed=free.ydofs[np.abs(pm.mesh.p[0]) < 1e-9])
-
-
 def test_s_speed_unflawed_plate():
-    # a tangential line load radiates S waves straight down and no P wave along theta = 0
-    pm, model = antisymmetric_half(G.Plate(width=160e-3, height=120e-3), 1.5e-3)
+    # a tangential line load radiates S waves straight down and no P wave along theta = 0; the half plate with
+    # u_y = 0 on x = 0 is the mirror image of a load that shears the edge along +x
+    plate = G.Plate(width=160e-3, height=120e-3)
+    pm = M.build(plate, 1.5e-3)
+    model = S.assemble(pm, plate, symmetry="antimirror")
     depths = np.arange(30e-3, 91e-3, 10e-3)
-    nodes = [nearest(pm.mesh.p, 0.0, -d) for d in depths]
-    r = S.run(model, S.Charge(direction="tangential"), 90e-6, probes=model.xdofs[nodes])
-    arrivals = [arrival_time(r.probe_time, np.abs(r.probe_u[:, i])) for i in range(len(nodes))]
+    nodes = [nearest(pm.p, 0.0, -d) for d in depths]
+    r = S.run(model, S.Charge(direction="tangential"), 90e-6, probes=pm.p[:, nodes].T)
+    arrivals = [arrival_time(r.probe_time, np.abs(r.probe_u[:, i, 0])) for i in range(len(nodes))]
     assert wave_speed(depths, np.array(arrivals)).speed == pytest.approx(CS, rel=0.02)
 
 
@@ -66,9 +63,9 @@ def test_lambs_problem_rayleigh_wave_and_p_arrival():
     pm = M.build(plate, 1.5e-3)
     model = S.assemble(pm, plate)
     xs = np.arange(30e-3, 101e-3, 10e-3)
-    nodes = [nearest(pm.mesh.p, x, 0.0) for x in xs]
-    r = S.run(model, S.Charge(duration=6e-6, width=3e-3), 100e-6, probes=model.ydofs[nodes])
-    uy = np.abs(r.probe_u)
+    nodes = [nearest(pm.p, x, 0.0) for x in xs]
+    r = S.run(model, S.Charge(duration=6e-6, width=3e-3), 100e-6, probes=pm.p[:, nodes].T)
+    uy = np.abs(r.probe_u[:, :, 1])
     arrivals = [arrival_time(r.probe_time, uy[:, i]) for i in range(len(nodes))]
     cr = wave_speed(xs, np.array(arrivals)).speed
     exact = rayleigh_speed(CP, CS)
@@ -85,18 +82,18 @@ def strip_error(size, fluid=False):
     plate = G.Plate(width=16e-3, height=150e-3)
     pm = M.build(plate, size)
     pm.fluid[:] = fluid
-    side = S.assemble(pm, plate).xdofs[np.abs(pm.mesh.p[0] - 8e-3) < 1e-9]
-    model = S.assemble(pm, plate, fixed=side)
-    node = nearest(pm.mesh.p, 4e-3, -60e-3)
+    model = S.assemble(pm, plate)
+    model.supports = boundaries.supports(model.model, rollers=[("plate", "mirror"), ("plate", "right")])
+    node = nearest(pm.p, 4e-3, -60e-3)
     charge = S.Charge(width=16e-3)
-    r = S.run(model, charge, 50e-6, probes=[model.ydofs[node]])
+    r = S.run(model, charge, 50e-6, probes=pm.p[:, [node]].T)
     rho = G.WATER_DENSITY if fluid else MAT.density
     c = np.sqrt(G.WATER_BULK_MODULUS / rho) if fluid else CP
     tau = charge.duration
-    T = np.clip(r.probe_time + pm.mesh.p[1, node] / c, 0, tau)
+    T = np.clip(r.probe_time + pm.p[1, node] / c, 0, tau)
     sigma = charge.peak_force / (charge.width * plate.thickness)
     exact = -sigma / (rho * c) * (T / 2 - tau / (4 * np.pi) * np.sin(2 * np.pi * T / tau))
-    return np.sqrt(np.mean((r.probe_u[:, 0] - exact) ** 2)) / np.abs(exact).max()
+    return np.sqrt(np.mean((r.probe_u[:, 0, 1] - exact) ** 2)) / np.abs(exact).max()
 
 
 def test_error_falls_under_mesh_refinement():
@@ -112,17 +109,19 @@ def test_water_is_an_acoustic_fluid():
 
 
 def test_energy_conserved_and_equals_work():
+    # march's books: E = the charge's work to round-off while it acts, and constant after it (no damping)
     plate = G.Plate(width=100e-3, height=80e-3)
     pm = M.build(plate, 2.5e-3)
     model = S.assemble(pm, plate)
     charge = S.Charge()
-    r = S.run(model, charge, 40e-6, energy_every=2)
-    after = r.energy[r.energy_time > charge.duration]
-    assert np.ptp(after) < 1e-3 * after.mean()
-    assert after.mean() == pytest.approx(r.work[-1], rel=0.02)
+    r = S.run(model, charge, 40e-6, every=2)
+    e, work, t = r.run.energy["total"], r.run.energy["work"], r.run.time
+    after = e[t > charge.duration]
+    assert np.ptp(after) < 1e-9 * after.mean()
+    np.testing.assert_allclose(e, work, rtol=0, atol=1e-9 * after.mean())
 
 
-def test_unstable_dt_refused_and_critical_value_is_real():
+def test_unstable_dt_refused_and_critical_value_is_real(monkeypatch):
     plate = G.Plate(width=40e-3, height=40e-3)
     pm = M.build(plate, 3e-3)
     model = S.assemble(pm, plate)
@@ -130,7 +129,8 @@ def test_unstable_dt_refused_and_critical_value_is_real():
     with pytest.raises(ValueError, match="critical time step"):
         S.run(model, S.Charge(), 20e-6, dt=1.05 * crit)
     S.run(model, S.Charge(), 200 * crit, dt=0.99 * crit)           # stable just below
-    model.omega_max /= 1.5                                          # let the run accept a step 10 % too long
+    # let the run accept a step 10 % too long
+    monkeypatch.setattr(type(model.model), "critical_step", lambda self, free=None: 1.5 * crit)
     with pytest.raises(GranwaveError, match="left double precision.*critical"):
         S.run(model, S.Charge(), 1500 * crit, dt=1.1 * crit)
 
@@ -139,9 +139,11 @@ def test_a_run_that_leaves_double_precision_stops_in_one_line_naming_the_charge(
     """It raised 'RuntimeError: the run diverged ... this should not happen' after RuntimeWarnings."""
     import warnings
 
+    from granwave.elastodynamics import loads
+
     plate = G.Plate(width=60e-3, height=60e-3, zone_top=5e-3, zone_width=40e-3, zone_depth=40e-3)
     model = S.assemble(M.build(plate, 5e-3), plate)
-    monkeypatch.setattr(S.Charge, "amplitude", lambda self, t: np.inf)      # what an overflowing charge gives
+    monkeypatch.setattr(loads.Pulse, "__call__", lambda self, t: np.inf)      # what an overflowing charge gives
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(GranwaveError, match="charge.peak_force") as e:

@@ -1,4 +1,5 @@
-"""Boundary conditions: free (nothing), fixed, rollers, a mirror plane, and Lysmer-Kuhlemeyer dashpots.
+"""Boundary conditions: free (nothing), fixed, rollers, a mirror plane (and its antisymmetric twin), and
+Lysmer-Kuhlemeyer dashpots.
 
 The dashpots make a finite block act as a half-plane: on an edge of outward
 normal n, the traction -rho c_p v_n n - rho c_s v_t t absorbs plane P and S
@@ -43,9 +44,11 @@ def _pairs(model: Model, spec) -> tuple[str, str, np.ndarray]:
     return body, edge, model.edge(body, edge)
 
 
-def supports(model: Model, fixed=(), rollers=(), mirror=(), dashpots=()) -> Supports:
+def supports(model: Model, fixed=(), rollers=(), mirror=(), dashpots=(), antimirror=()) -> Supports:
     """Hold the dofs of each (body, edge) in ``fixed``; the normal dof of each in ``rollers`` and ``mirror``
-    (a mirror plane is a roller: u_n = 0 on a symmetry line); dashpots on each (body, edge) in ``dashpots``."""
+    (a mirror plane is a roller: u_n = 0 on a symmetry line); the tangential dof of each in ``antimirror`` (the
+    symmetry line of a load that is antisymmetric about it: u_t = 0); dashpots on each (body, edge) in
+    ``dashpots``."""
     free = np.ones(model.n_dofs, bool)
     damping = np.zeros(model.n_dofs)
     for spec in fixed:
@@ -56,6 +59,9 @@ def supports(model: Model, fixed=(), rollers=(), mirror=(), dashpots=()) -> Supp
         body, edge, pairs = _pairs(model, spec)
         k = _axis(model, body, edge, pairs)
         free[2 * np.unique(pairs) + k] = False
+    for spec in antimirror:
+        body, edge, pairs = _pairs(model, spec)
+        free[2 * np.unique(pairs) + 1 - _axis(model, body, edge, pairs)] = False
     for spec in dashpots:
         body, edge, pairs = _pairs(model, spec)
         k = _axis(model, body, edge, pairs)

@@ -40,6 +40,7 @@ class Run:
     probe_displacement: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))  # (time, point, ux/uy) m
     energy: dict = field(default_factory=dict)         # "total", "work", "contact_work", "dashpots" (J) at ``time``
     body_motion: dict = field(default_factory=dict)    # body name -> centre-of-mass displacement (time, 2) m
+    peak: np.ndarray = field(default_factory=lambda: np.zeros(0))   # running maximum of march's ``watch(u)``
 
     def frame_index(self, times) -> np.ndarray:
         t = np.atleast_1d(np.asarray(times, float))
@@ -64,6 +65,14 @@ class Run:
         return np.stack([self.model.stress(self.frame_u[i]) for i in self.frame_index(times)])
 
 
+class Diverged(ValueError):
+    """The motion left double precision (``time``: when it was seen, s): the loads are too large for the run."""
+
+    def __init__(self, message: str, time: float):
+        super().__init__(message)
+        self.time = time
+
+
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     """a . b without BLAS: a threaded BLAS waits on its threads at every step on a loaded machine."""
     return float(np.einsum("i,i->", a, b))
@@ -86,12 +95,17 @@ def check_step(model: Model, supports: Supports, dt: float | None) -> float:
 
 
 def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: float | None = None,
-          frame_times=(), probe_points=None, every: int = 1, progress=None) -> Run:
-    """March from rest to ``t_end`` s under ``loads`` with contact ``pairs``; histories every ``every`` steps."""
+          frame_times=(), probe_points=None, every: int = 1, progress=None, watch=None, watch_every: int = 1) -> Run:
+    """March from rest to ``t_end`` s under ``loads`` with contact ``pairs``; histories every ``every`` steps.
+
+    ``watch(u)``: an array of the displacements (a fringe order on some elements, say) whose running maximum is
+    kept in ``Run.peak``, sampled every ``watch_every`` steps from step 0.  ``progress(done, total)`` is called
+    every 500 steps.  A motion that leaves double precision raises :class:`Diverged` in one line."""
     if not (np.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end = {t_end!r}: give a positive duration in s")
-    if int(every) != every or every < 1:
-        raise ValueError(f"every = {every!r}: give a whole number of steps >= 1")
+    for name, n in (("every", every), ("watch_every", watch_every)):
+        if int(n) != n or n < 1:
+            raise ValueError(f"{name} = {n!r}: give a whole number of steps >= 1")
     dt = check_step(model, supports, dt)
     steps = int(np.ceil(t_end / dt))
     frame_times = np.asarray(frame_times, float)
@@ -126,52 +140,69 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
     sdofs = [s.dofs for s in surfaces]
     Xs = [X[:, s.nodes] for s in surfaces]
     ku = K @ u
-    for k in range(steps + 1):
-        t = k * dt
-        for j in np.flatnonzero(frame_steps == k):
-            frame_u[j] = u
-            frame_p[j] = {nm: ct.pressure(s, st, X + u.reshape(-1, 2).T) for nm, s, st in zip(names, surfaces, last)}
-        f = np.zeros(n)
-        for ld in loads:
-            f[ld.dofs] += ld.pulse(t) * ld.values
-        v_new = lo * v + hi * (f - ku)
-        damp = c * 0.5 * (v + v_new)                   # the dashpots' force at step n (before the contact)
-        du = dt * v_new
-        u_new = u + du
-        fc = np.zeros(n)
-        for i, (s, dofs) in enumerate(zip(surfaces, sdofs)):
-            st, corr = ct.correct(s, (Xs[i] + u_new[dofs].reshape(-1, 2).T), du[dofs], minv[dofs], dt)
-            last[i] = st
-            if corr is not None:
-                u_new[dofs] += corr
-                v_new[dofs] += corr / dt
-                fc[dofs] += m[dofs] * corr / (dt * dt)
-        half = 0.5 * (u_new - u_prev)
-        work += _dot(f, half)
-        cwork += _dot(fc, half)
-        loss += dt * _dot(damp, 0.5 * (v + v_new))
-        ku_new = K @ u_new
-        if k % every == 0:
-            r = k // every
-            for nm, s, st in zip(names, surfaces, last):
-                hist[nm][r] = ct.summary(s, st)
-            energy["total"][r] = 0.5 * _dot(v_new, m * v_new) + 0.5 * _dot(u, ku_new)
-            energy["work"][r], energy["contact_work"][r], energy["dashpots"][r] = work, cwork, loss
-            for nm, sl in bodies:
-                mm = m[sl].reshape(-1, 2)
-                motion[nm][r] = (mm * u[sl].reshape(-1, 2)).sum(axis=0) / mm.sum(axis=0)
-            if ops is not None:
-                probe[r] = np.stack([op @ u for op in ops], axis=-1)
-                probe_u[r] = np.stack([op @ u for op in uops], axis=-1)
-        if k % 500 == 0:
-            if not np.all(np.isfinite(u_new)):
-                raise ValueError(f"the bodies' motion left double precision by t = {t * 1e6:.4g} us with dt = "
-                                 f"{dt:.4g} s: give smaller loads")
-            if progress:
-                progress(k, steps)
-        u_prev, u, v, ku = u, u_new, v_new, ku_new
+    damped = bool(np.any(c))
+    peak = None if watch is None else np.array(watch(u), float)
+    with np.errstate(over="ignore", invalid="ignore"):      # an overflow is caught below, in one line
+        for k in range(steps + 1):
+            t = k * dt
+            for j in np.flatnonzero(frame_steps == k):
+                frame_u[j] = u
+                frame_p[j] = {nm: ct.pressure(s, st, X + u.reshape(-1, 2).T)
+                              for nm, s, st in zip(names, surfaces, last)}
+            f = np.zeros(n)
+            for ld in loads:
+                f[ld.dofs] += ld.pulse(t) * ld.values
+            v_new = lo * v + hi * (f - ku)
+            if damped:
+                damp = c * 0.5 * (v + v_new)               # the dashpots' force at step n (before the contact)
+            du = dt * v_new
+            u_new = u + du
+            if surfaces:
+                fc = np.zeros(n)
+            for i, (s, dofs) in enumerate(zip(surfaces, sdofs)):
+                st, corr = ct.correct(s, (Xs[i] + u_new[dofs].reshape(-1, 2).T), du[dofs], minv[dofs], dt)
+                last[i] = st
+                if corr is not None:
+                    u_new[dofs] += corr
+                    v_new[dofs] += corr / dt
+                    fc[dofs] += m[dofs] * corr / (dt * dt)
+            half = 0.5 * (u_new - u_prev)
+            work += _dot(f, half)
+            # without contact or dashpots their books stay 0.0: their dot products are skipped, not changed
+            if surfaces:
+                cwork += _dot(fc, half)
+            if damped:
+                loss += dt * _dot(damp, 0.5 * (v + v_new))
+            ku_new = K @ u_new
+            if peak is not None and k % watch_every == 0 and k:
+                np.maximum(peak, watch(u), out=peak)
+            if k % every == 0:
+                r = k // every
+                for nm, s, st in zip(names, surfaces, last):
+                    hist[nm][r] = ct.summary(s, st)
+                energy["total"][r] = 0.5 * _dot(v_new, m * v_new) + 0.5 * _dot(u, ku_new)
+                energy["work"][r], energy["contact_work"][r], energy["dashpots"][r] = work, cwork, loss
+                for nm, sl in bodies:
+                    mm = m[sl].reshape(-1, 2)
+                    motion[nm][r] = (mm * u[sl].reshape(-1, 2)).sum(axis=0) / mm.sum(axis=0)
+                if ops is not None:
+                    probe[r] = np.stack([op @ u for op in ops], axis=-1)
+                    probe_u[r] = np.stack([op @ u for op in uops], axis=-1)
+            if k % 500 == 0:
+                if not np.all(np.isfinite(u_new)):
+                    raise _diverged(t, dt)
+                if progress:
+                    progress(k, steps)
+            u_prev, u, v, ku = u, u_new, v_new, ku_new
+    if not np.all(np.isfinite(u)):
+        raise _diverged(steps * dt, dt)
     time = np.arange(n_rec) * every * dt
     contact = {nm: {"normal": h[:, 0], "tangential": h[:, 1], "length": h[:, 2]} for nm, h in hist.items()}
     return Run(model, supports, dt, time, contact, frame_steps * dt, frame_u, frame_p,
                np.zeros((0, 2)) if probe_points is None else np.atleast_2d(np.asarray(probe_points, float)),
-               probe, probe_u, energy, motion)
+               probe, probe_u, energy, motion, np.zeros(0) if peak is None else peak)
+
+
+def _diverged(t: float, dt: float) -> Diverged:
+    return Diverged(f"the bodies' motion left double precision by t = {t * 1e6:.4g} us with dt = {dt:.4g} s: "
+                    "give smaller loads", t)

@@ -108,14 +108,10 @@ def _select(model: Model, body: str, edge: str, keep) -> np.ndarray:
     return pairs[:, keep(mid)]
 
 
-def edge_patch(model: Model, body: str, centre, width: float, force: float, pulse: Pulse,
-               edge: str = "rim", direction: str = "normal") -> Load:
-    """A uniform pressure on the part of ``edge`` within ``width``/2 of ``centre`` (a top charge) whose resultant
-    is ``force`` N at peak: "normal" pushes into the body, "tangential" shears along the edge (counter-clockwise)."""
+def _patch(model: Model, body: str, centre, width: float, edge: str, direction: str):
+    """(unit-pressure nodal forces, their mean direction) on the part of ``edge`` within ``width``/2 of ``centre``."""
     if not (np.isfinite(width) and width > 0):
         raise ValueError(f"width = {width!r}: give a positive patch width in m")
-    if not np.isfinite(force):
-        raise ValueError(f"force = {force!r}: give a finite force in N")
     if direction not in ("normal", "tangential"):
         raise ValueError(f"direction = {direction!r}: use 'normal' or 'tangential'")
     c = np.asarray(centre, float).reshape(2, 1)
@@ -125,9 +121,27 @@ def edge_patch(model: Model, body: str, centre, width: float, force: float, puls
                          f"{np.ravel(c).tolist()}; widen the patch or refine the mesh there")
     n = outward_normals(model, pairs)
     t = -n if direction == "normal" else np.stack([-n[1], n[0]])
-    f = _edge_force(model, pairs, t)
-    along = np.sum(t.mean(axis=1) / np.hypot(*t.mean(axis=1)) * f.reshape(-1, 2).sum(axis=0))
-    return Load(f * force / along, pulse)
+    return _edge_force(model, pairs, t), t.mean(axis=1) / np.hypot(*t.mean(axis=1))
+
+
+def edge_patch(model: Model, body: str, centre, width: float, force: float, pulse: Pulse,
+               edge: str = "rim", direction: str = "normal") -> Load:
+    """A uniform pressure on the part of ``edge`` within ``width``/2 of ``centre`` (a top charge) whose resultant
+    is ``force`` N at peak: "normal" pushes into the body, "tangential" shears along the edge (counter-clockwise)."""
+    if not np.isfinite(force):
+        raise ValueError(f"force = {force!r}: give a finite force in N")
+    f, along = _patch(model, body, centre, width, edge, direction)
+    return Load(f * force / np.sum(along * f.reshape(-1, 2).sum(axis=0)), pulse)
+
+
+def edge_pressure(model: Model, body: str, centre, width: float, pressure: float, pulse: Pulse,
+                  edge: str = "rim", direction: str = "normal") -> Load:
+    """``pressure`` Pa at peak on the boundary elements of ``edge`` whose midpoints lie within ``width``/2 of
+    ``centre`` (the elements whole: the resultant is ``pressure`` x their length x thickness): "normal" pushes
+    into the body, "tangential" shears along the edge (counter-clockwise; a negative pressure the other way)."""
+    if not np.isfinite(pressure):
+        raise ValueError(f"pressure = {pressure!r}: give a finite pressure in Pa")
+    return Load(pressure * _patch(model, body, centre, width, edge, direction)[0], pulse)
 
 
 def borehole(model: Model, body: str, pressure: float, pulse: Pulse) -> Load:

@@ -2,7 +2,11 @@
 
 K and M are assembled by scikit-fem on each body's linear triangles (plane
 stress: lambda* = 2 lambda mu / (lambda + 2 mu)), times the body's thickness,
-so forces are in N and energies in J; M is lumped (row sums).  The bodies'
+so forces are in N and energies in J; M is lumped (row sums).  Elements of a
+body may be filled with an acoustic ``Fluid`` instead (water in a plate's
+holes): an elastic medium with bulk modulus K and no shear modulus in the
+displacement formulation, sharing nodes with the solid round it, so the solid
+feels the fluid's pressure and no shear.  The bodies'
 nodes are stacked, body after body: node i of the model has dofs 2i (x) and
 2i + 1 (y).  The central-difference step is stable for dt < 2 / omega_max,
 omega_max^2 the largest eigenvalue of M^-1 K (contact constraints imposed by
@@ -11,7 +15,7 @@ Lagrange multipliers do not raise it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -56,6 +60,21 @@ def max_frequency(K: sp.spmatrix, mass: np.ndarray, free: np.ndarray) -> float:
     return float(1.01 * np.sqrt(lam))
 
 
+@dataclass(frozen=True)
+class Fluid:
+    """An inviscid acoustic fluid: bulk modulus (Pa), density (kg/m^3); its sound speed is sqrt(K / rho)."""
+
+    name: str
+    bulk_modulus: float
+    density: float
+
+    def __post_init__(self):
+        for n in ("bulk_modulus", "density"):
+            v = getattr(self, n)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"fluid {self.name!r}: {n} = {v!r}; give a positive value in SI")
+
+
 @dataclass
 class Model:
     """Assembled bodies.  ``first_node[b]``: the model's number of body b's node 0 (len(bodies) + 1 entries)."""
@@ -73,6 +92,7 @@ class Model:
     mu: np.ndarray
     thickness: np.ndarray       # per element
     area: np.ndarray            # per element
+    _steps: dict = field(default_factory=dict, repr=False)   # critical steps already found, by the free dofs
 
     @property
     def n_dofs(self) -> int:
@@ -108,32 +128,55 @@ class Model:
         return float(0.5 * v @ (self.mass * v)), float(0.5 * u @ (self.K @ u))
 
     def critical_step(self, free: np.ndarray | None = None) -> float:
-        """2 / omega_max on the ``free`` dofs (default: all)."""
-        free = np.ones(self.n_dofs, bool) if free is None else free
-        return 2.0 / max_frequency(self.K, self.mass, free)
+        """2 / omega_max on the ``free`` dofs (default: all); found once per set of free dofs (eigsh is the costly
+        part of a short run)."""
+        free = np.ones(self.n_dofs, bool) if free is None else np.asarray(free, bool)
+        key = np.packbits(free).tobytes()
+        if key not in self._steps:
+            self._steps[key] = 2.0 / max_frequency(self.K, self.mass, free)
+        return self._steps[key]
 
 
-def assemble(bodies: list[Body]) -> Model:
-    """Stack the bodies and assemble plane-stress K, lumped M (both times each body's thickness) and Dx, Dy."""
+def assemble(bodies: list[Body], fluids: dict | None = None) -> Model:
+    """Stack the bodies and assemble plane-stress K, lumped M (both times each body's thickness) and Dx, Dy.
+
+    ``fluids``: body name -> (Fluid, that body's element ids or bool mask filled with it)."""
     if not bodies:
         raise ValueError("bodies: give at least one body")
     names = [b.name for b in bodies]
     if len(set(names)) != len(names):
         raise ValueError(f"bodies: the names {names} repeat; give each body its own name")
     Ks, Ms, Dxs, Dys, lam, mu, th, area = [], [], [], [], [], [], [], []
+    fluids = dict(fluids or {})
+    unknown = set(fluids) - set(names)
+    if unknown:
+        raise ValueError(f"fluids: {sorted(unknown)} name no body; bodies: {', '.join(names)}")
     e = ElementVector(ElementTriP1())
     for b in bodies:
         mesh = MeshTri(b.p, b.t)
-        basis = Basis(mesh, e)
+        nel = b.t.shape[1]
         ls, ms = plane_stress_lame(b.material.youngs_modulus, b.material.poisson_ratio)
-        Ks.append(b.thickness * asm(linear_elasticity(ls, ms), basis))
-        Ms.append(b.thickness * b.material.density * np.asarray(asm(vector_mass, basis).sum(axis=1)).ravel())
+        parts = [(ls, ms, b.material.density, np.ones(nel, bool))]
+        if b.name in fluids:
+            fl, where = fluids[b.name]
+            wet = np.zeros(nel, bool)
+            wet[np.asarray(where)] = True
+            parts = [(ls, ms, b.material.density, ~wet), (fl.bulk_modulus, 0.0, fl.density, wet)]
+        lam_b, mu_b = np.empty(nel), np.empty(nel)
+        K, M = [], []
+        for la, m_, rho, on in parts:
+            if on.any():
+                basis = Basis(mesh, e, elements=np.flatnonzero(on))
+                K.append(asm(linear_elasticity(la, m_), basis))
+                M.append(rho * np.asarray(asm(vector_mass, basis).sum(axis=1)).ravel())
+                lam_b[on], mu_b[on] = la, m_
+        Ks.append(b.thickness * sum(K[1:], K[0]))
+        Ms.append(b.thickness * sum(M[1:], M[0]))
         dx, dy = strain_operators(mesh)
         Dxs.append(dx)
         Dys.append(dy)
-        nel = b.t.shape[1]
-        lam.append(np.full(nel, ls))
-        mu.append(np.full(nel, ms))
+        lam.append(lam_b)
+        mu.append(mu_b)
         th.append(np.full(nel, b.thickness))
         a = b.p[:, b.t]
         area.append(0.5 * ((a[0, 1] - a[0, 0]) * (a[1, 2] - a[1, 0]) - (a[0, 2] - a[0, 0]) * (a[1, 1] - a[1, 0])))

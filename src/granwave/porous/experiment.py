@@ -1,6 +1,7 @@
 """One Paper G plate, simulated and measured as the report did: shared by `granwave porous` and the report.
 
-Mesh (:mod:`~granwave.porous.mesh`), assemble and step (:mod:`~granwave.porous.solver`), then read the
+Mesh (:mod:`~granwave.porous.mesh`), assemble and step (:mod:`~granwave.porous.solver`, on
+``granwave.elastodynamics``), then read the
 isochromatic frames (:mod:`~granwave.porous.measure`): the half-order fringe front's speed along each ray,
 and, with holes, k of the hole column's peak fringe orders (Paper G, "Analysis", Table 4).
 """
@@ -15,6 +16,8 @@ from granwave.porous import measure as Me
 from granwave.porous import mesh as M
 from granwave.porous import solver as S
 from granwave.porous.geometry import Plate
+
+RECORD_EVERY = 100      # steps between the energy books' samples (no probes here)
 
 
 @dataclass
@@ -33,18 +36,19 @@ class PlateRun:
 
 
 def run_plate(plate: Plate, charge: S.Charge, frame_times, angles=(0.0, 15.0, 30.0), mesh_size: float = 2e-3,
-              stage=None, progress=None) -> PlateRun:
+              stage=None, progress=None, rim_size: float | None = None) -> PlateRun:
     """Mesh, run to just past the last frame time, and measure one plate.
 
-    ``stage(name)`` names each stage ("meshing", "stepping (N nodes)", "measuring"); ``progress(done, total)``
-    follows the stepping."""
+    ``rim_size``: the elements on the rims of the column below the charge (default: the hole radius / 20,
+    :func:`granwave.porous.mesh.rim_element_size`).  ``stage(name)`` names each stage ("meshing", "stepping (N
+    nodes)", "measuring"); ``progress(done, total)`` follows the stepping."""
     stage = stage or (lambda name: None)
     stage("meshing")
-    pm = M.build(plate, mesh_size)
+    pm = M.build(plate, mesh_size, rim_size=rim_size)
     model = S.assemble(pm, plate)
     times = np.asarray(frame_times, float)
-    stage(f"stepping ({pm.mesh.p.shape[1]} nodes)")
-    r = S.run(model, charge, times[-1] + 1e-7, frame_times=times, progress=progress)
+    stage(f"stepping ({pm.p.shape[1]} nodes)")
+    r = S.run(model, charge, times[-1] + 1e-7, frame_times=times, every=RECORD_EVERY, progress=progress)
     stage("measuring")
     frames = Me.frame_images(r)
     speeds, errors = {}, {}
@@ -59,4 +63,4 @@ def run_plate(plate: Plate, charge: S.Charge, frame_times, angles=(0.0, 15.0, 30
             att = Me.hole_attenuation(r)
         except ValueError as exc:          # one hole down the column: no k to fit, the rest still stands
             why = str(exc)
-    return PlateRun(plate, int(pm.mesh.p.shape[1]), model.dt_critical, r, frames, speeds, errors, att, why)
+    return PlateRun(plate, int(pm.p.shape[1]), model.dt_critical, r, frames, speeds, errors, att, why)

@@ -10,7 +10,7 @@
   least-squares line over the stretch inside the porous zone (Paper G,
   "Analysis" and Fig. 3: the part between X and Y).
 * Attenuation: the peak fringe order around each hole of the column below the
-  charge against its distance y from the charge, normalised by the first hole,
+  charge (read at the rim, ``solver.rim``) against its distance y from the charge, normalised by the first hole,
   and k of N_max = N0 exp(-k y) / sqrt(y) from a straight line through
   ln(N_max sqrt(y)) against y (Paper G, "Analysis" and Table 4).
 """
@@ -21,20 +21,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.tri import Triangulation
-from skfem import Basis, ElementTriP0
 
 from granwave.analysis import fringes
 from granwave.photoelastic import optics
 from granwave.photoelastic.camera import Frame
-from granwave.porous.solver import Result, rim_elements
+from granwave.porous.solver import Result
 
 PX_PER_M = 2000.0       # 0.5 mm pixels: four across a 2 mm element, several across the thinnest ligament's fringes
 
 
-def _nodal(mesh, weight: np.ndarray, n_el: np.ndarray) -> np.ndarray:
+def _nodal(pm, weight: np.ndarray, n_el: np.ndarray) -> np.ndarray:
     """Element field to nodes: the ``weight``-ed (area, 0 in the water) mean over the elements around each node."""
-    num = np.bincount(mesh.t.ravel(), np.tile(weight * n_el, 3), mesh.p.shape[1])
-    den = np.bincount(mesh.t.ravel(), np.tile(weight, 3), mesh.p.shape[1])
+    num = np.bincount(pm.t.ravel(), np.tile(weight * n_el, 3), pm.p.shape[1])
+    den = np.bincount(pm.t.ravel(), np.tile(weight, 3), pm.p.shape[1])
     return np.divide(num, den, out=np.zeros_like(num), where=den > 0)
 
 
@@ -51,8 +50,7 @@ class Raster:
 
 def raster(result: Result, px_per_m: float = PX_PER_M) -> Raster:
     pm, plate = result.model.pm, result.model.plate
-    m = pm.mesh
-    tri = Triangulation(m.p[0], m.p[1], m.t.T, mask=pm.fluid)
+    tri = Triangulation(pm.p[0], pm.p[1], pm.t.T, mask=pm.fluid)
     cols = int(round(plate.width / 2 * px_per_m))
     rows = int(round(plate.height * px_per_m))
     x = (np.arange(cols) + 0.5) / px_per_m
@@ -66,10 +64,10 @@ def _frames(result: Result, px_per_m: float):
     """The frames one at a time (a fine raster of 20 whole frames would not fit in memory at once)."""
     ras = raster(result, px_per_m)
     inside = ras.which >= 0
-    m = result.model.pm.mesh
-    weight = np.where(result.model.pm.fluid, 0.0, Basis(m, ElementTriP0()).dx.sum(axis=1))   # solid areas
+    pm = result.model.pm
+    weight = np.where(pm.fluid, 0.0, result.model.model.area)   # solid areas
     for t, s in zip(result.frame_times, result.frame_stress):
-        coef = ras.tri.calculate_plane_coefficients(_nodal(m, weight, result.model.fringe_order(s)))
+        coef = ras.tri.calculate_plane_coefficients(_nodal(pm, weight, result.model.fringe_order(s)))
         half = np.full(ras.x.shape, np.nan)
         c = coef[ras.which[inside]]
         half[inside] = c[:, 0] * ras.x[inside] + c[:, 1] * ras.y[inside] + c[:, 2]
@@ -156,21 +154,21 @@ def hole_attenuation(result: Result, last: int | None = None) -> Attenuation:
 
     ``last``: how many holes down the column to use (default: all in the zone).
     """
-    pm = result.model.pm
+    pm, rim = result.model.pm, result.rim
     if pm.holes.shape[0] == 0:
         raise ValueError("hole_attenuation: the plate has no holes")
-    el, starts = rim_elements(result.model)
-    peak = np.maximum.reduceat(result.peak_order[el], starts)
-    col = np.flatnonzero(np.abs(pm.holes[:, 0]) < 1e-9)
+    col = np.unique(rim.hole)
     col = col[np.argsort(-pm.holes[col, 1])][:last]
+    peak = dict(zip(rim.hole[rim.starts].tolist(), np.maximum.reduceat(result.rim_order, rim.starts)))
     y = -pm.holes[col, 1]
-    k, n0 = fit_attenuation(y, peak[col])
-    return Attenuation(y, peak[col], k, n0)
+    n = np.array([peak[h] for h in col])
+    k, n0 = fit_attenuation(y, n)
+    return Attenuation(y, n, k, n0)
 
 
 def peak_along(result: Result, y) -> np.ndarray:
     """Peak fringe order of the element at each depth y on theta = 0 (the unflawed plate's geometric decay)."""
-    m = result.model.pm.mesh
-    tri = Triangulation(m.p[0], m.p[1], m.t.T)
+    pm = result.model.pm
+    tri = Triangulation(pm.p[0], pm.p[1], pm.t.T)
     k = tri.get_trifinder()(np.full(len(y), 1e-4), -np.asarray(y, float))
     return result.peak_order[k]

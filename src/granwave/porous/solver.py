@@ -1,122 +1,75 @@
-"""Explicit 2D elastodynamics of a plate in plane stress: linear triangles, lumped mass, central differences.
+"""A Paper G plate on the elastodynamics package: the half plate, its water, its charge, and what Paper G reads.
 
-M u'' + K u = f(t), with K and M assembled by scikit-fem on linear
-triangles (plane stress: lambda* = 2 lambda mu / (lambda + 2 mu)), M lumped
-(row sums: a third of each triangle's mass on each node), and the central
-difference (leapfrog) step
+The plate is one :class:`granwave.elastodynamics.bodies.Body` assembled by
+:func:`granwave.elastodynamics.model.assemble` (plane stress, lumped mass,
+times the thickness) with the mirror u_x = 0 on x = 0, and marched by
+:func:`granwave.elastodynamics.integrate.march` (central differences; why this
+scheme: docs/porous.md).  What is the plate's own:
 
-    v_{n+1/2} = v_{n-1/2} + dt M^-1 (f_n - K u_n),   u_{n+1} = u_n + dt v_{n+1/2}
-
-which is stable for dt < 2 / omega_max (omega_max^2 the largest eigenvalue of
-M^-1 K), second-order accurate, and conserves energy without damping.  Why
-this scheme: docs/porous.md.
-
-Water in the holes (the saturated plates of Paper G) is an acoustic fluid in
-the displacement formulation: an elastic medium with bulk modulus K_w and no
-shear modulus, sharing nodes with the solid on the hole boundary, so the solid
-feels only the water's pressure (no shear can be carried across the circle).
+* water in the holes (the saturated plates of Paper G) is an
+  ``elastodynamics.model.Fluid`` (bulk modulus, no shear modulus) sharing nodes
+  with the solid on the hole boundary, so the solid feels only its pressure;
+* the charge, a sin^2 pressure on a patch of the top edge (``loads.edge_pressure``);
+* the watched peak fringe orders: of the elements along theta = 0 (the unflawed
+  plate's decay), and on the rims of the column of holes below the charge
+  (Paper G's "maximum fringe order around the hole"), read at the rim itself.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
-from skfem import Basis, ElementTriP1, ElementVector, FacetBasis, LinearForm, asm
-from skfem.models.elasticity import linear_elasticity
 
-from granwave.elastodynamics.model import vector_mass, max_frequency, plane_stress_lame, strain_operators
+from granwave.elastodynamics import boundaries, loads
+from granwave.elastodynamics.integrate import Diverged, Run, march
+from granwave.elastodynamics.model import SAFETY, Fluid, Model, assemble as assemble_bodies
 from granwave.errors import GranwaveError
 from granwave.photoelastic import optics
 from granwave.porous.geometry import WATER_BULK_MODULUS, WATER_DENSITY, Plate
 from granwave.porous.mesh import PlateMesh
 
-SAFETY = 0.9        # dt = 0.9 dt_crit by default
+WATER = Fluid("water", WATER_BULK_MODULUS, WATER_DENSITY)
+SYMMETRIES = ("mirror", "antimirror")
 
 
 @dataclass
-class Model:
-    """Assembled plate: stiffness, lumped mass, strain operators and the critical time step."""
+class PlateModel:
+    """An assembled half plate: the elastodynamics ``model``, its ``supports`` and the plate it came from."""
 
     pm: PlateMesh
     plate: Plate
-    K: sp.csr_matrix
-    mass: np.ndarray            # lumped mass per dof (per unit thickness)
-    free: np.ndarray            # bool per dof: not held by a boundary condition
-    xdofs: np.ndarray
-    ydofs: np.ndarray
-    Dx: sp.csr_matrix           # element x-derivative of a nodal field
-    Dy: sp.csr_matrix
-    lam: np.ndarray             # per element
-    mu: np.ndarray
-    basis: Basis
-    omega_max: float = 0.0
+    model: Model
+    supports: boundaries.Supports
 
     @property
     def dt_critical(self) -> float:
-        """2 / omega_max: the central-difference stability limit."""
-        return float(2.0 / self.omega_max)
+        """2 / omega_max on the free dofs: the central-difference stability limit."""
+        return self.model.critical_step(self.supports.free)
 
-    def stress(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Element stresses (sxx, syy, sxy) of a displacement vector (constant on each linear triangle)."""
-        ux, uy = u[self.xdofs], u[self.ydofs]
-        exx, eyy = self.Dx @ ux, self.Dy @ uy
-        gxy = self.Dy @ ux + self.Dx @ uy
-        tr = self.lam * (exx + eyy)
-        return tr + 2 * self.mu * exx, tr + 2 * self.mu * eyy, self.mu * gxy
+    def stress(self, u: np.ndarray) -> np.ndarray:
+        """Element stresses (3, nel): sxx, syy, sxy in Pa."""
+        return self.model.stress(u)
 
     def fringe_order(self, stress) -> np.ndarray:
-        """Isochromatic fringe order of element stresses (Paper B eq. 9); the water is not birefringent (0)."""
-        n = optics.fringe_order(optics.principal_difference(*stress), self.plate.material.fringe_value,
-                                self.plate.thickness)
-        return np.where(self.mu > 0, n, 0.0)          # the water has mu = 0
-
-    def energy(self, u: np.ndarray, v: np.ndarray) -> float:
-        """Kinetic + strain energy per unit thickness (J/m); times the thickness for the plate's."""
-        return float(0.5 * v @ (self.mass * v) + 0.5 * u @ (self.K @ u))
+        """Isochromatic fringe order of element stresses (Paper B eq. 9); the water, shear-free, shows none (0)."""
+        return optics.fringe_order(optics.principal_difference(*stress), self.plate.material.fringe_value,
+                                   self.plate.thickness)
 
 
-def assemble(pm: PlateMesh, plate: Plate, fixed: np.ndarray | None = None, symmetric: bool = True) -> Model:
-    """Stiffness, lumped mass and critical time step of a meshed plate.
-
-    ``symmetric``: the mesh is the half plate x >= 0 and u_x = 0 on x = 0 (the
-    mirror condition of a load and holes symmetric about theta = 0).
-    ``fixed``: further dofs held at zero.  No material damping: see docs/porous.md.
-    """
-    m = pm.mesh
-    e = ElementVector(ElementTriP1())
-    basis = Basis(m, e)
-    lam_s, mu_s = plane_stress_lame(plate.material.youngs_modulus, plate.material.poisson_ratio)
-    solid = np.flatnonzero(~pm.fluid)
-    K = asm(linear_elasticity(lam_s, mu_s), Basis(m, e, elements=solid))
-    M = plate.material.density * asm(vector_mass, Basis(m, e, elements=solid))
-    lam = np.full(m.t.shape[1], lam_s)
-    mu = np.full(m.t.shape[1], mu_s)
-    if pm.fluid.any():
-        water = np.flatnonzero(pm.fluid)
-        K = K + asm(linear_elasticity(WATER_BULK_MODULUS, 0.0), Basis(m, e, elements=water))
-        M = M + WATER_DENSITY * asm(vector_mass, Basis(m, e, elements=water))
-        lam[water], mu[water] = WATER_BULK_MODULUS, 0.0
-    mass = np.asarray(M.sum(axis=1)).ravel()
-    xdofs, ydofs = basis.nodal_dofs
-    free = np.ones(basis.N, bool)
-    if symmetric:
-        free[xdofs[np.abs(m.p[0]) < 1e-9]] = False
-    if fixed is not None:
-        free[np.asarray(fixed, int)] = False
-    Dx, Dy = strain_operators(m)
-    model = Model(pm, plate, K.tocsr(), mass, free, xdofs, ydofs, Dx, Dy, lam, mu, basis)
-    model.omega_max = max_frequency(model.K, model.mass, model.free)
-    return model
-
-
-def _diverged(charge, t: float, dt: float, crit: float) -> GranwaveError:
-    return GranwaveError(f"the plate's motion left double precision by t = {t * 1e6:.4g} us under "
-                         f"charge.peak_force = {charge.peak_force:.4g} N, charge.width = {charge.width:.4g} m, "
-                         f"charge.duration = {charge.duration:.4g} s, with dt = {dt:.4g} s (critical "
-                         f"{crit:.4g} s): give a smaller charge.peak_force", "charge.peak_force")
+def assemble(pm: PlateMesh, plate: Plate, symmetry: str = "mirror") -> PlateModel:
+    """The meshed half plate assembled, held on x = 0 as the mirror image of a symmetric load (``"mirror"``:
+    u_x = 0) or of an antisymmetric one (``"antimirror"``: u_y = 0).  No material damping: see docs/porous.md."""
+    if symmetry not in SYMMETRIES:
+        raise ValueError(f"symmetry = {symmetry!r}: use one of {', '.join(SYMMETRIES)}")
+    fluids = {"plate": (WATER, pm.fluid)} if pm.fluid.any() else None
+    model = assemble_bodies([pm.body], fluids)
+    held = [("plate", "mirror")]
+    sup = boundaries.supports(model, mirror=held) if symmetry == "mirror" else boundaries.supports(model,
+                                                                                                 antimirror=held)
+    return PlateModel(pm, plate, model, sup)
 
 
 @dataclass(frozen=True)
@@ -133,7 +86,7 @@ class Charge:
     first hole's rim), of the order of Paper H's N_max = 30 near its charges.
     The half-order front's speed depends on it (docs/porous.md).
     ``direction`` "normal" pushes into the plate; "tangential" shears the
-    edge along +x (the S-wave test; it is antisymmetric, so not for half plates).
+    edge along +x (the S-wave test; it is antisymmetric: run it with ``symmetry="antimirror"``).
     """
 
     peak_force: float = 20e3
@@ -149,139 +102,146 @@ class Charge:
         if self.direction not in ("normal", "tangential"):
             raise ValueError(f"charge.direction = {self.direction!r}: use 'normal' or 'tangential'")
 
-    def amplitude(self, t: float) -> float:
-        return float(np.sin(np.pi * t / self.duration) ** 2) if 0.0 < t < self.duration else 0.0
-
-    def vector(self, model: Model) -> np.ndarray:
-        """Nodal forces per unit thickness at unit amplitude (traction F / (width h) on the patch)."""
-        m = model.pm.mesh
-        mid = m.p[:, m.facets].mean(axis=1)
-        on = (np.abs(mid[1]) < 1e-9) & (np.abs(mid[0]) < self.width / 2)
-        facets = np.intersect1d(np.flatnonzero(on), m.boundary_facets())
-        if facets.size == 0:
+    def load(self, pmodel: PlateModel) -> loads.Load:
+        """The traction F / (width h) on the top edge's elements within width/2 of x = 0, sin^2 in time."""
+        pressure = self.peak_force / (self.width * pmodel.plate.thickness)
+        sign = 1.0 if self.direction == "normal" else -1.0       # the edge's counter-clockwise tangent is -x
+        try:
+            return loads.edge_pressure(pmodel.model, "plate", (0.0, 0.0), self.width, sign * pressure,
+                                       loads.Pulse("sin2", self.duration), edge="top", direction=self.direction)
+        except ValueError:
             raise ValueError(f"charge.width = {self.width!r} m is narrower than the elements on the top edge; "
-                             "widen the charge or refine the mesh")
-        traction = self.peak_force / (self.width * model.plate.thickness)
-        comp = 1 if self.direction == "normal" else 0
-        sign = -1.0 if self.direction == "normal" else 1.0
-        fb = FacetBasis(m, model.basis.elem, facets=facets)
-        return asm(LinearForm(lambda v, w: sign * traction * v[comp]), fb)
+                             "widen the charge or refine the mesh") from None
+
+
+@dataclass
+class Rim:
+    """The rim chords of the column of holes below the charge: ``hole`` (index into ``pm.holes``) per chord, and
+    ``op`` (chords x dofs): sigma_1 - sigma_2 in the solid at each chord, up to its sign."""
+
+    hole: np.ndarray
+    op: sp.csr_matrix
+    starts: np.ndarray          # first chord of each hole in ``hole`` (sorted)
+
+
+def rim(pmodel: PlateModel) -> Rim:
+    """The stress on the column's rims read at the rim itself (Paper G reads fringe orders on the hole's edge).
+
+    There the solid carries sigma_rr = -p (the water's pressure, 0 in a dry hole) and no shear, so sigma_1 -
+    sigma_2 = |sigma_tt - sigma_rr| = |E eps_tt - (1 - nu) sigma_rr| (plane stress), eps_tt the strain along
+    the rim chord, exact from its two nodes' displacements.  A constant-stress element's own value lags the
+    rim's by its centroid's distance from it, ~0.8 h / a of the peak (a the hole radius)."""
+    pm, model = pmodel.pm, pmodel.model
+    p, t = pm.p, pm.t
+    col = np.flatnonzero(np.abs(pm.holes[:, 0]) < 1e-9) if pm.holes.size else np.zeros(0, int)
+    if col.size == 0:
+        return Rim(np.zeros(0, int), sp.csr_matrix((0, model.n_dofs)), np.zeros(0, int))
+    dist, which = cKDTree(pm.holes[col]).query(p.T)
+    on = np.where(np.abs(dist - pm.radius) < 1e-3 * pm.radius, col[which], -1)
+    edges = np.concatenate([t[[0, 1]], t[[1, 2]], t[[2, 0]]], axis=1)
+    owner = np.tile(np.arange(t.shape[1]), 3)
+    keep = (on[edges[0]] >= 0) & (on[edges[0]] == on[edges[1]])
+    solid = keep & ~pm.fluid[owner]
+    a, b, hole = edges[0, solid], edges[1, solid], on[edges[0, solid]]
+    d = p[:, b] - p[:, a]
+    w = d / (d * d).sum(axis=0)                 # eps_tt = (u_b - u_a) . d / |d|^2
+    n = a.size
+    rows = np.repeat(np.arange(n), 4)
+    cols = np.stack([2 * b, 2 * b + 1, 2 * a, 2 * a + 1], axis=1).ravel()
+    E, nu = pmodel.plate.material.youngs_modulus, pmodel.plate.material.poisson_ratio
+    op = sp.csr_matrix((E * np.stack([w[0], w[1], -w[0], -w[1]], axis=1).ravel(), (rows, cols)),
+                       shape=(n, model.n_dofs))
+    if pm.fluid.any():
+        # the water element across each chord: its pressure is the solid's -sigma_rr there
+        wet = keep & pm.fluid[owner]
+        key = {tuple(sorted(e)): el for e, el in zip(edges[:, wet].T.tolist(), owner[wet].tolist())}
+        fe = np.array([key[tuple(sorted(e))] for e in zip(a.tolist(), b.tolist())], int)
+        dx, dy = model.Dx[fe].tocoo(), model.Dy[fe].tocoo()          # tr eps of each water element, on the dofs
+        div = sp.csr_matrix((np.concatenate([dx.data, dy.data]), (np.concatenate([dx.row, dy.row]),
+                                                                  np.concatenate([2 * dx.col, 2 * dy.col + 1]))),
+                            shape=(n, model.n_dofs))
+        op = op - (1 - nu) * sp.diags(model.lam[fe]) @ div
+    order = np.argsort(hole, kind="stable")
+    hole = hole[order]
+    return Rim(hole, op.tocsr()[order], np.searchsorted(hole, np.unique(hole)))
+
+
+def default_watch(pmodel: PlateModel) -> np.ndarray:
+    """The elements whose peak fringe order is kept: along theta = 0 (centroid x < one element), where the
+    unflawed plate's decay is read."""
+    centroid_x = pmodel.pm.p[0, pmodel.pm.t].mean(axis=0)
+    return np.flatnonzero(centroid_x < pmodel.pm.size)
 
 
 @dataclass
 class Result:
-    """A run: stresses at the frame times, probe histories, and the running peak fringe order of each element."""
+    """A run: the elastodynamics ``run`` (frames, probe histories, energy books) and the peak fringe orders."""
 
-    model: Model
+    model: PlateModel
     charge: Charge
-    dt: float
-    frame_times: np.ndarray                 # the step times nearest the asked frame times
-    frame_stress: list                      # (sxx, syy, sxy) per frame, per element
-    probe_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    probe_u: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))   # (steps, probes) displacements
-    peak_order: np.ndarray = field(default_factory=lambda: np.zeros(0))     # running max fringe order per element
-    energy_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    energy: np.ndarray = field(default_factory=lambda: np.zeros(0))         # J/m
-    work: np.ndarray = field(default_factory=lambda: np.zeros(0))           # J/m done by the charge
+    run: Run
+    peak_order: np.ndarray        # running max fringe order per element (0 where not watched)
+    rim_order: np.ndarray         # running max fringe order at each chord of ``rim``
+    rim: Rim
+
+    @property
+    def dt(self) -> float:
+        return self.run.dt
+
+    @property
+    def frame_times(self) -> np.ndarray:
+        return self.run.frame_times
+
+    @property
+    def frame_stress(self) -> list:
+        """Element stresses (3, nel) per frame."""
+        return [self.model.stress(u) for u in self.run.frame_u]
+
+    @property
+    def probe_time(self) -> np.ndarray:
+        return self.run.time
+
+    @property
+    def probe_u(self) -> np.ndarray:
+        """(time, probe, ux/uy) displacements at the probe points (m)."""
+        return self.run.probe_displacement
 
 
-def rim_elements(model: Model) -> tuple[np.ndarray, np.ndarray]:
-    """Solid elements with a node on each hole's circle: (element ids sorted by hole, start of each hole's run)."""
-    pm = model.pm
-    if pm.holes.shape[0] == 0:
-        return np.zeros(0, int), np.zeros(0, int)
-    dist, which = cKDTree(pm.holes).query(pm.mesh.p.T)
-    on_rim = np.abs(dist - pm.radius) < 1e-3 * pm.radius
-    hole_of_node = np.where(on_rim, which, -1)
-    h = hole_of_node[pm.mesh.t].max(axis=0)     # a triangle across a thin ligament counts for one of its holes
-    h[pm.fluid] = -1
-    el = np.flatnonzero(h >= 0)
-    el = el[np.argsort(h[el], kind="stable")]
-    starts = np.searchsorted(h[el], np.arange(pm.holes.shape[0]))
-    return el, starts
+def run(pmodel: PlateModel, charge: Charge, t_end: float, dt: float | None = None, frame_times=(),
+        probes=None, watch: np.ndarray | None = None, peak_interval: float = 0.5e-6, every: int = 1,
+        progress=None) -> Result:
+    """March the plate from rest under the charge to ``t_end`` (``elastodynamics.integrate.march``).
 
-
-def default_watch(model: Model) -> np.ndarray:
-    """The elements Paper G reads peak fringe orders on: the hole rims, and the theta = 0 line (x < one element)."""
-    rim, _ = rim_elements(model)
-    centroid_x = model.pm.mesh.p[0, model.pm.mesh.t].mean(axis=0)
-    return np.union1d(rim, np.flatnonzero(centroid_x < model.pm.size))
-
-
-def run(model: Model, charge: Charge, t_end: float, dt: float | None = None, frame_times=(),
-        probes: np.ndarray | None = None, watch: np.ndarray | None = None, peak_interval: float = 0.5e-6,
-        energy_every: int = 0, progress=None) -> Result:
-    """March the plate from rest under the charge to ``t_end``.
-
-    ``dt`` None: 0.9 of the critical step; a ``dt`` above the critical step is
-    refused.  ``probes``: dofs whose displacement is kept every step.
-    ``watch``: elements whose running peak fringe order is kept (default
-    :func:`default_watch`; whence Paper G's "maximum fringe order around the
-    hole"), sampled every
-    ``peak_interval`` (0.5 us: within 1 % of the peak of the 10 us pulse).  ``energy_every``: steps
-    between energy samples (0: none).  ``progress(done, total)`` is called now and then.
-    """
-    crit = model.dt_critical
-    if dt is None:
-        dt = SAFETY * crit
-    if not (np.isfinite(dt) and dt > 0):
+    ``dt`` None: 0.9 of the critical step; a ``dt`` above it is refused.  ``probes``: points (n, 2) m whose
+    displacement is kept every ``every`` steps (with the energy books).  ``watch``: elements whose running
+    peak fringe order is kept (default :func:`default_watch`), with the column's rims (:func:`rim`), sampled
+    every ``peak_interval`` (0.5 us: within 1 % of the peak of the 10 us pulse).  ``progress(done, total)``
+    is called now and then."""
+    model = pmodel.model
+    step = SAFETY * pmodel.dt_critical if dt is None else dt
+    if not (np.isfinite(step) and step > 0):
         raise ValueError(f"dt = {dt!r}: give a positive time step in s, or None for {SAFETY} x the critical step")
-    if dt > crit:
-        raise ValueError(f"dt = {dt:.4g} s exceeds the critical time step {crit:.4g} s of this mesh "
-                         f"(2 / omega_max, omega_max = {model.omega_max:.4g} rad/s): use dt <= {crit:.4g} s")
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end = {t_end!r}: give a positive duration in s")
-    steps = int(np.ceil(t_end / dt))
-    frame_times = np.asarray(frame_times, float)
-    frame_steps = np.clip(np.rint(frame_times / dt).astype(int), 0, steps)
-    n = model.K.shape[0]
-    u = np.zeros(n)
-    v = np.zeros(n)                           # v_{n-1/2}
-    dt_minv = dt * np.where(model.free, 1.0 / model.mass, 0.0)
-    f0 = charge.vector(model)
-    load = np.flatnonzero(f0)                 # the charge's few dofs: the load is added there only
-    f_load = f0[load]
-    K = model.K
-    probes = np.zeros(0, int) if probes is None else np.asarray(probes, int)
-    probe_u = np.zeros((steps + 1, probes.size))
-    peak = np.zeros(model.pm.mesh.t.shape[1])
-    watch = default_watch(model) if watch is None else np.asarray(watch, int)
+    watch = default_watch(pmodel) if watch is None else np.asarray(watch, int)
+    rims = rim(pmodel)
     # the watched elements' strain operators, sliced once rather than every sample
     watched = replace(model, Dx=model.Dx[watch], Dy=model.Dy[watch], lam=model.lam[watch], mu=model.mu[watch])
-    peak_every = max(1, int(peak_interval / dt))
-    frames: list = [None] * frame_times.size
-    e_t, e_v, e_w = [], [], []
-    work = 0.0
-    with np.errstate(over="ignore", invalid="ignore"):      # an overflow is caught below, in one line
-        for k in range(steps + 1):
-            t = k * dt
-            for j in np.flatnonzero(frame_steps == k):
-                frames[j] = model.stress(u)
-            if k % peak_every == 0:
-                peak[watch] = np.maximum(peak[watch], watched.fringe_order(watched.stress(u)))
-            probe_u[k] = u[probes]
-            if k == steps:
-                break
-            amp = charge.amplitude(t)
-            dv = K @ u                            # in place from here: dv = -dt M^-1 (f - K u)
-            dv[load] -= amp * f_load
-            dv *= dt_minv
-            if energy_every and k % energy_every == 0:
-                vm = v - 0.5 * dv                 # v at the integer step
-                e_t.append(t)
-                e_v.append(0.5 * vm @ (model.mass * vm) + 0.5 * u @ (K @ u))
-                e_w.append(work)
-            work += amp * f_load @ (dt * (v[load] - 0.5 * dv[load]))
-            v -= dv
-            u += dt * v
-            if k % 200 == 0:
-                if not np.isfinite(u).all():
-                    raise _diverged(charge, t, dt, crit)
-                if progress:
-                    progress(k, steps)
-    if not np.all(np.isfinite(u)):
-        raise _diverged(charge, t_end, dt, crit)
+    scale = pmodel.plate.thickness / pmodel.plate.material.fringe_value
+
+    def orders(u):
+        return np.concatenate([pmodel.fringe_order(watched.stress(u)), scale * np.abs(rims.op @ u)])
+
+    try:
+        r = march(model, pmodel.supports, [charge.load(pmodel)], t_end, dt=dt, frame_times=frame_times,
+                  probe_points=probes, every=every, progress=progress, watch=orders,
+                  watch_every=max(1, int(peak_interval / step)))
+    except Diverged as exc:
+        raise GranwaveError(
+            f"the plate's motion left double precision by t = {exc.time * 1e6:.4g} us under charge.peak_force = "
+            f"{charge.peak_force:.4g} N, charge.width = {charge.width:.4g} m, charge.duration = "
+            f"{charge.duration:.4g} s, with dt = {step:.4g} s (critical {pmodel.dt_critical:.4g} s): give a smaller "
+            "charge.peak_force", "charge.peak_force") from None
     if progress:
-        progress(steps, steps)
-    return Result(model, charge, dt, frame_steps * dt, frames, np.arange(steps + 1) * dt, probe_u, peak,
-                  np.array(e_t), np.array(e_v), np.array(e_w))
+        progress(1, 1)
+    peak = np.zeros(pmodel.pm.t.shape[1])
+    peak[watch] = r.peak[:watch.size]
+    return Result(pmodel, charge, r, peak, r.peak[watch.size:], rims)

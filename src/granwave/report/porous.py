@@ -125,13 +125,12 @@ def shear_speed(size: float = MESH_SIZE) -> float:
     down from it), the half plate held antisymmetric (u_y = 0 on x = 0)."""
     plate = G.Plate()
     pm = M.build(plate, size)
-    free = S.assemble(pm, plate, symmetric=False)
-    model = S.assemble(pm, plate, symmetric=False, fixed=free.ydofs[np.abs(pm.mesh.p[0]) < 1e-9])
+    model = S.assemble(pm, plate, symmetry="antimirror")
     depths = np.arange(40e-3, 201e-3, 20e-3)
-    nodes = [int(np.argmin(pm.mesh.p[0] ** 2 + (pm.mesh.p[1] + d) ** 2)) for d in depths]
-    r = S.run(model, S.Charge(direction="tangential"), 180e-6, probes=model.xdofs[nodes])
-    arr = [arrival_time(r.probe_time, np.abs(r.probe_u[:, i])) for i in range(len(nodes))]
-    return wave_speed(-pm.mesh.p[1, nodes], np.array(arr)).speed
+    nodes = [int(np.argmin(pm.p[0] ** 2 + (pm.p[1] + d) ** 2)) for d in depths]
+    r = S.run(model, S.Charge(direction="tangential"), 180e-6, probes=pm.p[:, nodes].T)
+    arr = [arrival_time(r.probe_time, np.abs(r.probe_u[:, i, 0])) for i in range(len(nodes))]
+    return wave_speed(-pm.p[1, nodes], np.array(arr)).speed
 
 
 FIGURE_PLATES = (*PITCH, B95, WET[1])    # the plates whose frames the figures draw
@@ -170,7 +169,7 @@ class Plates:
 def start(workers: int = WORKERS, ids=None) -> Plates:
     """Queue the plates of :func:`specs` (of ``ids``; None: every id), the slowest (finest hole meshes) first, and
     the shear-speed run when the S speed is asked, on ``workers`` processes; they run while the caller goes on."""
-    todo = sorted(specs(ids), key=lambda s: M.hole_element_size(s.plate(), MESH_SIZE))
+    todo = sorted(specs(ids), key=lambda s: M.rim_element_size(s.plate(), MESH_SIZE))
     # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run.
     # They are forked at the first submit, before the caller starts threads of its own.
     pool = ProcessPoolExecutor(max_workers=workers)
