@@ -155,8 +155,14 @@ def borehole(model: Model, body: str, pressure: float, pulse: Pulse) -> Load:
 
 
 def edge_traction(model: Model, body: str, edge: str, traction, pulse: Pulse) -> Load:
-    """A uniform traction (tx, ty) Pa at peak on a whole named edge (a plane wave from a block's edge)."""
-    tr = np.asarray(traction, float).reshape(2, 1)
+    """A traction (tx, ty) Pa at peak on a whole named edge: uniform (a plane wave from a block's edge), or a
+    field ``traction(x, y) -> (tx, ty)`` taken at each boundary element's midpoint (a known stress field's)."""
+    pairs = model.edge(body, edge)
+    if callable(traction):
+        mid = model.p[:, pairs].mean(axis=1)
+        tr = np.broadcast_to(np.asarray(traction(mid[0], mid[1]), float), (2, pairs.shape[1]))
+    else:
+        tr = np.asarray(traction, float).reshape(2, 1)
     if not np.all(np.isfinite(tr)):
         raise ValueError(f"traction = {traction!r}: give two finite components in Pa")
-    return Load(_edge_force(model, model.edge(body, edge), tr), pulse)
+    return Load(_edge_force(model, pairs, tr), pulse)
