@@ -28,6 +28,7 @@ width = "110 mm"
 
 [run]
 mesh_size = "3 mm"
+rim_size = "1 mm"
 angles = [0]
 """
 

@@ -135,11 +135,12 @@ def test_cli_writes_outputs_and_refuses_bad_files(tmp_path):
     good = tmp_path / "p.toml"
     good.write_text('[plate]\nwidth = "100 mm"\nheight = "110 mm"\nzone_top = "12.7 mm"\nzone_width = "76.2 mm"\n'
                     'zone_depth = "63.5 mm"\n[holes]\ngeometry = "B"\npitch = "25.4 mm"\ndiameter = "12.7 mm"\n'
-                    '[run]\nmesh_size = "3 mm"\nangles = [0]\n')
+                    '[run]\nmesh_size = "3 mm"\nrim_size = "1.5 mm"\nangles = [0]\n')
     res = CliRunner().invoke(app, ["porous", str(good), "--out", str(tmp_path / "o"), "--no-gif"])
     assert res.exit_code == 0, res.output
     m = json.loads((tmp_path / "o" / "measurements.json").read_text())
     assert m["porosity"] == pytest.approx(G.porosity("B", 25.4e-3, 12.7e-3))
+    assert m["rim_element_m"] == pytest.approx(1.5e-3)
     assert (tmp_path / "o" / "fields.nc").exists() and (tmp_path / "o" / "frames" / "frame_20.png").exists()
 
 
@@ -171,6 +172,12 @@ def test_plate_file_reader_converts_units_and_names_the_bad_field():
     assert "\n" not in str(e.value)
     with pytest.raises(GranwaveError, match="run.angles.0"):
         plate_file.parse({"run": {"angles": [95]}})
+    assert s.rim_size is None
+    assert plate_file.parse({"holes": {"pitch": "12.7 mm", "diameter": "6 mm"},
+                             "run": {"rim_size": "0.1 mm"}}).rim_size == pytest.approx(1e-4)
+    with pytest.raises(GranwaveError, match="run.rim_size: .* radius / 200") as e:
+        plate_file.parse({"holes": {"pitch": "12.7 mm", "diameter": "6 mm"}, "run": {"rim_size": "1 um"}})
+    assert "\n" not in str(e.value)
 
 
 @pytest.mark.parametrize("theta", [0.0, 15.0, 30.0, 60.0])

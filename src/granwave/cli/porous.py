@@ -78,7 +78,8 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [ho
         try:
             run = run_plate(pl, setup.charge, paper_g_camera_times(), setup.angles, setup.mesh_size,
                             stage=lambda name: prog.update(task, description=name),
-                            progress=lambda d, n: prog.update(task, completed=d, total=n))
+                            progress=lambda d, n: prog.update(task, completed=d, total=n),
+                            rim_size=setup.rim_size)
         except (ValueError, RuntimeError) as exc:       # RuntimeError: gmsh
             prog.stop()
             _fail(str(exc))
@@ -87,7 +88,8 @@ def porous(plate: Path = typer.Argument(..., help="plate TOML file: [plate], [ho
         typer.echo(f"warning: theta = {th:g} deg: {msg}", err=True)
     if run.attenuation_error:
         typer.echo(f"warning: {run.attenuation_error}", err=True)
-    result = dict(porosity=pl.porosity, nodes=run.nodes, dt_s=r.dt, dt_critical_s=run.dt_critical,
+    result = dict(porosity=pl.porosity, nodes=run.nodes, rim_element_m=r.model.pm.rim_size, dt_s=r.dt,
+                  dt_critical_s=run.dt_critical,
                   front_speed_m_per_s={f"{th:g}": v for th, v in run.speeds.items()},
                   frame_times_s=[float(t) for t in r.frame_times])
     if run.attenuation_error:

@@ -19,6 +19,7 @@ from granwave.units import to_si
 
 
 MAX_NODES = 2e6      # nodes of a plate mesh, about width x height / mesh_size^2: beyond this a run takes days
+MAX_RIM_RATIO = 200  # the finest rim elements: the hole radius / 200 (a/20 is within 1 % of the rim's peak)
 
 
 def _q(dim):
@@ -56,6 +57,7 @@ class ChargeSpec(_Strict):
 
 class RunSpec(_Strict):
     mesh_size: Annotated[float, _q("m"), Field(gt=0)] = 2e-3
+    rim_size: Annotated[float, _q("m"), Field(gt=0)] | None = None
     angles: list[Annotated[float, Field(ge=0, lt=90)]] = [0.0, 15.0, 30.0]
 
 
@@ -68,12 +70,14 @@ class PlateFile(_Strict):
 
 @dataclass
 class PlateSetup:
-    """A plate file read: the plate, its charge, the mesh size (m) and the rays (degrees) to read speeds along."""
+    """A plate file read: the plate, its charge, the mesh size (m), the rays (degrees) to read speeds along and the
+    column's rim elements (m; None: the hole radius / 20)."""
 
     plate: Plate
     charge: Charge
     mesh_size: float
     angles: list[float]
+    rim_size: float | None = None
 
 
 def parse(raw: dict, where: str = "plate file") -> PlateSetup:
@@ -90,8 +94,12 @@ def parse(raw: dict, where: str = "plate file") -> PlateSetup:
                             f"{spec.plate.height:.3g} m plate makes about {nodes:.3g} nodes, more than "
                             f"{MAX_NODES:.0e}; give a coarser mesh_size (Paper G plates: '2 mm')", "run.mesh_size")
     holes = None if spec.holes is None else HoleArray(spec.holes.geometry, spec.holes.pitch, spec.holes.diameter)
+    if holes is not None and spec.run.rim_size is not None and spec.run.rim_size < holes.diameter / 2 / MAX_RIM_RATIO:
+        raise GranwaveError(f"{where} field run.rim_size: {spec.run.rim_size:.3g} m is finer than the hole radius / "
+                            f"{MAX_RIM_RATIO} ({holes.diameter / 2 / MAX_RIM_RATIO:.3g} m), where a run takes hours; "
+                            "give a coarser rim_size or leave it out (the hole radius / 20)", "run.rim_size")
     return PlateSetup(Plate(holes=holes, **spec.plate.model_dump()), Charge(**spec.charge.model_dump()),
-                      spec.run.mesh_size, list(spec.run.angles))
+                      spec.run.mesh_size, list(spec.run.angles), spec.run.rim_size)
 
 
 def load(path: str | Path) -> PlateSetup:

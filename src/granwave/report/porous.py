@@ -74,6 +74,11 @@ ATTENUATION = {"porous.attenuation_A_25_4_dry_11": ("A", 25.4, "dry", 11),
                "porous.attenuation_A_12_7_dry_20": ("A", 12.7, "dry", 20),
                "porous.attenuation_B_12_7_dry_46": ("B", 12.7, "dry", 46),
                "porous.attenuation_A_12_7_wet_20": ("A", 12.7, "wet", 20)}
+# a / 10, not the porous default a / 20: half the steps; on A 12.7/6.3 and B 25.4/12.7 a / 20 moves the first
+# hole's peak fringe order by 1.3 and 0.9 % and k by 1.6 and 2.4 % (docs/porous.md); the old 1/16 of the
+# circumference was 13 and 7 % low there
+RIM_PER_RADIUS = 10
+TABLE4_PLATES = frozenset(table4_spec(g, p, sat, eta) for g, p, sat, eta, _ in G.TABLE4)
 SHEAR = "homalite.plate_s_wave_speed"       # its own run (shear_speed), on no plate of these
 # the plates each id is measured on; every speed is read against the unflawed plate's
 NEEDS = {"homalite.plate_p_wave_speed": (UNFLAWED,),
@@ -97,10 +102,18 @@ def specs(ids=None) -> list[Spec]:
     return out
 
 
+def rim_size(spec: Spec, size: float = MESH_SIZE) -> float:
+    """The column's rim elements: a / RIM_PER_RADIUS on the Table 4 plates, whose rim fringe orders k is fitted to;
+    the other holes' size on plates read for their speeds only (the front runs in the ligaments; their speeds are
+    converged at it, docs/porous.md), which keeps their step 2-8 x longer."""
+    hs = M.hole_element_size(spec.plate(), size)
+    return min(hs, spec.diameter_mm * 1e-3 / 2 / RIM_PER_RADIUS) if spec in TABLE4_PLATES else hs
+
+
 def simulate(spec: Spec, keep_frames: bool = False, size: float = MESH_SIZE) -> dict:
     """One plate (:func:`granwave.porous.experiment.run_plate`): its speeds at ANGLES, its hole attenuation (the
     unflawed plate's at the depths of the 12.7 mm holes), and (``keep_frames``) its 20 frames."""
-    run = run_plate(spec.plate(), S.Charge(), paper_g_camera_times(), ANGLES, size)
+    run = run_plate(spec.plate(), S.Charge(), paper_g_camera_times(), ANGLES, size, rim_size=rim_size(spec, size))
     if run.errors:
         th, msg = next(iter(run.errors.items()))
         raise ValueError(f"plate {spec.name}, theta = {th:g} deg: {msg}")
@@ -169,7 +182,7 @@ class Plates:
 def start(workers: int = WORKERS, ids=None) -> Plates:
     """Queue the plates of :func:`specs` (of ``ids``; None: every id), the slowest (finest hole meshes) first, and
     the shear-speed run when the S speed is asked, on ``workers`` processes; they run while the caller goes on."""
-    todo = sorted(specs(ids), key=lambda s: M.rim_element_size(s.plate(), MESH_SIZE))
+    todo = sorted(specs(ids), key=rim_size)
     # fork (Linux's default): the workers inherit the imports, and a caller's unguarded script is not re-run.
     # They are forked at the first submit, before the caller starts threads of its own.
     pool = ProcessPoolExecutor(max_workers=workers)
@@ -314,7 +327,9 @@ def _attenuation_rows(runs, ids) -> dict[str, dict]:
                          f"removed) is {k0:.4f}/mm. The ordering checks count, for each of the report's orderings, "
                          "how many Table 4 pairs obey it in the report and here")
     meas = ("k of N_max = N0 exp(-k y)/sqrt(y) (Paper G, Table 4): least-squares line of ln(N_max sqrt(y)) against "
-            "y, N_max the peak fringe order on the rim of each hole below the charge over the whole run")
+            "y, N_max the peak fringe order on the rim of each hole below the charge over the whole run, read at the "
+            f"rim (elements of a/{RIM_PER_RADIUS} there, a the hole radius; the porous default a/20 moves N_max by "
+            "~1 % and k by ~2 %)")
     return {rid: dict(computed=kk(*row)["granwave"], measure=meas + f" ({kk(*row)['holes mm']} mm holes)", **common)
             for rid, row in ATTENUATION.items() if asked(ids, rid)}
 
