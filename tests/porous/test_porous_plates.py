@@ -63,7 +63,8 @@ def small(holes=None, saturated=False):
 
 
 def simulate(plate, size=2.5e-3):
-    pm = M.build(plate, size)
+    # the reproduction's a/10 on the column's rims, not the default a/20: half the steps
+    pm = M.build(plate, size, rim_size=None if plate.holes is None else plate.holes.diameter / 20)
     model = S.assemble(pm, plate)
     times = np.arange(6e-6, 60e-6, 4e-6)
     r = S.run(model, S.Charge(), times[-1] + 1e-7, frame_times=times)

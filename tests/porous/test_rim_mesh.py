@@ -41,7 +41,8 @@ def water_pressure():
     the rim; p from the radial displacement's continuity, the plate in plane stress (u_r = a (s_tt - nu s_rr)/E)
     and the 2D fluid of bulk modulus K_w (tr eps = -p / K_w)."""
     mat = G.homalite_plate()
-    return -2 * S0 / mat.youngs_modulus / (1 / (2 * G.WATER_BULK_MODULUS) + (1 + mat.poisson_ratio) / mat.youngs_modulus)
+    E, nu = mat.youngs_modulus, mat.poisson_ratio
+    return -2 * S0 / E / (1 / (2 * G.WATER_BULK_MODULUS) + (1 + nu) / E)
 
 
 def biaxial(p):

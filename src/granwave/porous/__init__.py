@@ -2,8 +2,9 @@
 
 * ``geometry``: hole arrays A (square) and B (hexagonal), porosity, the plate, the report's Tables 1-4 and
   their data check;
-* ``mesh``: gmsh meshes of the half plate with truly circular holes;
-* ``solver``: scikit-fem assembly, lumped-mass central-difference time stepping, the charge;
+* ``mesh``: gmsh meshes of the half plate with truly circular holes, finest on the rims of the column below the
+  charge;
+* ``solver``: the plate on ``granwave.elastodynamics`` (its water, mirror, charge and the rim fringe orders);
 * ``measure``: isochromatic frames, fringe-front speeds, hole fringe orders and the attenuation k.
 
 See docs/porous.md.
