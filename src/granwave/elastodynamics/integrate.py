@@ -98,9 +98,9 @@ def march(model: Model, supports: Supports, loads, t_end: float, pairs=(), dt: f
           frame_times=(), probe_points=None, every: int = 1, progress=None, watch=None, watch_every: int = 1) -> Run:
     """March from rest to ``t_end`` s under ``loads`` with contact ``pairs``; histories every ``every`` steps.
 
-    ``watch(u)``: an array of the displacements (a fringe order on some elements, say) whose running maximum is
-    kept in ``Run.peak``, sampled every ``watch_every`` steps from step 0.  ``progress(done, total)`` is called
-    every 500 steps.  A motion that leaves double precision raises :class:`Diverged` in one line."""
+    ``watch(u)``: an array computed from the displacements (fringe orders on some elements, say) whose running
+    maximum is kept in ``Run.peak``, sampled every ``watch_every`` steps from step 0.  ``progress(done, total)`` is
+    called every 500 steps.  A motion that leaves double precision raises :class:`Diverged` in one line."""
     if not (np.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end = {t_end!r}: give a positive duration in s")
     for name, n in (("every", every), ("watch_every", watch_every)):

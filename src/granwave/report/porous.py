@@ -2,7 +2,9 @@
 
 Each plate of Tables 1-4 that a reference figure needs is run once on the
 report's 254 x 305 x 6.4 mm plate (half model, 2 mm elements grading to half
-the ligament at the holes, the 20 camera frames of Paper G), then measured as
+the ligament at the holes and, on the Table 4 plates, to a tenth of the hole
+radius on the rims of the column below the charge; the 20 camera frames of
+Paper G), then measured as
 the report did: the half-order fringe front's speed along theta = 0, 15 and 30
 degrees over the porous zone, normalised by the unflawed plate's speed read the
 same way, and k of Table 4 from the peak fringe order around each hole below
