@@ -213,6 +213,12 @@ class _Model:
         if self.blur > 0:
             self.weight = ndimage.gaussian_filter(self.inside.astype(float), self.blur)[self.mask]
             self.lit = np.zeros((self.rows, self.cols))      # the disk's light, dark outside it
+            # the lens's taps, taken once from scipy's own filter (the blur of a unit impulse): the blur is then
+            # two correlations a call, the same arithmetic as gaussian_filter without rebuilding its kernel
+            reach = int(4.0 * self.blur + 0.5)
+            impulse = np.zeros(2 * reach + 1)
+            impulse[reach] = 1.0
+            self.taps = ndimage.gaussian_filter1d(impulse, self.blur, mode="constant")
         self.buf = np.full((self.rows, self.cols), np.nan)
         self.eqn = balance_rows(self.angles)
         self.rhs = np.zeros(3)
@@ -234,7 +240,8 @@ class _Model:
         if self.blur > 0:                 # normalised: the blur of the disk's own light, not of the gap around it
             lit = np.sin(np.pi * self.buf[self.inside]) ** 2
             self.lit[self.inside] = lit if self.dark else 1.0 - lit
-            s = ndimage.gaussian_filter(self.lit, self.blur)[self.mask] / self.weight
+            s = ndimage.correlate1d(ndimage.correlate1d(self.lit, self.taps, axis=0), self.taps, axis=1)
+            s = s[self.mask] / self.weight
         else:
             s = np.sin(np.pi * self.buf[self.mask]) ** 2
             s = s if self.dark else 1.0 - s
