@@ -60,17 +60,42 @@ def _photoelastic() -> None:
     camera.frames(res, np.array([1e-6]), px_per_m=500.0)
 
 
+def _without_dem() -> None:
+    """The kernels that need no DEM run: the camera's, a disk fit's and the transfer predictor's (a worker
+    compiles these first while the other compiles the engine's, which it then loads)."""
+    import numpy as np
+
+    from granwave import assembly as asm
+    from granwave.materials import HOMALITE_100 as H
+    from granwave.photoelastic import camera, inversion, kernels
+    from granwave.transfer import predict
+
+    r, h = 0.0127, 6.35e-3
+    centres = np.array([[0.0, 0.0], [0.0, -2 * r]])
+    fpos = np.array([[0.0, r], [0.0, -r], [0.0, -r], [0.0, -3 * r]])
+    fvec = np.array([[0.0, -100.0], [0.0, 100.0], [0.0, -100.0], [0.0, 100.0]])
+    camera.render_forces(centres, np.full(2, r), np.array([0, 2, 4]), fpos, fvec, h, H.fringe_value,
+                         H.youngs_modulus, H.poisson_ratio, 2000.0)
+    kernels.disk_stress(np.zeros((1, 2)), 0.0, 0.0, r, h, fpos[:2], fvec[:2], np.full(2, 1e-4))
+    d = inversion.DiskImage(np.zeros((41, 41)), (20.0, 20.0), 20.0, np.array([0.5 * np.pi, -0.5 * np.pi]))
+    inversion.disk_model(d, 20.0 / r, h, H.fringe_value, H.youngs_modulus, H.poisson_ratio).shade(
+        np.array([100.0, 100.0]), np.zeros(2))
+    a = asm.hcp(3, 3)
+    predict.predict(a, 0, 1.0, lambda j, t1, t2, t3: np.full(np.shape(j), 0.5))
+
+
 LINEAR = {"kind": "linear", "normal_stiffness": "6.4e6 N/m", "normal_damping": "32 N*s/m"}
 HERTZ = {"kind": "hertz"}
 WARM = {
     "linear": lambda: _dem(LINEAR),
+    "without the engine": _without_dem,
     "hertz": lambda: _dem(HERTZ),
     "hertz+tsuji": lambda: _dem({"kind": "hertz", "damping": "tsuji", "damping_coefficient": 0.5}),
     "law read at run time": lambda: _dem({"kind": "linear", "damping": "tsuji", "damping_coefficient": 0.5}),
     "linear, two materials": lambda: _dem(LINEAR, inclusions=[4]),
     "hertz, two materials": lambda: _dem(HERTZ, inclusions=[4]),
-    "linear, threaded": lambda: _dem(LINEAR, parallel=True),
     "photoelastic": _photoelastic,
+    "linear, threaded": lambda: _dem(LINEAR, parallel=True),
 }
 
 
