@@ -168,19 +168,23 @@ def test_hertz_run_refuses_to_go_unstable_as_contacts_stiffen():
 
 
 @pytest.mark.parametrize("kind", ["linear", "hertz"])
-@pytest.mark.parametrize("mixed", [False, True])
+@pytest.mark.parametrize("mixed", [False, True, "second"])
 def test_vector_kernel_sums_the_scalar_contact_law(kind, mixed):
     """Each disk's force from the vectorised kernel equals the sum of the scalar law over its pairs.
 
     A squeezed, shaken HCP block of slightly uneven disks inside a held ring, with low friction
     and tangential dashpots, so the list holds closed, open and slipping pairs; with steel
-    inclusions the mixed-material kernel runs.  The scalar path is the contact recorder's.
+    inclusions the mixed-material kernel runs; "second": every disk steel, the second material of the
+    list, so the one-material kernel must read that material's constants.  The scalar path is the
+    contact recorder's.
     """
     a = asm.hcp(10, 11)
     rng = np.random.default_rng(3)
     radii = a.radii * rng.uniform(0.9985, 1.0005, a.n)
     a = asm.Assembly.from_arrays(a.positions * (1 - 5e-4), radii, materials=[HOMALITE_100])
-    if mixed:
+    if mixed == "second":
+        a = asm.Assembly.from_arrays(a.positions, a.radii, materials=[HOMALITE_100, STEEL], material=1)
+    elif mixed:
         a = asm.with_inclusions(a, a.ids[::7], STEEL)
     lo, hi = a.positions.min(axis=0), a.positions.max(axis=0)
     ring = a.ids[np.any((a.positions < lo + 0.01) | (a.positions > hi - 0.01), axis=1)]

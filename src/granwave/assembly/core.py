@@ -65,7 +65,8 @@ class Assembly:
         k = order[np.minimum(np.searchsorted(self.ids, want, sorter=order), self.n - 1)]
         unknown = self.ids[k] != want
         if unknown.any():
-            raise ValueError(f"disk id {want[unknown][0]} is not in the assembly (ids run {self.ids.min()}..{self.ids.max()})")
+            raise ValueError(f"disk id {want[unknown][0]} is not in the assembly "
+                             f"(ids run {self.ids.min()}..{self.ids.max()})")
         return k.astype(np.int64)
 
     def masses(self) -> np.ndarray:

@@ -133,8 +133,8 @@ def build_pairs(pos, radius, skin, cell_size):
     counts = np.zeros(n + 1, np.int64)
     dummy = np.empty(0, np.int32)
     for i in prange(n):
-        counts[i + 1] = _row_candidates(np.int64(i), pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start, members,
-                                        dummy, False)
+        counts[i + 1] = _row_candidates(np.int64(i), pos, radius, skin, ncx, ncy, nbucket, cell_x, cell_y, start,
+                                        members, dummy, False)
     for i in range(n):
         counts[i + 1] += counts[i]
     cj = np.empty(counts[n], np.int32)
@@ -483,6 +483,7 @@ def one_material(material) -> bool:
     at a time (the walls' materials do not count: their contacts have a loop of their own)."""
     return bool((material == material[0]).all())
 
+
 def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t, time_now,
                 out, single: bool):
     """Contact force and torque on every disk from the half list (Paper B eqs. 1-8).
@@ -498,7 +499,8 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     its disks in pair order.  The order in which any disk's forces are summed is
     fixed by the pair order, not by the threads, so results do not depend on the
     thread count.  Returns the energy lost in this step to local damping and to
-    friction slip.  ``single``: every disk is of one material (:func:`one_material`).  Compiled with fastmath: every value stays finite (the "no friction limit" is
+    friction slip.  ``single``: every disk is of one material (:func:`one_material`).
+    Compiled with fastmath: every value stays finite (the "no friction limit" is
     1e250, not inf), and reassociation is fixed at compile time, so results stay
     bit-identical whatever the thread count.
     """
