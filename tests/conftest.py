@@ -45,21 +45,6 @@ def _dem(contact: dict, inclusions=(), parallel: bool = False) -> None:
         threads.set_threads(before[1])
 
 
-def _photoelastic() -> None:
-    """The camera's fringe field, drawn from a short chain run."""
-    import numpy as np
-
-    from granwave.io import scenario as scn
-    from granwave.photoelastic import camera
-
-    sc = scn.parse({"assembly": {"kind": "chain", "n": 3}, "load": [{"disks": [0], "peak": "1 kN"}],
-                    "run": {"duration": "2 us", "dt": "0.1 us"}})
-    sim = scn.build_simulation(sc)
-    scn.attach_recorders(sim, sc)
-    res = sim.run(steps=20).result()
-    camera.frames(res, np.array([1e-6]), px_per_m=500.0)
-
-
 def _without_dem() -> None:
     """The kernels that need no DEM run: the camera's, a disk fit's and the transfer predictor's (a worker
     compiles these first while the other compiles the engine's, which it then loads)."""
@@ -94,7 +79,6 @@ WARM = {
     "law read at run time": lambda: _dem({"kind": "linear", "damping": "tsuji", "damping_coefficient": 0.5}),
     "linear, two materials": lambda: _dem(LINEAR, inclusions=[4]),
     "hertz, two materials": lambda: _dem(HERTZ, inclusions=[4]),
-    "photoelastic": _photoelastic,
     "linear, threaded": lambda: _dem(LINEAR, parallel=True),
 }
 

@@ -235,7 +235,7 @@ class _Model:
         for k, v in self._memo:
             if k == key:
                 return v
-        self.orders(fn, ft)
+        self._draw(fn, ft)
         self.calls += 1
         if self.blur > 0:                 # normalised: the blur of the disk's own light, not of the gap around it
             lit = np.sin(np.pi * self.buf[self.inside]) ** 2
@@ -250,11 +250,15 @@ class _Model:
 
     def orders(self, fn, ft) -> np.ndarray:
         """The fringe order N at the fitted pixels."""
+        self._draw(fn, ft)
+        return self.buf[self.mask]
+
+    def _draw(self, fn, ft) -> None:
+        """The disk's fringe orders under these forces, into ``buf``."""
         pos, fvec = pdisk.forces_at_angles(self.r, self.angles, fn, ft, (self.cx, self.cy))
         breg = pdisk.hertz_widths(fvec, pos, np.array([self.cx, self.cy]), self.r, self.h, self.e, self.nu)
         kernels.one_disk_fringe(self.buf, 0.0, self.rows / self.ppm, self.ppm, self.cx, self.cy, self.r, self.h,
                                 self.f, pos, fvec, breg)
-        return self.buf[self.mask]
 
     def photometry(self, shade, least: float = LIGHT_BOUNDS[0]) -> tuple[float, float]:
         """The light intensity (at least ``least``) and background that best match ``shade`` to the data, within
