@@ -160,8 +160,10 @@ class SimulationResult:
                  "conventions": "SI units; contact normal force >= 0 (compression)",
                  "parameters": json.dumps(parameters), "materials": json.dumps([asdict(m) for m in a.materials]),
                  "pulses": _pulses_json(loading)}
-        ds = xr.Dataset(v, coords=coords, attrs=attrs)
-        self.dataset, self.assembly, self.loading = ds, assembly, loading
+        # the Dataset is built on first use: a fit or a sweep reads a few arrays of thousands of results, and
+        # building one costs ~5 ms, several times a small run
+        self._dataset, self._parts, self._arrays = None, (v, coords, attrs), {}
+        self.assembly, self.loading = assembly, loading
 
     @classmethod
     def from_dataset(cls, ds: xr.Dataset, assembly: Assembly | None = None,
@@ -226,19 +228,34 @@ class SimulationResult:
     # ---------------------------------------------------------------- the arrays, by their historic names
     @property
     def dataset(self) -> xr.Dataset:
+        if self._dataset is None:
+            v, coords, attrs = self._parts
+            self._dataset, self._parts = xr.Dataset(v, coords=coords, attrs=attrs), None
         return self._dataset
 
     @dataset.setter
     def dataset(self, ds: xr.Dataset) -> None:
-        self._dataset = ds
+        self._dataset, self._parts = ds, None
         self._arrays = {}       # numpy views of its variables: an xarray lookup costs ~60 us, readers loop
 
     def _v(self, name, empty_shape=(0,), dtype=float):
         got = self._arrays.get(name)
         if got is None:
-            ds = self._dataset
-            got = self._arrays[name] = ds[name].values if name in ds else np.zeros(empty_shape, dtype)
+            if self._parts is not None:         # not built yet: the array it would hold
+                v, coords, _ = self._parts
+                entry = v.get(name, coords.get(name))
+                got = np.zeros(empty_shape, dtype) if entry is None else np.asarray(entry[1])
+            else:
+                ds = self._dataset
+                got = ds[name].values if name in ds else np.zeros(empty_shape, dtype)
+            self._arrays[name] = got
         return got
+
+    def _names(self):
+        return self._parts[0] if self._parts is not None else self._dataset.data_vars
+
+    def _attrs(self) -> dict:
+        return self._parts[2] if self._parts is not None else self._dataset.attrs
 
     def _pair(self, a: str, b: str) -> np.ndarray:
         key = (a, b)
@@ -249,7 +266,7 @@ class SimulationResult:
 
     @cached_property
     def parameters(self) -> dict:
-        return json.loads(self.dataset.attrs["parameters"])
+        return json.loads(self._attrs()["parameters"])
 
     @property
     def contact_pairs(self) -> np.ndarray:
@@ -337,7 +354,7 @@ class SimulationResult:
 
     @property
     def energy(self) -> dict[str, np.ndarray]:
-        return {k.removeprefix("energy_"): self._v(k) for k in self._dataset.data_vars if k.startswith("energy_")}
+        return {k.removeprefix("energy_"): self._v(k) for k in self._names() if k.startswith("energy_")}
 
     def history(self, disk_a: int, disk_b: int) -> np.ndarray:
         """Normal force history of the contact between two disks (ids)."""

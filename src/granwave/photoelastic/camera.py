@@ -107,7 +107,7 @@ def render_forces(centres, radii, ptr, fpos, fvec, thickness: float, fringe_valu
     img = np.full((rows, cols), np.nan)
     owner = np.repeat(np.arange(centres.shape[0]), np.diff(ptr))
     breg = pdisk.hertz_widths(fvec, fpos, centres[owner], radii[owner], thickness, youngs, poisson)
-    kernels.fringe_field(img, lo[0], hi[1], px_per_m, centres, radii, thickness, fringe_value, ptr, fpos, fvec, breg)
+    kernels.fringe_field(img, lo[0], hi[1], float(px_per_m), centres, radii, thickness, fringe_value, ptr, fpos, fvec, breg)
     return Frame(0.0, img, (lo[0], lo[0] + cols / px_per_m, hi[1] - rows / px_per_m, hi[1]))
 
 

@@ -151,7 +151,7 @@ def dem_frames(snap: Snapshot, view: View, youngs: float, poisson: float) -> np.
         centres, ptr, fpos, fvec = camera.disk_forces_at(snap, t)
         owner = np.repeat(np.arange(a.n), np.diff(ptr))
         breg = pdisk.hertz_widths(fvec, fpos, centres[owner], a.radii[owner], h, youngs, poisson)
-        kernels.fringe_field(out[k], view.place.x0, view.place.y0, view.place.px_per_m, centres, a.radii, h,
+        kernels.fringe_field(out[k], view.place.x0, view.place.y0, float(view.place.px_per_m), centres, a.radii, h,
                              m.fringe_value, ptr, fpos, fvec, breg)
     return out
 
