@@ -211,16 +211,20 @@ def test_results_nc_round_trip_of_every_recorder(tmp_path):
     sim.record_energy(stride=4)
     sim.run(steps=120)
     res = sim.result()
+    names = ("contact_pairs", "contact_time", "contact_normal", "contact_tangential", "peak_pairs", "peak_normal",
+             "peak_time", "wall_peak_pairs", "wall_peak_normal", "wall_peak_time", "disk_ids", "disk_time",
+             "disk_position", "disk_velocity", "disk_omega", "disk_rotation", "energy_time")
+    # read before its Dataset is built (a result builds it on first use), then written and read back
+    unbuilt = {name: getattr(res, name) for name in names} | {"energy": res.energy, "parameters": res.parameters}
     write_outputs(res, tmp_path)
     back = load(tmp_path)
-    for name in ("contact_pairs", "contact_time", "contact_normal", "contact_tangential", "peak_pairs",
-                 "peak_normal", "peak_time", "wall_peak_pairs", "wall_peak_normal", "wall_peak_time", "disk_ids",
-                 "disk_time", "disk_position", "disk_velocity", "disk_omega", "disk_rotation", "energy_time"):
+    for name in names:
+        assert np.array_equal(unbuilt[name], getattr(back, name)), name
         assert np.array_equal(getattr(res, name), getattr(back, name)), name
     assert res.wall_peak_pairs.shape[0] > 0 and res.disk_ids.tolist() == sorted(res.disk_ids.tolist())
-    assert res.energy.keys() == back.energy.keys()
-    assert all(np.array_equal(res.energy[k], back.energy[k]) for k in res.energy)
-    assert back.parameters == res.parameters
+    assert unbuilt["energy"].keys() == back.energy.keys() == res.energy.keys()
+    assert all(np.array_equal(unbuilt["energy"][k], back.energy[k]) for k in back.energy)
+    assert back.parameters == unbuilt["parameters"] == res.parameters
     assert back.loading.pulses[0].rise == 10e-6
 
 
