@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from granwave import assembly as asm
 from granwave.dem import ContactLaw, Loading, Pulse, Simulation, Wall
@@ -249,3 +251,15 @@ def test_critical_step_with_an_enormous_dashpot_is_tiny_not_inf():
     z = 1e300 * 2 / m / (2 * omega)
     assert np.isfinite(crit[1e300]) and crit[1e300] > 0
     assert crit[1e300] <= 1 / (omega * z) * (1 + 1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(-2**62, 2**62), st.integers(0, 7)), max_size=60))
+def test_wall_keys_are_aligned_as_numpys_unique_rows(rows):
+    """The wall recorder's (disk id, wall) alignment is np.unique(axis=0, return_inverse=True), by lexsort."""
+    from granwave.dem.recorders import _unique_rows
+
+    keys = np.array(rows, np.int64).reshape(-1, 2)
+    pairs, place = _unique_rows(keys)
+    want, inverse = np.unique(keys, axis=0, return_inverse=True)
+    assert np.array_equal(pairs, want.reshape(-1, 2)) and np.array_equal(place, inverse.reshape(-1))

@@ -131,3 +131,27 @@ def test_the_run_reports_the_count_the_tuner_chose(monkeypatch):
     p = sim.parameters()
     assert p["threads"] == 1
     assert p["seconds_per_step_by_threads"] == pytest.approx({"2": 3e-3, "1": 1e-3})
+
+
+@pytest.mark.skipif(threads.available() < 2, reason="needs 2 threads")
+@pytest.mark.parametrize("parallel", [False, True])
+def test_a_small_assembly_calls_no_parallel_kernel_on_several_threads(parallel, monkeypatch):
+    """Below the size of the parallel path, the kernels called from Python (the first neighbour list, the
+    recorded contact forces) run on one thread, as the loop does: on a busy machine a parallel region waits
+    for a descheduled thread.  Above it, they run on all."""
+    from granwave.dem import kernels as K
+
+    if parallel:
+        monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10)
+    seen = {}
+    for name in ("build_pairs", "merge_history", "pair_forces"):
+        kernel = getattr(K, name)
+
+        def spy(*args, _kernel=kernel, _name=name):
+            seen.setdefault(_name, set()).add(numba.get_num_threads())
+            return _kernel(*args)
+        monkeypatch.setattr(K, name, spy)
+    sim = block_sim()
+    sim.contact_forces()
+    assert set(seen) == {"build_pairs", "merge_history", "pair_forces"}
+    assert all(s == ({threads.available()} if parallel else {1}) for s in seen.values()), seen

@@ -179,18 +179,29 @@ class WallContactRecorder(Recorder):
 
     def fields(self, sim) -> dict:
         nt = self.count
-        keys = self.rows["keys"].view()
-        pairs, col = np.unique(keys.reshape(-1, 2), axis=0, return_inverse=True)   # by (disk id, wall index)
+        pairs, col = _unique_rows(self.rows["keys"].view().reshape(-1, 2))          # by (disk id, wall index)
         row = np.repeat(np.arange(nt), self.rows["counts"].view())
         w = pairs.shape[0]
         fn, ft = np.zeros((nt, w)), np.zeros((nt, w))
         direction = np.zeros((nt, w, 2))      # zero while open: no NaN in any output
-        col = col.reshape(-1)
         fn[row, col] = self.rows["normal"].view()
         ft[row, col] = self.rows["tangential"].view()
         direction[row, col] = self.rows["direction"].view()
         return {"wall_contact_pairs": pairs.reshape(-1, 2), "wall_contact_normal": fn,
                 "wall_contact_tangential": ft, "wall_contact_direction": direction}
+
+
+def _unique_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of (k, 2) integer ``keys`` in lexicographic order, and each row's place among them:
+    ``np.unique(keys, axis=0, return_inverse=True)`` by one lexsort (np.unique sorts the rows as bytes, 6x
+    slower on a run's wall samples)."""
+    order = np.lexsort((keys[:, 1], keys[:, 0]))
+    ordered = keys[order]
+    new = np.ones(ordered.shape[0], bool)
+    np.any(ordered[1:] != ordered[:-1], axis=1, out=new[1:])
+    place = np.empty(ordered.shape[0], np.int64)
+    place[order] = np.cumsum(new) - 1
+    return ordered[new], place
 
 
 class DiskRecorder(Recorder):

@@ -137,7 +137,8 @@ class Simulation:
             raise GranwaveError(f"skin = {skin!r} must be > 0 (m)", "skin")
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
-        self._rebuild()
+        with threads.using(threads.threads_for(self.pos.shape[0])):     # a small assembly's list: no parallel region to wait on
+            self._rebuild()
         self._check_physics()
         self.dt_critical = self.critical_time_step()
         if dt is None:
@@ -346,8 +347,9 @@ class Simulation:
         kidx = np.where(self.pair_keys[k] == keys, k, -1) if self.pair_keys.size else np.full(keys.size, -1)
         fn = np.zeros(ci.size)
         ft = np.zeros(ci.size)
-        K.pair_forces(self.state, self.material, ci.astype(np.int64), cj.astype(np.int64), kidx, self.pair_params,
-                      self.law, self.ft_spring, fn, ft)
+        with threads.using(threads.threads_for(self.pos.shape[0])):
+            K.pair_forces(self.state, self.material, ci.astype(np.int64), cj.astype(np.int64), kidx,
+                          self.pair_params, self.law, self.ft_spring, fn, ft)
         return fn, ft
 
     # ------------------------------------------------------------- scalar state (in the loop's arrays)
