@@ -263,3 +263,28 @@ def test_wall_keys_are_aligned_as_numpys_unique_rows(rows):
     pairs, place = _unique_rows(keys)
     want, inverse = np.unique(keys, axis=0, return_inverse=True)
     assert np.array_equal(pairs, want.reshape(-1, 2)) and np.array_equal(place, inverse.reshape(-1))
+
+
+def test_peak_times_are_each_contacts_parabola_through_its_recorded_maximum():
+    """With every contact recorded at every step, a peak's time is refined by the parabola through the three
+    samples around its recorded maximum (``parabolic_peak_time``, contact by contact), where that maximum is the
+    kept peak; a contact whose recorded maximum is not the kept peak keeps the kernel's time."""
+    from granwave.results import parabolic_peak_time
+
+    a = asm.hcp(5, 6)
+    load_ = Loading(pulses=[Pulse(a.tags["charge"], 800.0, 40e-6)])
+    sim = Simulation(a, ContactLaw(normal_stiffness=6.4e6, normal_damping=10.0), load_, dt=1e-6)
+    sim.record_contacts(stride=1)
+    sim.run(steps=150)
+    res = sim.result()
+    col = {tuple(p): k for k, p in enumerate(res.contact_pairs.tolist())}
+    raw = dict(zip(map(tuple, sim.peak_rec.pairs(sim)[0].tolist()), sim.peak_rec.pairs(sim)[1][:, 1]))
+    refined = 0
+    for p, f, t in zip(res.peak_pairs.tolist(), res.peak_normal, res.peak_time):
+        h = res.contact_normal[:, col[tuple(p)]]
+        if h.max() == f:
+            assert t == parabolic_peak_time(res.contact_time, h)
+            refined += t != raw[tuple(p)]
+        else:
+            assert t == raw[tuple(p)]
+    assert refined > 10

@@ -320,19 +320,24 @@ class PeakRecorder:
         Only for contacts whose recorded maximum is the peak the kernel kept; the peak force stays
         the largest force the run reached.
         """
-        from granwave.results import parabolic_peak_time
+        from granwave.results import parabola_vertex
 
         t = rec.rows["time"].view()
         fn = rec.rows["normal"].view()
         where = {(int(a), int(b)): k for k, (a, b) in enumerate(rec.pairs)}
+        col = np.array([where.get((int(a), int(b)), -1) for a, b in pairs], np.int64)
         out = vals.copy()
-        for n, (a, b) in enumerate(pairs):
-            k = where.get((int(a), int(b)))
-            if k is None:
-                continue
-            j = int(np.argmax(fn[:, k]))
-            if fn[j, k] == vals[n, 0] and abs(t[j] - vals[n, 1]) <= 0.5 * dt:
-                out[n, 1] = parabolic_peak_time(t, fn[:, k])
+        n = np.nonzero(col >= 0)[0]
+        if n.size == 0:
+            return out
+        k = col[n]
+        j = np.argmax(fn[:, k], axis=0)            # each contact's recorded maximum, as parabolic_peak_time
+        kept = (fn[j, k] == vals[n, 0]) & (np.abs(t[j] - vals[n, 1]) <= 0.5 * dt)
+        inner = (j > 0) & (j < t.size - 1)
+        before, after = np.maximum(j - 1, 0), np.minimum(j + 1, t.size - 1)
+        shift, _ = parabola_vertex(fn[before, k], fn[j, k], fn[after, k])
+        refined = np.where(inner, t[j] + shift * (t[after] - t[j]), t[j])
+        out[n[kept], 1] = refined[kept]
         return out
 
     def state(self) -> dict[str, np.ndarray]:
