@@ -397,43 +397,9 @@ def _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=True)
-def _stripe_forces(law, single, st, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f,
-                   peak_t, time_now, out):
-    """Contact forces of the pairs of stripe ``st`` (rows ``st * stripe`` on) into ``out``, block by block: the
-    law as vectors, then the scatter in pair order.  Returns the stripe's losses to local damping and friction."""
-    n = row_ptr.shape[0] - 1
-    fxa = np.empty(BLOCK)
-    fya = np.empty(BLOCK)
-    fta = np.empty(BLOCK)
-    dda = np.empty(BLOCK)
-    dfa = np.empty(BLOCK)
-    acc_damp = 0.0
-    acc_fric = 0.0
-    k_end = row_ptr[min(n, (st + 1) * stripe)]
-    for k0 in range(row_ptr[st * stripe], k_end, BLOCK):
-        m = min(BLOCK, k_end - k0)
-        _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t,
-                    time_now, fxa, fya, fta, dda, dfa)
-        for q in range(m):
-            acc_damp += dda[q]
-            acc_fric += dfa[q]
-            k = np.uint64(k0 + q)
-            i4 = np.uint64(ci[k]) * np.uint64(4)
-            j4 = np.uint64(cj[k]) * np.uint64(4)
-            out[j4] += fxa[q]
-            out[j4 + np.uint64(1)] += fya[q]
-            out[j4 + np.uint64(2)] += fta[q] * state[j4 + j4 + np.uint64(5)]
-            out[i4] -= fxa[q]
-            out[i4 + np.uint64(1)] -= fya[q]
-            out[i4 + np.uint64(2)] += fta[q] * state[i4 + i4 + np.uint64(5)]
-    return acc_damp, acc_fric
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
 def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t,
                  time_now, out):
-    """:func:`disk_forces` for one law and one or many materials, inlined into a kernel of its own (the serial
-    loop's, :func:`serial_disk_forces`; the parallel one is :func:`_disk_forces_and_advance`).
+    """:func:`disk_forces` for one law and one or many materials, inlined into a kernel of its own.
 
     Each kernel then holds one copy of the pair loop with ``law`` and ``single``
     constant, which is what lets LLVM vectorise it.
@@ -445,49 +411,35 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
     for phase in range(2):
         for h in prange((nstripe - phase + 1) // 2):
             st = 2 * h + phase
-            loss[st, 0], loss[st, 1] = _stripe_forces(law, single, st, state, material, row_ptr, ci, cj, stripe,
-                                                      pair_params, dt, ft_spring, peak_f, peak_t, time_now, out)
+            # block by block: the law as vectors, then the scatter in pair order
+            fxa = np.empty(BLOCK)
+            fya = np.empty(BLOCK)
+            fta = np.empty(BLOCK)
+            dda = np.empty(BLOCK)
+            dfa = np.empty(BLOCK)
+            acc_damp = 0.0
+            acc_fric = 0.0
+            k_end = row_ptr[min(n, (st + 1) * stripe)]
+            for k0 in range(row_ptr[st * stripe], k_end, BLOCK):
+                m = min(BLOCK, k_end - k0)
+                _pair_block(law, single, k0, m, state, material, ci, cj, pair_params, dt, ft_spring, peak_f, peak_t,
+                            time_now, fxa, fya, fta, dda, dfa)
+                for q in range(m):
+                    acc_damp += dda[q]
+                    acc_fric += dfa[q]
+                    k = np.uint64(k0 + q)
+                    i4 = np.uint64(ci[k]) * np.uint64(4)
+                    j4 = np.uint64(cj[k]) * np.uint64(4)
+                    out[j4] += fxa[q]
+                    out[j4 + np.uint64(1)] += fya[q]
+                    out[j4 + np.uint64(2)] += fta[q] * state[j4 + j4 + np.uint64(5)]
+                    out[i4] -= fxa[q]
+                    out[i4 + np.uint64(1)] -= fya[q]
+                    out[i4 + np.uint64(2)] += fta[q] * state[i4 + i4 + np.uint64(5)]
+            loss[st, 0] = acc_damp
+            loss[st, 1] = acc_fric
     tot = in_order(loss)
     return tot[0], tot[1]
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=True)
-def _disk_forces_and_advance(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
-                             peak_f, peak_t, time_now, out, fuse, theta, has_wall, wall_force_disk, wall_torque_disk,
-                             has_ext, fext, cg, kick):
-    """:func:`_disk_forces`, and with ``fuse`` the next step's kick and drift (:func:`advance`) in the same pass.
-
-    A stripe's forces are final once every stripe that writes to it has run:
-    stripe 0 after its own pairs in phase 0 (no stripe writes to it but
-    itself), odd stripe st and the even one after it once st has run in phase
-    1.  No stripe running beside them reads their state then, so their disks
-    are kicked there, while their state is in cache: it streams through
-    memory once a step, not twice.  Each disk's force is summed in the pair
-    order of :func:`_disk_forces` and kicked by :func:`kick_stripe`, so the
-    bits are those of the two passes.  Returns (damping loss, friction loss,
-    largest squared speed, work of loads, global damping loss).
-    """
-    n = row_ptr.shape[0] - 1
-    nstripe = (n + stripe - 1) // stripe
-    loss = np.zeros((nstripe, 2))
-    acc = np.zeros((nstripe, 3))
-    for phase in range(2):
-        for h in prange((nstripe - phase + 1) // 2):
-            st = 2 * h + phase
-            if phase == 0:      # clear the forces of this stripe and the next, the two it writes: no pass of its own
-                for q in range(4 * st * stripe, 4 * min(n, (st + 2) * stripe)):
-                    out[q] = 0.0
-            loss[st, 0], loss[st, 1] = _stripe_forces(law, single, st, state, material, row_ptr, ci, cj, stripe,
-                                                      pair_params, dt, ft_spring, peak_f, peak_t, time_now, out)
-            if fuse and (phase == 1 or st == 0):
-                kick_stripe(st, stripe, state, theta, out, has_wall, wall_force_disk, wall_torque_disk, has_ext,
-                            fext, cg, dt, kick, acc)
-                if phase == 1 and st + 1 < nstripe:
-                    kick_stripe(st + 1, stripe, state, theta, out, has_wall, wall_force_disk, wall_torque_disk,
-                                has_ext, fext, cg, dt, kick, acc)
-    tot = in_order(loss)
-    vmax2, work, dglob = kick_totals(acc)
-    return tot[0], tot[1], vmax2, work, dglob
 
 
 class NoAliasCompiler(Compiler):
@@ -511,17 +463,14 @@ def serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pai
 
 
 def _force_kernel(law, single):
-    """A parallel kernel of :func:`_disk_forces_and_advance` with ``law`` and ``single`` frozen as constants;
-    whether it also kicks is a run-time flag, so one compile serves both.
+    """A parallel kernel of :func:`_disk_forces` with ``law`` and ``single`` frozen as constants.
 
     numba caches each closure under the hash of its frozen values.
     """
     @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
-    def kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, t, out, fuse,
-               theta, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, kick):
-        return _disk_forces_and_advance(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt,
-                                        ft_spring, peak_f, peak_t, t, out, fuse, theta, has_wall, wall_force_disk,
-                                        wall_torque_disk, has_ext, fext, cg, kick)
+    def kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, t, out):
+        return _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
+                            peak_f, peak_t, t, out)
     return kernel
 
 
@@ -555,34 +504,11 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     1e250, not inf), and reassociation is fixed at compile time, so results stay
     bit-identical whatever the thread count.
     """
-    dd, df, _, _, _ = _kernel_of(law, single)(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
-                                              peak_f, peak_t, time_now, out, False, _NONE_1, False, _NONE_2, _NONE_1,
-                                              False, _NONE_2, 0.0, 0.0)
-    return dd, df
-
-
-def disk_forces_and_advance(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, ft_spring, peak_f, peak_t,
-                            time_now, out, single: bool, theta, has_wall, wall_force_disk, wall_torque_disk, has_ext,
-                            fext, cg, kick):
-    """:func:`disk_forces`, then the next step's :func:`advance` in the same pass over the stripes (Paper B
-    eqs. 1-8): the same bits as the two calls, with the state streamed through memory once, not twice.
-
-    The kick adds the walls' forces and the external loads, so they must be those of this state already.
-    Returns (damping loss, friction loss) as :func:`disk_forces`, then what :func:`advance` returns.
-    """
-    return _kernel_of(law, single)(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f,
-                                   peak_t, time_now, out, True, theta, has_wall, wall_force_disk, wall_torque_disk,
-                                   has_ext, fext, cg, kick)
-
-
-_NONE_1, _NONE_2 = np.zeros(0), np.zeros((0, 2))     # the kick's arrays where the kernel does not kick
-
-
-def _kernel_of(law, single):
     key = (tuple(law), bool(single))
     if key not in _FORCE_KERNELS:
         _FORCE_KERNELS[key] = _force_kernel(*key)
-    return _FORCE_KERNELS[key]
+    return _FORCE_KERNELS[key](state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, time_now,
+                  out)
 
 
 @njit(cache=True, parallel=True, inline="always", error_model="numpy")
@@ -775,39 +701,16 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
     for st in prange(nstripe):
         acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
                                                           wall_torque_disk, has_ext, fext, cg, dt, kick)
-    return kick_totals(acc)
+    tot = in_order(acc)
+    return acc[:, 0].max(), tot[1], tot[2]
 
 
 # fastmath=False said, not left out: numba compiles a callee with its caller's fast-math unless it is given
 @njit(cache=True, error_model="numpy", fastmath=False)
-def kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk, wall_torque_disk, has_ext, fext, cg, dt,
-                kick, acc):
-    """:func:`_kick_stripe` into row ``st`` of ``acc``, compiled apart and without fast-math: called from the
-    fast-math contact kernel, its arithmetic stays exact (no fused multiply-adds, the NaN check kept), the bits
-    of :func:`advance`."""
-    acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
-                                                      wall_torque_disk, has_ext, fext, cg, dt, kick)
-
-
-@njit(cache=True, error_model="numpy", fastmath=False)
-def kick_totals(acc):
-    """The step's largest squared speed, work of loads and global damping loss from the stripes' rows of
-    ``acc``, in stripe order (as :func:`in_order`)."""
-    vmax2 = 0.0
-    work = 0.0
-    dglob = 0.0
-    for st in range(acc.shape[0]):
-        vmax2 = max(vmax2, acc[st, 0])       # never NaN: _kick_stripe gives inf for it
-        work += acc[st, 1]
-        dglob += acc[st, 2]
-    return vmax2, work, dglob
-
-
-@njit(cache=True, error_model="numpy", fastmath=False)
 def in_order(acc):
-    """The column sums of ``acc`` (a row a stripe or chunk), row after row.  Compiled apart and without
-    fast-math: in a parallel kernel numba splits a sum among the threads, which changes its last bits with
-    the thread count, and fast-math would reorder it."""
+    """The column sums of ``acc`` (a row a stripe or chunk), row after row, whatever the thread count: in a
+    parallel kernel numba splits a sum among the threads, which changes its last bits with their count (and
+    fast-math would reorder it)."""
     tot = np.zeros(acc.shape[1])
     for r in range(acc.shape[0]):
         for c in range(acc.shape[1]):

@@ -28,9 +28,6 @@ class Overflow(GranwaveError):
     """The motion left double precision: loads or stiffnesses of no real experiment."""
 
 
-# on the parallel path, a step's kick and drift run in the previous step's contact pass wherever no Python work
-# falls between them (benchmarks/README.md, "Where the time goes"); False: two passes a step, the same bits
-FUSED_UPDATE = True
 MAX_INITIAL_OVERLAP = 0.01      # initial overlap allowed, as a fraction of the smaller radius
 CHECKPOINT_FORMAT = 1           # version of the npz checkpoint layout
 
@@ -64,7 +61,6 @@ class Simulation:
         self.global_damping = float(contact.global_damping)
         self.peak_rec = PeakRecorder()
         self._tuner = None          # threads.Tuner of the parallel path, made at its first step
-        self._kicked = None         # what the parallel path's last contact pass returned of the kick it ran
         self.recorders: list[Recorder] = []
         # spatial sort (cells of one diameter, row-major) for cache locality
         cell = 2.0 * a.radii.max()
@@ -402,41 +398,29 @@ class Simulation:
             L.apply_pulses(t, self.fext_static, self.fext, *self._pulses[:8])
 
     # ------------------------------------------------------------- forces
-    def _evaluate(self, dt, kick: bool = False):
+    def _evaluate(self, dt):
         """Forces at the current state (the loop does this each step; here for the start and after edits), by
-        the kernels the run will use.  ``kick`` (parallel path): the next step's kick and drift too, in the same
-        pass; what it returns is kept for that step."""
+        the kernels the run will use."""
         sc = self._sc
         if not threads.parallel_path(self.pos.shape[0]):
             args, _ = self._loop_args(0)
             L.loop_kernel(self.law, self.one_material)(1, True, True, dt, self.global_damping, self.skin,
                                                                    sc, self._ic, *args)
             return
-        has_wall = self.wall_state[0].size > 0
-        if has_wall:                # first: the kick adds them, and they read the state before it
+        dd, df = K.disk_forces(self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe,
+                               self.pair_params, self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1],
+                               self.time, self.force.reshape(-1), self.one_material)
+        if self.wall_state[0].size:
             wd, wf = K.wall_forces(self.pos, self.vel, self.omega, self.radius, self.material, self.wall_a,
                                    self.wall_b, self.wall_mat, self.wall_state[0], self.wall_state[1],
                                    self.pair_params, self.law, dt, self.ft_wall, self.wforce, self.wtorque,
                                    self.wall_peak, self.time, L.WALL_CHUNKS)
             K.scatter_wall(self.wall_state[0], self.wforce, self.wtorque, self.wall_force_disk,
                            self.wall_torque_disk)
-        args = (self._state_flat, self.material, self.row_ptr, self.ci, self.cj, self.stripe, self.pair_params,
-                self.law, dt, self.ft_spring, self.peak[:, 0], self.peak[:, 1], self.time, self.force.reshape(-1),
-                self.one_material)
-        if kick:
-            dd, df, *self._kicked = K.disk_forces_and_advance(*args, self.theta, has_wall, self.wall_force_disk,
-                                                              self.wall_torque_disk, self.has_ext, self.fext,
-                                                              self.global_damping, self._kick_factor())
-        else:
-            dd, df = K.disk_forces(*args)
-        if has_wall:
             dd += wd
             df += wf
         sc[L.S_LOCAL] += dd
         sc[L.S_FRICTION] += df
-
-    def _kick_factor(self) -> float:
-        return 0.5 if self._sc[L.S_FIRST] else 1.0     # the first step starts velocity Verlet with half a kick
 
     def full_step_velocities(self):
         """Velocities at the force time: v_n = v_(n-1/2) + dt/2 a_n (for recorders and energy)."""
@@ -499,8 +483,8 @@ class Simulation:
                 k, count = self._tuner.plan(left)
                 t0 = time.perf_counter()
                 with threads.using(count):
-                    for s in range(k):
-                        self._step_threaded(FUSED_UPDATE and left - s > 1)
+                    for _ in range(k):
+                        self._step_threaded()
                 self._tuner.record(count, k, time.perf_counter() - t0)
                 left -= k
             return
@@ -533,19 +517,14 @@ class Simulation:
             if self.contact.stiffens and self.step_count % 50 == 0:
                 self._check_running_dt()
 
-    def _step_threaded(self, kick_next: bool = False) -> None:
+    def _step_threaded(self) -> None:
         """One step through the parallel kernels, from Python: on a large assembly a step's work dwarfs the
-        calls, and the kernels' stripes keep the bits the same on any number of threads.  ``kick_next``: a step
-        follows, and where no recorder or stability check reads this step's forces and state, its kick and
-        drift run in this step's contact pass."""
+        calls, and the kernels' stripes keep the bits the same on any number of threads."""
         sc, dt = self._sc, self.dt
-        prev = [self.fext[idx] for idx in self.pulse_idx]     # copies (fancy indexing) of the loads the kick took
-        if self._kicked is None:
-            vmax2, work, dglob = K.advance(self._state_flat, self.theta, self.force.reshape(-1), self.stripe,
-                                           self.wall_state[0].size > 0, self.wall_force_disk, self.wall_torque_disk,
-                                           self.has_ext, self.fext, self.global_damping, dt, self._kick_factor())
-        else:
-            (vmax2, work, dglob), self._kicked = self._kicked, None
+        prev = [self.fext[idx] for idx in self.pulse_idx]     # fancy indexing copies
+        vmax2, work, dglob = K.advance(self._state_flat, self.theta, self.force.reshape(-1), self.stripe,
+                                       self.wall_state[0].size > 0, self.wall_force_disk, self.wall_torque_disk,
+                                       self.has_ext, self.fext, self.global_damping, dt, 0.5 if sc[L.S_FIRST] else 1.0)
         sc[L.S_FIRST] = 0.0
         sc[L.S_WORK] += work
         sc[L.S_GLOBAL] += dglob
@@ -559,13 +538,12 @@ class Simulation:
         self._apply_pulses(self.time)
         for idx, p in zip(self.pulse_idx, prev):    # trapezoidal work of the pulses, as in the loop
             sc[L.S_WORK] += 0.5 * dt * float(np.sum((self.fext[idx] - p) * self.vel[idx]))
+        self._evaluate(dt)
         step = self.step_count
-        due = [r for r in self.recorders if step % r.stride == 0]
-        check = self.contact.stiffens and step % 50 == 0
-        self._evaluate(dt, kick=kick_next and not due and not check)
-        for r in due:
-            r.sample(self)
-        if check:
+        for r in self.recorders:
+            if step % r.stride == 0:
+                r.sample(self)
+        if self.contact.stiffens and step % 50 == 0:
             self._check_running_dt()
 
     def _loop_args(self, m: int):
