@@ -407,8 +407,7 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
     out[:] = 0.0
     n = row_ptr.shape[0] - 1
     nstripe = (n + stripe - 1) // stripe
-    d_damp = np.zeros(nstripe)
-    d_fric = np.zeros(nstripe)
+    loss = np.zeros((nstripe, 2))
     for phase in range(2):
         for h in prange((nstripe - phase + 1) // 2):
             st = 2 * h + phase
@@ -437,9 +436,10 @@ def _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_par
                     out[i4] -= fxa[q]
                     out[i4 + np.uint64(1)] -= fya[q]
                     out[i4 + np.uint64(2)] += fta[q] * state[i4 + i4 + np.uint64(5)]
-            d_damp[st] = acc_damp
-            d_fric[st] = acc_fric
-    return d_damp.sum(), d_fric.sum()
+            loss[st, 0] = acc_damp
+            loss[st, 1] = acc_fric
+    tot = in_order(loss)
+    return tot[0], tot[1]
 
 
 class NoAliasCompiler(Compiler):
@@ -562,8 +562,7 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
     P_RHOH).  Per candidate pair the force on the disk is written to ``wforce`` and its torque to ``wtorque``.
     """
     m = cand_disk.shape[0]
-    d_damp = np.zeros(nchunk * PAD)
-    d_fric = np.zeros(nchunk * PAD)
+    loss = np.zeros((nchunk, PAD))      # damping, friction: a chunk's own cache line
     size = (m + nchunk - 1) // nchunk
     for c in prange(nchunk):
         for k in range(c * size, min(m, (c + 1) * size)):
@@ -579,7 +578,7 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
                     prm = pair_params[material[i], wall_mat[w]]
                     kt = _tangential_stiffness(law[2], prm[P_KT], prm[P_GSTAR], 0.0)
                     if kt > 0.0:
-                        d_fric[c * PAD] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
+                        loss[c, 1] += ft_wall[k] * ft_wall[k] / (2.0 * kt)
                     ft_wall[k] = 0.0
                 continue
             d = np.sqrt(d2)
@@ -592,15 +591,16 @@ def wall_forces(pos, vel, omega, radius, material, wall_a, wall_b, wall_mat, can
                                           prm[P_KN], prm[P_KT], prm[P_CN], prm[P_CT], prm[P_MU], prm[P_COH],
                                           prm[P_ESTAR], prm[P_GSTAR], dt, ft_wall[k])
             ft_wall[k] = fs
-            d_damp[c * PAD] += dd
-            d_fric[c * PAD] += df
+            loss[c, 0] += dd
+            loss[c, 1] += df
             wforce[k, 0] = -(fn * nx + ft * ny)
             wforce[k, 1] = -(fn * ny - ft * nx)
             wtorque[k] = ft * radius[i]
             if fn > peak_wall[k, 0]:
                 peak_wall[k, 0] = fn
                 peak_wall[k, 1] = time_now
-    return d_damp.sum(), d_fric.sum()
+    tot = in_order(loss)
+    return tot[0], tot[1]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -701,7 +701,21 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
     for st in prange(nstripe):
         acc[st, 0], acc[st, 1], acc[st, 2] = _kick_stripe(st, stripe, state, theta, force, has_wall, wall_force_disk,
                                                           wall_torque_disk, has_ext, fext, cg, dt, kick)
-    return acc[:, 0].max(), acc[:, 1].sum(), acc[:, 2].sum()
+    tot = in_order(acc)
+    return acc[:, 0].max(), tot[1], tot[2]
+
+
+# fastmath=False said, not left out: numba compiles a callee with its caller's fast-math unless it is given
+@njit(cache=True, error_model="numpy", fastmath=False)
+def in_order(acc):
+    """The column sums of ``acc`` (a row a stripe or chunk), row after row, whatever the thread count: in a
+    parallel kernel numba splits a sum among the threads, which changes its last bits with their count (and
+    fast-math would reorder it)."""
+    tot = np.zeros(acc.shape[1])
+    for r in range(acc.shape[0]):
+        for c in range(acc.shape[1]):
+            tot[c] += acc[r, c]
+    return tot
 
 
 @njit(cache=True, error_model="numpy")
