@@ -9,14 +9,14 @@ from granwave.dem import threads
 
 
 @pytest.mark.skipif(threads.available() < 2, reason="one thread allowed (NUMBA_NUM_THREADS=1): nothing to compare")
-@pytest.mark.parametrize("kind", ["linear", "hertz"])
-def test_the_energy_budget_has_the_same_bits_on_any_thread_count(kind, monkeypatch):
+def test_the_energy_budget_has_the_same_bits_on_any_thread_count(monkeypatch):
     """Local damping, friction, the work of the loads and global damping are sums over stripes and wall
     chunks; numba splits a parallel kernel's sum among its threads, which moves its last bits with their
-    count.  An HCP block on a floor and against a side wall, under a pulse, with global damping."""
+    count.  An HCP block on a floor and against a side wall, under a pulse, with global damping.  The sums do not
+    depend on the law, so one law (linear) is run: a Hertz run would compile the threaded Hertz kernels for
+    the suite and nothing else."""
     monkeypatch.setattr(threads, "PARALLEL_MIN_DISKS", 10)
-    law = (ContactLaw(normal_stiffness=6.4e6, normal_damping=32.0, friction=0.4, global_damping=0.5) if kind == "linear"
-           else ContactLaw(kind="hertz", tangential_stiffness_ratio=1.0, friction=0.4, global_damping=0.5))
+    law = ContactLaw(normal_stiffness=6.4e6, normal_damping=32.0, friction=0.4, global_damping=0.5)
     runs = {}
     for n in (1, 2):
         a = asm.hcp(8, 9)

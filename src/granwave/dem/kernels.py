@@ -705,7 +705,7 @@ def advance(state, theta, force, stripe, has_wall, wall_force_disk, wall_torque_
     return acc[:, 0].max(), tot[1], tot[2]
 
 
-# fastmath=False said, not left out: numba compiles a callee with its caller's fast-math unless it is given
+# fastmath=False said outright: these sums keep their order whatever kernel calls them
 @njit(cache=True, error_model="numpy", fastmath=False)
 def in_order(acc):
     """The column sums of ``acc`` (a row a stripe or chunk), row after row, whatever the thread count: in a
