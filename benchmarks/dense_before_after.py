@@ -3,10 +3,11 @@
     python benchmarks/dense_before_after.py OLD_SRC [--new NEW_SRC] [--disks 80000] [--steps 500]
                                             [--repeat 5] [--laws linear,hertz] [--threads 1,2]
 
-OLD_SRC (and NEW_SRC, by default this checkout's) is the ``src`` folder of a granwave checkout.  Each run is a fresh process at top
-priority (nice -20 where allowed), old and new one after the other, their order swapped every
-repeat, so both are timed in the same minutes of a shared machine.  Each process builds the packing
-(granwave/dem/benchmark.py), runs 20 steps to compile and warm up, then times ``--steps``; it prints
+OLD_SRC (and NEW_SRC, by default this checkout's) is the ``src`` folder of a granwave checkout.  Each
+run is a fresh process at top priority (nice -20 where allowed), old and new one after the other, their
+order swapped every repeat, so both are timed in the same minutes of a shared machine.  Each process
+builds the packing (granwave/dem/benchmark.py), runs 20 steps to compile and warm up, then times
+``--steps``; it prints
 particle-steps/s of each pair, their ratio and whether the two engines ended in the same state, then
 the median and range per law and thread count.
 """

@@ -137,7 +137,8 @@ class Simulation:
             raise GranwaveError(f"skin = {skin!r} must be > 0 (m)", "skin")
         self.cell_size = 2.0 * self.radius.max() + self.skin
         self._empty_pairs()
-        with threads.using(threads.threads_for(self.pos.shape[0])):     # a small assembly's list: no parallel region to wait on
+        # a small assembly's first list on one thread, as its loop: no parallel region to wait on
+        with threads.using(threads.threads_for(self.pos.shape[0])):
             self._rebuild()
         self._check_physics()
         self.dt_critical = self.critical_time_step()
