@@ -7,9 +7,8 @@ OLD_SRC (and NEW_SRC, by default this checkout's) is the ``src`` folder of a gra
 run is a fresh process at top priority (nice -20 where allowed), old and new one after the other, their
 order swapped every repeat, so both are timed in the same minutes of a shared machine.  Each process
 builds the packing (granwave/dem/benchmark.py), runs 20 steps to compile and warm up, then times
-``--steps``; it prints
-particle-steps/s of each pair, their ratio and whether the two engines ended in the same state, then
-the median and range per law and thread count.
+``--steps``; it prints particle-steps/s of each pair, their ratio and whether the two engines ended in
+the same state, then the median and range per law and thread count.
 """
 
 from __future__ import annotations
