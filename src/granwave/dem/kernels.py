@@ -465,9 +465,11 @@ def serial_disk_forces(law, single, flat, material, row_ptr, ci, cj, stripe, pai
 def _force_kernel(law, single):
     """A parallel kernel of :func:`_disk_forces` with ``law`` and ``single`` frozen as constants.
 
-    numba caches each closure under the hash of its frozen values.
+    numba caches each closure under the hash of its frozen values.  Fast-math only as reassociation and no
+    signed zeros, as the compiled loop: with every fast-math flag, the kernel a process compiled and the same
+    kernel loaded from numba's cache gave different last bits from the second step on.
     """
-    @njit(cache=True, parallel=True, error_model="numpy", fastmath=True)
+    @njit(cache=True, parallel=True, error_model="numpy", fastmath={"reassoc", "nsz"})
     def kernel(state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring, peak_f, peak_t, t, out):
         return _disk_forces(law, single, state, material, row_ptr, ci, cj, stripe, pair_params, dt, ft_spring,
                             peak_f, peak_t, t, out)
@@ -500,9 +502,11 @@ def disk_forces(state, material, row_ptr, ci, cj, stripe, pair_params, law, dt, 
     fixed by the pair order, not by the threads, so results do not depend on the
     thread count.  Returns the energy lost in this step to local damping and to
     friction slip.  ``single``: every disk is of one material (:func:`one_material`).
-    Compiled with fastmath: every value stays finite (the "no friction limit" is
-    1e250, not inf), and reassociation is fixed at compile time, so results stay
-    bit-identical whatever the thread count.
+    Compiled with reassociation (and no signed zeros) as its only fast-math: every
+    value stays finite (the "no friction limit" is 1e250, not inf), and the
+    reassociation is fixed at compile time, so results stay bit-identical whatever
+    the thread count, and whether this process compiled the kernel or loaded it
+    from numba's cache.
     """
     key = (tuple(law), bool(single))
     if key not in _FORCE_KERNELS:
