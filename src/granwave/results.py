@@ -42,19 +42,25 @@ def parabola_vertex(before, at, after):
     return shift, at - np.where(ok, 0.125 * (before - after) ** 2 / safe, 0.0)
 
 
-def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
-    """Time of the maximum of sampled f, refined by a parabola through the three samples around it.
+def parabolic_peak_times(t: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Time of the maximum of each column of sampled f (rows at times t), refined by a parabola through the
+    three samples around it.
 
     On equal steps the vertex lies within half a step of the largest sample; at the ends
     of the record, or on a flat top, the sample's own time.
     """
     t = np.asarray(t, float)
-    f = np.asarray(f, float)
-    k = int(np.argmax(f))
-    if 0 < k < f.size - 1:
-        shift, _ = parabola_vertex(f[k - 1], f[k], f[k + 1])
-        return float(t[k] + shift * (t[k + 1] - t[k]))
-    return float(t[k])
+    f = np.asarray(f, float).reshape(t.size, -1)
+    k = np.argmax(f, axis=0)
+    col = np.arange(f.shape[1])
+    before, after = np.maximum(k - 1, 0), np.minimum(k + 1, t.size - 1)
+    shift, _ = parabola_vertex(f[before, col], f[k, col], f[after, col])
+    return np.where((k > 0) & (k < t.size - 1), t[k] + shift * (t[after] - t[k]), t[k])
+
+
+def parabolic_peak_time(t: np.ndarray, f: np.ndarray) -> float:
+    """:func:`parabolic_peak_times` of one sampled history."""
+    return float(parabolic_peak_times(t, f)[0])
 
 
 def _pulses_json(loading) -> str:

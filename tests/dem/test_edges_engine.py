@@ -266,11 +266,9 @@ def test_wall_keys_are_aligned_as_numpys_unique_rows(rows):
 
 
 def test_peak_times_are_each_contacts_parabola_through_its_recorded_maximum():
-    """With every contact recorded at every step, a peak's time is refined by the parabola through the three
-    samples around its recorded maximum (``parabolic_peak_time``, contact by contact), where that maximum is the
-    kept peak; a contact whose recorded maximum is not the kept peak keeps the kernel's time."""
-    from granwave.results import parabolic_peak_time
-
+    """With every contact recorded at every step, a peak's time is the vertex of the parabola through the three
+    samples around its recorded maximum (closed form on equal steps), where that maximum is the kept peak; a
+    contact whose recorded maximum is not the kept peak keeps the kernel's time."""
     a = asm.hcp(5, 6)
     load_ = Loading(pulses=[Pulse(a.tags["charge"], 800.0, 40e-6)])
     sim = Simulation(a, ContactLaw(normal_stiffness=6.4e6, normal_damping=10.0), load_, dt=1e-6)
@@ -279,12 +277,16 @@ def test_peak_times_are_each_contacts_parabola_through_its_recorded_maximum():
     res = sim.result()
     col = {tuple(p): k for k, p in enumerate(res.contact_pairs.tolist())}
     raw = dict(zip(map(tuple, sim.peak_rec.pairs(sim)[0].tolist()), sim.peak_rec.pairs(sim)[1][:, 1]))
+    t = res.contact_time
     refined = 0
-    for p, f, t in zip(res.peak_pairs.tolist(), res.peak_normal, res.peak_time):
+    for p, f, when in zip(res.peak_pairs.tolist(), res.peak_normal, res.peak_time):
         h = res.contact_normal[:, col[tuple(p)]]
-        if h.max() == f:
-            assert t == parabolic_peak_time(res.contact_time, h)
-            refined += t != raw[tuple(p)]
-        else:
-            assert t == raw[tuple(p)]
+        j = int(np.argmax(h))
+        if h[j] == f and 0 < j < t.size - 1 and h[j - 1] - 2 * h[j] + h[j + 1] < 0:
+            vertex = t[j] + 0.5 * (t[j + 1] - t[j]) * (h[j - 1] - h[j + 1]) / (h[j - 1] - 2 * h[j] + h[j + 1])
+            assert when == pytest.approx(vertex, rel=1e-12, abs=1e-18)
+            assert abs(when - t[j]) <= 0.5 * (t[j + 1] - t[j]) * (1 + 1e-12)
+            refined += when != raw[tuple(p)]
+        elif h[j] != f:
+            assert when == raw[tuple(p)]
     assert refined > 10

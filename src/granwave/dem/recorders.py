@@ -320,7 +320,7 @@ class PeakRecorder:
         Only for contacts whose recorded maximum is the peak the kernel kept; the peak force stays
         the largest force the run reached.
         """
-        from granwave.results import parabola_vertex
+        from granwave.results import parabolic_peak_times
 
         t = rec.rows["time"].view()
         fn = rec.rows["normal"].view()
@@ -331,13 +331,9 @@ class PeakRecorder:
         if n.size == 0:
             return out
         k = col[n]
-        j = np.argmax(fn[:, k], axis=0)            # each contact's recorded maximum, as parabolic_peak_time
+        j = np.argmax(fn[:, k], axis=0)
         kept = (fn[j, k] == vals[n, 0]) & (np.abs(t[j] - vals[n, 1]) <= 0.5 * dt)
-        inner = (j > 0) & (j < t.size - 1)
-        before, after = np.maximum(j - 1, 0), np.minimum(j + 1, t.size - 1)
-        shift, _ = parabola_vertex(fn[before, k], fn[j, k], fn[after, k])
-        refined = np.where(inner, t[j] + shift * (t[after] - t[j]), t[j])
-        out[n[kept], 1] = refined[kept]
+        out[n[kept], 1] = parabolic_peak_times(t, fn[:, k[kept]])
         return out
 
     def state(self) -> dict[str, np.ndarray]:
